@@ -1,0 +1,275 @@
+//! Run configurations: TOML files, SI units, every key documented, unknown keys rejected, defaults equal
+//! to the paper's values. See README.md for the full key list.
+
+use crate::engine::contact_law::{ContactLaw, NormalDamping};
+use crate::engine::link_law::{LinkLaw, LinkStrength, scaled_link_stiffness, scaled_tensile_strength};
+use crate::engine::{EngineParams, TimeStep};
+use crate::geometry::TubeGeometry;
+use crate::math::DVec3;
+use crate::scene::StrengthModel;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::path::Path;
+
+/// Cohesive links (`[links]`). Stiffnesses hold for `reference_n_circ` sectors and the tensile strength
+/// for `reference_n_axial` slices; the paper's scaling rules adapt them to the tube's partition.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinkConfig {
+    /// k_I at the reference partition, N/m.
+    pub k_normal: f64,
+    /// k_II at the reference partition, N/m.
+    pub k_tangential: f64,
+    /// f_I* at the reference partition, N (the Weibull scale x0 when `weibull_modulus` is set).
+    pub strength_normal: f64,
+    /// f_II*, N.
+    pub strength_tangential: f64,
+    /// Exponent q of the yield function.
+    pub q: f64,
+    /// N_circ for which the stiffnesses are given.
+    pub reference_n_circ: usize,
+    /// N_axial for which `strength_normal` is given.
+    pub reference_n_axial: usize,
+    /// Weibull modulus m of f_I*; absent: every link has the same strength.
+    pub weibull_modulus: Option<f64>,
+    /// Seed of the strength draw.
+    pub seed: u64,
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        Self {
+            k_normal: 5.5e6,
+            k_tangential: 5.5e6,
+            strength_normal: 85.0,
+            strength_tangential: 250.0,
+            q: 2.0,
+            reference_n_circ: 12,
+            reference_n_axial: 1,
+            weibull_modulus: None,
+            seed: 1,
+        }
+    }
+}
+
+/// One contact law (`[contact.sector]`, `[contact.wall]`). Give at most one of `restitution_squared`
+/// and `damping_ratio`; with neither, e_n^2 = 0.1.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Normal stiffness, N/m.
+    pub kn: f64,
+    /// Tangential stiffness, N/m.
+    pub kt: f64,
+    /// Friction coefficient.
+    pub mu: f64,
+    /// Square of the normal restitution coefficient, in (0, 1].
+    #[serde(default)]
+    pub restitution_squared: Option<f64>,
+    /// Fraction of critical damping, in [0, 1].
+    #[serde(default)]
+    pub damping_ratio: Option<f64>,
+}
+
+/// `[contact]`: sector-sector and sector-wall laws.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactsConfig {
+    /// Between unglued sectors.
+    pub sector: ContactConfig,
+    /// Between sectors and walls.
+    pub wall: ContactConfig,
+}
+
+impl Default for ContactsConfig {
+    fn default() -> Self {
+        let c = |mu| ContactConfig { kn: 5.5e6, kt: 5.5e6, mu, restitution_squared: Some(0.1), damping_ratio: None };
+        Self { sector: c(0.3), wall: c(0.24) }
+    }
+}
+
+/// Time step setting: `dt = "auto"` or a number of seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DtSetting {
+    /// A fraction `dt_safety` of the critical step.
+    Auto,
+    /// Explicit step, s.
+    Fixed(f64),
+}
+
+impl Serialize for DtSetting {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            DtSetting::Auto => s.serialize_str("auto"),
+            DtSetting::Fixed(v) => s.serialize_f64(*v),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for DtSetting {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Text(String),
+            Number(f64),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Text(t) if t == "auto" => Ok(DtSetting::Auto),
+            Raw::Text(t) => Err(serde::de::Error::custom(format!("dt = \"{t}\": expected \"auto\" or seconds"))),
+            Raw::Number(v) => Ok(DtSetting::Fixed(v)),
+        }
+    }
+}
+
+/// `[engine]`: numerical settings.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct EngineConfig {
+    /// "auto" or seconds.
+    pub dt: DtSetting,
+    /// Fraction of the critical step used by "auto".
+    pub dt_safety: f64,
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Cundall non-local damping coefficient (paper: 0.3 in oedometer runs; 0 for calibration tests).
+    pub cundall_damping: f64,
+    /// Gravity vector, m/s^2.
+    pub gravity: [f64; 3],
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        Self { dt: DtSetting::Auto, dt_safety: 0.3, skin: 5e-5, cundall_damping: 0.0, gravity: [0.0; 3] }
+    }
+}
+
+/// The model shared by every protocol: tube, links, contacts and engine settings.
+pub struct Model<'a> {
+    /// `[tube]`.
+    pub tube: &'a TubeGeometry,
+    /// `[links]`.
+    pub links: &'a LinkConfig,
+    /// `[contact]`.
+    pub contact: &'a ContactsConfig,
+    /// `[engine]`.
+    pub engine: &'a EngineConfig,
+}
+
+fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
+    if ok { Ok(()) } else { Err(msg()) }
+}
+
+/// Requires a finite number > 0.
+pub fn positive(name: &str, v: f64, unit: &str) -> Result<(), String> {
+    check(v.is_finite() && v > 0.0, || format!("{name} = {v} must be a positive number ({unit})"))
+}
+
+/// Requires a finite number >= 0.
+pub fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
+    check(v.is_finite() && v >= 0.0, || format!("{name} = {v} must be >= 0 ({unit})"))
+}
+
+impl ContactConfig {
+    fn law(&self, name: &str) -> Result<ContactLaw, String> {
+        positive(&format!("{name}.kn"), self.kn, "N/m")?;
+        positive(&format!("{name}.kt"), self.kt, "N/m")?;
+        non_negative(&format!("{name}.mu"), self.mu, "friction coefficient")?;
+        let damping = match (self.restitution_squared, self.damping_ratio) {
+            (Some(_), Some(_)) => {
+                return Err(format!("{name}: give restitution_squared or damping_ratio, not both"));
+            }
+            (Some(e2), None) => {
+                check(e2 > 0.0 && e2 <= 1.0, || format!("{name}.restitution_squared = {e2} must be in (0, 1]"))?;
+                NormalDamping::RestitutionSquared(e2)
+            }
+            (None, Some(z)) => {
+                check((0.0..=1.0).contains(&z), || format!("{name}.damping_ratio = {z} must be in [0, 1]"))?;
+                NormalDamping::CriticalFraction(z)
+            }
+            (None, None) => NormalDamping::RestitutionSquared(0.1),
+        };
+        Ok(ContactLaw { kn: self.kn, kt: self.kt, mu: self.mu, damping })
+    }
+}
+
+impl Model<'_> {
+    /// Validates everything and builds the engine parameters, with the link stiffnesses scaled to the
+    /// tube's N_circ.
+    pub fn engine_params(&self) -> Result<EngineParams, String> {
+        self.tube.validate("tube.")?;
+        let l = self.links;
+        positive("links.k_normal", l.k_normal, "N/m")?;
+        positive("links.k_tangential", l.k_tangential, "N/m")?;
+        positive("links.q", l.q, "yield exponent")?;
+        check(l.reference_n_circ > 0, || "links.reference_n_circ must be >= 1".into())?;
+        let e = self.engine;
+        let time_step = match e.dt {
+            DtSetting::Auto => TimeStep::Auto { safety: e.dt_safety },
+            DtSetting::Fixed(dt) => TimeStep::Fixed(dt),
+        };
+        positive("engine.skin", e.skin, "m")?;
+        check((0.0..1.0).contains(&e.cundall_damping), || {
+            format!("engine.cundall_damping = {} must be in [0, 1)", e.cundall_damping)
+        })?;
+        check(e.gravity.iter().all(|g| g.is_finite()), || "engine.gravity must be finite".into())?;
+        let n = self.tube.n_circ;
+        Ok(EngineParams {
+            time_step,
+            skin: e.skin,
+            cundall_damping: e.cundall_damping,
+            gravity: DVec3::from_array(e.gravity),
+            sector_contact: self.contact.sector.law("contact.sector")?,
+            wall_contact: self.contact.wall.law("contact.wall")?,
+            link_law: LinkLaw {
+                k_normal: scaled_link_stiffness(l.k_normal, l.reference_n_circ, n),
+                k_tangential: scaled_link_stiffness(l.k_tangential, l.reference_n_circ, n),
+                q: l.q,
+            },
+        })
+    }
+
+    /// The nominal link strength after the axial scaling rule (f_I* / N_axial relative to the reference).
+    pub fn nominal_strength(&self) -> Result<LinkStrength, String> {
+        let l = self.links;
+        positive("links.strength_normal", l.strength_normal, "N")?;
+        positive("links.strength_tangential", l.strength_tangential, "N")?;
+        check(l.reference_n_axial > 0, || "links.reference_n_axial must be >= 1".into())?;
+        Ok(LinkStrength {
+            normal: scaled_tensile_strength(l.strength_normal, l.reference_n_axial, self.tube.n_axial),
+            tangential: l.strength_tangential,
+        })
+    }
+
+    /// How link strengths are drawn.
+    pub fn strength_model(&self) -> Result<StrengthModel, String> {
+        let s = self.nominal_strength()?;
+        match self.links.weibull_modulus {
+            None => Ok(StrengthModel::Uniform(s)),
+            Some(m) => {
+                positive("links.weibull_modulus", m, "Weibull shape")?;
+                Ok(StrengthModel::weibull(s, m, self.links.seed))
+            }
+        }
+    }
+}
+
+/// Error reading a config file: one line naming the file, the line and the problem.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
+
+/// Reads a TOML config, or the defaults when `path` is None. Unknown keys are errors.
+pub fn load<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T, ConfigError> {
+    let Some(path) = path else { return Ok(T::default()) };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
+    toml::from_str(&text).map_err(|e| {
+        let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
+        let msg = e.message().replace('\n', " ");
+        match line {
+            Some(l) => ConfigError(format!("{}:{l}: {msg}", path.display())),
+            None => ConfigError(format!("{}: {msg}", path.display())),
+        }
+    })
+}

@@ -1,0 +1,542 @@
+//! The DEM engine: owns the state and advances it one explicit step at a time.
+
+use super::bodies::BodyStore;
+use super::contacts::{SubContact, detect_pair};
+use super::counters::Counters;
+use super::integrator;
+use super::kinematics::Kinematics;
+use super::links::{Interface, Link};
+use super::neighbours::NeighbourList;
+use super::params::{EngineParams, TimeStep};
+use super::timestep::critical_time_step;
+use super::wall_contacts::WallContact;
+use super::walls::Wall;
+use crate::geometry::SpheroPolyhedron;
+use crate::math::DVec3;
+use crate::scene::{Scene, SceneInterface};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Interactions below this count are evaluated on one thread.
+const PARALLEL_MIN: usize = 1024;
+
+/// Why an engine cannot be built.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// The explicit time step is above the critical estimate.
+    #[error(
+        "engine.dt = {dt:e} s is above the critical time step {critical:e} s (largest stiffness {k_max:e} N/m, smallest body {m_min:e} kg); use dt <= {critical:e} or dt = \"auto\""
+    )]
+    TimeStepTooLarge {
+        /// Requested step.
+        dt: f64,
+        /// Critical estimate.
+        critical: f64,
+        /// Largest stiffness.
+        k_max: f64,
+        /// Smallest body mass.
+        m_min: f64,
+    },
+    /// A parameter is out of range.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// The DEM engine. See [`Engine::step`] for the stages of one step.
+pub struct Engine {
+    params: EngineParams,
+    dt: f64,
+    critical_dt: f64,
+    time: f64,
+    shapes: Vec<SpheroPolyhedron>,
+    bounding_radius: Vec<f64>,
+    vertex_reach: Vec<f64>,
+    bodies: BodyStore,
+    vertex_start: Vec<u32>,
+    vertex_owner: Vec<u32>,
+    world_vertices: Vec<DVec3>,
+    walls: Vec<Wall>,
+    interfaces: Vec<Interface>,
+    links: Vec<Link>,
+    glued_pairs: Vec<(u32, u32)>,
+    neighbours: NeighbourList,
+    contacts: Vec<SubContact>,
+    wall_contacts: Vec<WallContact>,
+    rebuild_requested: bool,
+    broken_last_step: Vec<u32>,
+    counters: Counters,
+}
+
+impl Engine {
+    /// Takes over a scene. Computes the critical step, checks or picks dt, finds the initial contacts and
+    /// evaluates the initial forces.
+    pub fn new(scene: Scene, params: EngineParams) -> Result<Self, EngineError> {
+        if !(params.skin > 0.0) {
+            return Err(EngineError::Invalid(format!("engine.skin = {} m must be > 0", params.skin)));
+        }
+        if !(0.0..1.0).contains(&params.cundall_damping) {
+            return Err(EngineError::Invalid(format!(
+                "engine.cundall_damping = {} must be in [0, 1)",
+                params.cundall_damping
+            )));
+        }
+        let mut bodies = BodyStore::default();
+        for b in &scene.bodies {
+            bodies.push(b.position, b.orientation, b.velocity, b.angular_velocity, b.mass, b.inertia, b.shape, b.cluster);
+        }
+        let k_max = params.max_stiffness();
+        let mut critical_dt = f64::INFINITY;
+        let mut m_min = f64::INFINITY;
+        for b in &scene.bodies {
+            m_min = m_min.min(b.mass);
+        }
+        for (s, shape) in scene.shapes.iter().enumerate() {
+            if let Some(b) = scene.bodies.iter().find(|b| b.shape as usize == s) {
+                critical_dt = critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max));
+            }
+        }
+        let dt = match params.time_step {
+            TimeStep::Auto { safety } => {
+                if !(safety > 0.0 && safety <= 1.0) {
+                    return Err(EngineError::Invalid(format!("engine.dt_safety = {safety} must be in (0, 1]")));
+                }
+                safety * critical_dt
+            }
+            TimeStep::Fixed(dt) => {
+                if !(dt > 0.0) {
+                    return Err(EngineError::Invalid(format!("engine.dt = {dt} s must be > 0")));
+                }
+                if dt > critical_dt {
+                    return Err(EngineError::TimeStepTooLarge { dt, critical: critical_dt, k_max, m_min });
+                }
+                dt
+            }
+        };
+        let mut vertex_start = Vec::with_capacity(bodies.len());
+        let mut vertex_owner = Vec::new();
+        for (i, &s) in bodies.shape.iter().enumerate() {
+            vertex_start.push(vertex_owner.len() as u32);
+            vertex_owner.extend(std::iter::repeat_n(i as u32, scene.shapes[s as usize].vertices.len()));
+        }
+        let (interfaces, links) = build_links(&scene.interfaces);
+        let mut engine = Self {
+            dt,
+            critical_dt,
+            time: 0.0,
+            bounding_radius: scene.shapes.iter().map(|s| s.bounding_radius()).collect(),
+            vertex_reach: scene.shapes.iter().map(|s| s.bounding_radius() - s.radius).collect(),
+            shapes: scene.shapes,
+            world_vertices: vec![DVec3::ZERO; vertex_owner.len()],
+            vertex_start,
+            vertex_owner,
+            bodies,
+            walls: scene.walls,
+            glued_pairs: Vec::new(),
+            interfaces,
+            links,
+            neighbours: NeighbourList::default(),
+            contacts: Vec::new(),
+            wall_contacts: Vec::new(),
+            rebuild_requested: true,
+            broken_last_step: Vec::new(),
+            counters: Counters::default(),
+            params,
+        };
+        engine.refresh_glued_pairs();
+        engine.refresh_world_vertices();
+        engine.update_neighbours();
+        engine.compute_forces();
+        Ok(engine)
+    }
+
+    /// One velocity-Verlet step, in the order the physics needs:
+    /// 1. half kick and drift of bodies and walls;
+    /// 2. world vertices, and neighbour/sub-contact lists when motion has used up the skin;
+    /// 3. forces: reset (plus gravity), links, contacts, walls, scatter, Cundall damping;
+    /// 4. second half kick;
+    /// 5. interfaces with a yielded link break (they acted fully during this step).
+    pub fn step(&mut self) {
+        self.kick_and_drift();
+        self.refresh_world_vertices();
+        self.update_neighbours();
+        self.compute_forces();
+        self.final_kick();
+        self.break_yielded_interfaces();
+        self.time += self.dt;
+        self.counters.steps += 1;
+    }
+
+    fn kick_and_drift(&mut self) {
+        let t0 = Instant::now();
+        integrator::half_kick(&mut self.bodies, self.dt);
+        integrator::drift(&mut self.bodies, self.dt);
+        for w in &mut self.walls {
+            w.kick_drift(self.dt);
+        }
+        self.counters.integration += t0.elapsed();
+    }
+
+    fn final_kick(&mut self) {
+        let t0 = Instant::now();
+        integrator::half_kick(&mut self.bodies, self.dt);
+        integrator::refresh_angular_velocity(&mut self.bodies);
+        for w in &mut self.walls {
+            w.half_kick(self.dt);
+        }
+        self.counters.integration += t0.elapsed();
+    }
+
+    fn refresh_world_vertices(&mut self) {
+        let t0 = Instant::now();
+        let (b, shapes, start) = (&self.bodies, &self.shapes, &self.vertex_start);
+        let owner = &self.vertex_owner;
+        let fill = |(k, w): (usize, &mut DVec3)| {
+            let i = owner[k] as usize;
+            let local = shapes[b.shape[i] as usize].vertices[k - start[i] as usize];
+            *w = b.position[i] + b.orientation[i] * local;
+        };
+        if self.world_vertices.len() < 8 * PARALLEL_MIN {
+            self.world_vertices.iter_mut().enumerate().for_each(fill);
+        } else {
+            self.world_vertices.par_iter_mut().enumerate().for_each(fill);
+        }
+        self.counters.integration += t0.elapsed();
+    }
+
+
+    /// Rebuilds the body-pair list and every feature pair when motion could have closed the skin (or an
+    /// interface broke), carrying the tangential history of surviving feature pairs over.
+    fn update_neighbours(&mut self) {
+        let skin = self.params.skin;
+        if !self.rebuild_requested
+            && !self.neighbours.needs_rebuild(&self.bodies, &self.vertex_reach, &self.walls, skin)
+        {
+            return;
+        }
+        let t0 = Instant::now();
+        let glued = &self.glued_pairs;
+        self.neighbours.rebuild(&self.bodies, &self.bounding_radius, &self.walls, skin, |a, b| {
+            glued.binary_search(&(a, b)).is_err()
+        });
+        let k = Kinematics::of(&self.bodies, &self.shapes, &self.vertex_start, &self.world_vertices);
+        let law = &self.params.sector_contact;
+        let mass = &self.bodies.mass;
+        let found: Vec<Vec<SubContact>> = self
+            .neighbours
+            .pairs
+            .par_iter()
+            .with_min_len(64)
+            .map(|&(a, b)| {
+                let (ma, mb) = (mass[a as usize], mass[b as usize]);
+                let mut out = Vec::new();
+                detect_pair(&k, a, b, skin, law.viscosity(ma * mb / (ma + mb)), &mut out);
+                out
+            })
+            .collect();
+        let mut fresh: Vec<SubContact> = found.into_iter().flatten().collect();
+        carry_history(&self.contacts, &mut fresh, SubContact::key, |c| c.tangential, |c, t| c.tangential = t);
+        let mut fresh_walls = Vec::new();
+        for (w, wall) in self.walls.iter().enumerate() {
+            let visc_law = &self.params.wall_contact;
+            for i in 0..self.bodies.len() {
+                let shape = &self.shapes[self.bodies.shape[i] as usize];
+                let reach = self.bounding_radius[self.bodies.shape[i] as usize];
+                if wall.signed_distance(self.bodies.position[i]) - reach >= skin {
+                    continue;
+                }
+                for v in 0..shape.vertices.len() as u16 {
+                    let p = k.vertex(i as u32, v);
+                    if wall.signed_distance(p) - shape.radius < skin && wall.in_band(p, skin) {
+                        let visc = visc_law.viscosity(self.bodies.mass[i]);
+                        fresh_walls.push(WallContact::new(w as u32, i as u32, v, visc));
+                    }
+                }
+            }
+        }
+        carry_history(&self.wall_contacts, &mut fresh_walls, WallContact::key, |c| c.tangential, |c, t| {
+            c.tangential = t
+        });
+        self.contacts = fresh;
+        self.wall_contacts = fresh_walls;
+        self.rebuild_requested = false;
+        self.counters.rebuilds += 1;
+        self.counters.rebuild += t0.elapsed();
+    }
+
+    /// Evaluates every interaction and sums the resultants on bodies and walls.
+    fn compute_forces(&mut self) {
+        let dt = self.dt;
+        let t0 = Instant::now();
+        {
+            let k = Kinematics::of(&self.bodies, &self.shapes, &self.vertex_start, &self.world_vertices);
+            let law = &self.params.link_law;
+            for_each_maybe_parallel(&mut self.links, |l| l.update(&k, law, dt));
+            let t1 = Instant::now();
+            self.counters.links += t1 - t0;
+            let law = &self.params.sector_contact;
+            for_each_maybe_parallel(&mut self.contacts, |c| c.update(&k, law, dt));
+            let t2 = Instant::now();
+            self.counters.contacts += t2 - t1;
+            let law = &self.params.wall_contact;
+            let walls = &self.walls;
+            for_each_maybe_parallel(&mut self.wall_contacts, |c| c.update(&k, &walls[c.wall as usize], law, dt));
+            self.counters.walls += t2.elapsed();
+        }
+        let t3 = Instant::now();
+        self.scatter_forces();
+        self.apply_cundall_damping();
+        self.counters.scatter += t3.elapsed();
+    }
+
+    /// Sums interaction forces on bodies and walls in a fixed order, so that the result does not depend
+    /// on the number of threads.
+    fn scatter_forces(&mut self) {
+        let b = &mut self.bodies;
+        let g = self.params.gravity;
+        for i in 0..b.len() {
+            b.force[i] = g * b.mass[i];
+            b.torque[i] = DVec3::ZERO;
+        }
+        let mut pair = |a: u32, bb: u32, f: DVec3, p: DVec3| {
+            let (a, bb) = (a as usize, bb as usize);
+            b.force[bb] += f;
+            b.force[a] -= f;
+            b.torque[bb] += (p - b.position[bb]).cross(f);
+            b.torque[a] -= (p - b.position[a]).cross(f);
+        };
+        for l in &self.links {
+            pair(l.a, l.b, l.force, l.point);
+        }
+        for c in &self.contacts {
+            if c.overlap > 0.0 {
+                pair(c.a, c.b, c.force, c.point);
+            }
+        }
+        for w in &mut self.walls {
+            w.force = DVec3::ZERO;
+        }
+        for c in &self.wall_contacts {
+            if c.overlap > 0.0 {
+                let i = c.body as usize;
+                b.force[i] += c.force;
+                b.torque[i] += (c.point - b.position[i]).cross(c.force);
+                self.walls[c.wall as usize].force -= c.force;
+            }
+        }
+    }
+
+    /// Cundall's non-local damping (Rockable's vector form): each resultant is scaled by
+    /// (1 - alpha sign(F . v)), the torque likewise with the angular velocity.
+    fn apply_cundall_damping(&mut self) {
+        let alpha = self.params.cundall_damping;
+        if alpha == 0.0 {
+            return;
+        }
+        let b = &mut self.bodies;
+        for i in 0..b.len() {
+            let sf = b.force[i].dot(b.velocity[i]);
+            b.force[i] *= 1.0 - alpha * sign(sf);
+            let st = b.torque[i].dot(b.angular_velocity[i]);
+            b.torque[i] *= 1.0 - alpha * sign(st);
+        }
+    }
+
+    /// Breaks every interface one of whose links reached phi >= 0 in this step.
+    fn break_yielded_interfaces(&mut self) {
+        self.broken_last_step.clear();
+        for l in &self.links {
+            if l.yield_value >= 0.0 && self.interfaces[l.interface as usize].holds() {
+                self.interfaces[l.interface as usize].broken_at = Some(self.time + self.dt);
+                self.broken_last_step.push(l.interface);
+            }
+        }
+        if !self.broken_last_step.is_empty() {
+            let interfaces = &self.interfaces;
+            self.links.retain(|l| interfaces[l.interface as usize].holds());
+            self.refresh_glued_pairs();
+            self.rebuild_requested = true;
+        }
+    }
+
+    fn refresh_glued_pairs(&mut self) {
+        self.glued_pairs = self
+            .interfaces
+            .iter()
+            .filter(|i| i.holds())
+            .map(|i| (i.a.min(i.b), i.a.max(i.b)))
+            .collect();
+        self.glued_pairs.sort_unstable();
+        self.glued_pairs.dedup();
+    }
+
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Critical time step estimate, s.
+    pub fn critical_dt(&self) -> f64 {
+        self.critical_dt
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Body state.
+    pub fn bodies(&self) -> &BodyStore {
+        &self.bodies
+    }
+
+    /// Shapes in their body frames.
+    pub fn shapes(&self) -> &[SpheroPolyhedron] {
+        &self.shapes
+    }
+
+    /// Walls, with the forces they received in the last step.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// Mutable wall access, for protocols that drive walls (change their drive or velocity).
+    pub fn wall_mut(&mut self, i: usize) -> &mut Wall {
+        &mut self.walls[i]
+    }
+
+    /// All interfaces, holding or broken.
+    pub fn interfaces(&self) -> &[Interface] {
+        &self.interfaces
+    }
+
+    /// Links of the interfaces that still hold.
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+
+    /// Sector-sector feature pairs in the current list (active or not).
+    pub fn contacts(&self) -> &[SubContact] {
+        &self.contacts
+    }
+
+    /// Wall feature pairs in the current list.
+    pub fn wall_contacts(&self) -> &[WallContact] {
+        &self.wall_contacts
+    }
+
+    /// Interfaces that broke in the last step.
+    pub fn broken_last_step(&self) -> &[u32] {
+        &self.broken_last_step
+    }
+
+    /// Number of body pairs in the neighbour list.
+    pub fn neighbour_pairs(&self) -> usize {
+        self.neighbours.pairs.len()
+    }
+
+    /// Timing and event counters.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Parameters the engine runs with.
+    pub fn params(&self) -> &EngineParams {
+        &self.params
+    }
+
+    /// Kinetic energy of all bodies, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.bodies.kinetic_energy()
+    }
+
+    /// Elastic energy stored in links and contacts, J: k d^2/2 normal plus |f_t|^2/(2 k_t) tangential.
+    pub fn elastic_energy(&self) -> f64 {
+        let ll = &self.params.link_law;
+        let links: f64 = self
+            .links
+            .iter()
+            .map(|l| {
+                l.normal_force.powi(2) / (2.0 * ll.k_normal) + l.tangential.length_squared() / (2.0 * ll.k_tangential)
+            })
+            .sum();
+        let cl = &self.params.sector_contact;
+        let contacts: f64 = self
+            .contacts
+            .iter()
+            .filter(|c| c.overlap > 0.0)
+            .map(|c| 0.5 * cl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * cl.kt))
+            .sum();
+        let wl = &self.params.wall_contact;
+        let walls: f64 = self
+            .wall_contacts
+            .iter()
+            .filter(|c| c.overlap > 0.0)
+            .map(|c| 0.5 * wl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * wl.kt))
+            .sum();
+        links + contacts + walls
+    }
+
+    /// Number of fragments: connected groups of bodies joined by interfaces that hold.
+    pub fn fragments(&self) -> usize {
+        let mut parent: Vec<usize> = (0..self.bodies.len()).collect();
+        fn root(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        for i in self.interfaces.iter().filter(|i| i.holds()) {
+            let (ra, rb) = (root(&mut parent, i.a as usize), root(&mut parent, i.b as usize));
+            parent[ra] = rb;
+        }
+        (0..self.bodies.len()).filter(|&i| root(&mut parent, i) == i).count()
+    }
+}
+
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn for_each_maybe_parallel<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
+    if items.len() < PARALLEL_MIN {
+        items.iter_mut().for_each(f);
+    } else {
+        items.par_iter_mut().with_min_len(256).for_each(f);
+    }
+}
+
+/// Copies the tangential history of old entries into new entries with the same key.
+fn carry_history<T, K: Ord + Copy>(
+    old: &[T],
+    fresh: &mut [T],
+    key: impl Fn(&T) -> K,
+    get: impl Fn(&T) -> DVec3,
+    set: impl Fn(&mut T, DVec3),
+) {
+    let mut history: Vec<(K, DVec3)> = old.iter().map(|c| (key(c), get(c))).collect();
+    history.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+    for c in fresh.iter_mut() {
+        if let Ok(i) = history.binary_search_by(|h| h.0.cmp(&key(c))) {
+            set(c, history[i].1);
+        }
+    }
+}
+
+fn build_links(spec: &[SceneInterface]) -> (Vec<Interface>, Vec<Link>) {
+    let mut interfaces = Vec::with_capacity(spec.len());
+    let mut links = Vec::new();
+    for (k, s) in spec.iter().enumerate() {
+        interfaces.push(Interface { a: s.a, b: s.b, broken_at: None });
+        for l in &s.links {
+            links.push(Link::new(s.a, s.b, l.va, l.vb, k as u32, l.rest_length, l.strength));
+        }
+    }
+    (interfaces, links)
+}

@@ -1,0 +1,100 @@
+//! Closest-point kernels between the features (vertices, edges, faces) of sphero-polyhedral cores.
+//!
+//! Lengths are in metres; the kernels use relative tolerances only, so no absolute threshold tuned for
+//! unit-sized objects enters the DEM loop.
+
+use crate::math::DVec3;
+
+/// Closest point of segment [a, b] to `p`, as the unclamped line parameter t and the clamped point.
+#[inline]
+pub fn point_segment(p: DVec3, a: DVec3, b: DVec3) -> (f64, DVec3) {
+    let e = b - a;
+    let t = (p - a).dot(e) / e.length_squared();
+    (t, a + e * t.clamp(0.0, 1.0))
+}
+
+/// Whether the projection of `p` on the plane of a convex polygon (loop counter-clockwise about
+/// `normal`) falls inside it.
+#[inline]
+pub fn projects_inside(p: DVec3, verts: &[DVec3], loop_: &[usize], normal: DVec3) -> bool {
+    let n = loop_.len();
+    (0..n).all(|k| {
+        let a = verts[loop_[k]];
+        let b = verts[loop_[(k + 1) % n]];
+        (b - a).cross(normal).dot(p - a) <= 0.0
+    })
+}
+
+/// Distance from `p` to a convex planar polygon and the closest point on it.
+pub fn point_polygon(p: DVec3, verts: &[DVec3], loop_: &[usize], normal: DVec3) -> (f64, DVec3) {
+    let a0 = verts[loop_[0]];
+    if projects_inside(p, verts, loop_, normal) {
+        let h = (p - a0).dot(normal);
+        return (h.abs(), p - normal * h);
+    }
+    let n = loop_.len();
+    let mut best = (f64::INFINITY, p);
+    for k in 0..n {
+        let (_, q) = point_segment(p, verts[loop_[k]], verts[loop_[(k + 1) % n]]);
+        let d = (p - q).length();
+        if d < best.0 {
+            best = (d, q);
+        }
+    }
+    best
+}
+
+/// Parameters (s, t) of the closest points of the lines through segments [a0, a1] and [b0, b1], or None
+/// when the segments are parallel (relative tolerance on the cross product).
+#[inline]
+pub fn line_line(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> Option<(f64, f64)> {
+    let ea = a1 - a0;
+    let eb = b1 - b0;
+    let c = ea.dot(ea);
+    let d = eb.dot(eb);
+    let e = ea.dot(eb);
+    let f = c * d - e * e;
+    if f <= 1e-12 * c * d {
+        return None;
+    }
+    let v = a0 - b0;
+    let a = ea.dot(v);
+    let b = eb.dot(v);
+    Some(((e * b - a * d) / f, (c * b - e * a) / f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_projection_and_clamping() {
+        let (t, q) = point_segment(DVec3::new(0.5, 1.0, 0.0), DVec3::ZERO, DVec3::X);
+        assert!((t - 0.5).abs() < 1e-15 && (q - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-15);
+        let (t, q) = point_segment(DVec3::new(2.0, 1.0, 0.0), DVec3::ZERO, DVec3::X);
+        assert!(t > 1.0 && (q - DVec3::X).length() < 1e-15);
+    }
+
+    #[test]
+    fn polygon_distance_inside_and_outside() {
+        let v = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+        let l = [0, 1, 2, 3];
+        let (d, q) = point_polygon(DVec3::new(0.3, 0.4, 2.0), &v, &l, DVec3::Z);
+        assert!((d - 2.0).abs() < 1e-15 && (q - DVec3::new(0.3, 0.4, 0.0)).length() < 1e-15);
+        let (d, _) = point_polygon(DVec3::new(2.0, 0.5, 0.0), &v, &l, DVec3::Z);
+        assert!((d - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn crossing_lines() {
+        let (s, t) = line_line(
+            DVec3::new(-1.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.0, -1.0, 1.0),
+            DVec3::new(0.0, 1.0, 1.0),
+        )
+        .unwrap();
+        assert!((s - 0.5).abs() < 1e-15 && (t - 0.5).abs() < 1e-15);
+        assert!(line_line(DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)).is_none());
+    }
+}

@@ -1,0 +1,23 @@
+//! The DEM engine: state, interactions (links, contacts, walls), neighbour lists and integration.
+//!
+//! Not Rapier's pipeline: links are plain data in the force loop and contacts are persistent feature
+//! pairs, as in sphero-polyhedral DEM (Rockable).
+
+pub mod bodies;
+pub mod contact_law;
+pub mod contacts;
+pub mod core;
+pub mod counters;
+pub mod features;
+pub mod integrator;
+pub mod kinematics;
+pub mod link_law;
+pub mod links;
+pub mod neighbours;
+pub mod params;
+pub mod timestep;
+pub mod wall_contacts;
+pub mod walls;
+
+pub use self::core::{Engine, EngineError};
+pub use params::{EngineParams, TimeStep};

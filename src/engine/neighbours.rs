@@ -1,0 +1,107 @@
+//! Body-pair neighbour list with a skin (Verlet list), rebuilt only when motion uses up the skin.
+
+use super::bodies::BodyStore;
+use super::walls::Wall;
+use crate::math::{DQuat, DVec3};
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+/// Candidate body pairs and the reference state they were built from.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    /// Body pairs (a < b, sorted) whose bounding spheres are within the skin.
+    pub pairs: Vec<(u32, u32)>,
+    reference_position: Vec<DVec3>,
+    reference_orientation: Vec<DQuat>,
+    reference_wall_position: Vec<DVec3>,
+}
+
+impl NeighbourList {
+    /// Upper bound on how far any core point of any body, or any wall, moved since the last build, as
+    /// (largest body bound, largest wall displacement). A body's bound is |dx| + R theta, with theta the
+    /// rotation angle and R its largest vertex distance from the centre of mass.
+    pub fn motion_since_build(&self, bodies: &BodyStore, vertex_reach: &[f64], walls: &[Wall]) -> (f64, f64) {
+        if self.reference_position.len() != bodies.len() {
+            return (f64::INFINITY, f64::INFINITY);
+        }
+        let mut body = 0.0f64;
+        for i in 0..bodies.len() {
+            let dx = (bodies.position[i] - self.reference_position[i]).length();
+            let dq = self.reference_orientation[i].inverse() * bodies.orientation[i];
+            let angle = 2.0 * dq.w.abs().min(1.0).acos();
+            body = body.max(dx + vertex_reach[bodies.shape[i] as usize] * angle);
+        }
+        let wall = walls
+            .iter()
+            .zip(&self.reference_wall_position)
+            .map(|(w, p)| (w.position - *p).length())
+            .fold(0.0, f64::max);
+        (body, wall)
+    }
+
+    /// Whether the list must be rebuilt: two bodies may have closed the skin, or a body and a wall.
+    pub fn needs_rebuild(&self, bodies: &BodyStore, vertex_reach: &[f64], walls: &[Wall], skin: f64) -> bool {
+        let (body, wall) = self.motion_since_build(bodies, vertex_reach, walls);
+        2.0 * body >= skin || body + wall >= skin
+    }
+
+    /// Rebuilds the pair list with a uniform grid on bounding spheres. `bounding` is the bounding radius
+    /// of each shape; pairs accepted by `keep` are stored. Deterministic: the output is sorted.
+    pub fn rebuild(
+        &mut self,
+        bodies: &BodyStore,
+        bounding: &[f64],
+        walls: &[Wall],
+        skin: f64,
+        keep: impl Fn(u32, u32) -> bool + Sync,
+    ) {
+        let n = bodies.len();
+        self.reference_position = bodies.position.clone();
+        self.reference_orientation = bodies.orientation.clone();
+        self.reference_wall_position = walls.iter().map(|w| w.position).collect();
+        self.pairs.clear();
+        if n < 2 {
+            return;
+        }
+        let rmax = bounding.iter().copied().fold(0.0, f64::max);
+        let cell = 2.0 * rmax + skin;
+        let key = |p: DVec3| {
+            let c = (p / cell).floor();
+            (c.x as i64, c.y as i64, c.z as i64)
+        };
+        let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+        for i in 0..n {
+            grid.entry(key(bodies.position[i])).or_default().push(i as u32);
+        }
+        let found: Vec<Vec<(u32, u32)>> = (0..n as u32)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                let pi = bodies.position[i as usize];
+                let ri = bounding[bodies.shape[i as usize] as usize];
+                let (cx, cy, cz) = key(pi);
+                let mut mine = Vec::new();
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else { continue };
+                            for &j in list {
+                                if j <= i {
+                                    continue;
+                                }
+                                let rj = bounding[bodies.shape[j as usize] as usize];
+                                let d = (bodies.position[j as usize] - pi).length();
+                                if d < ri + rj + skin && keep(i, j) {
+                                    mine.push((i, j));
+                                }
+                            }
+                        }
+                    }
+                }
+                mine.sort_unstable();
+                mine
+            })
+            .collect();
+        self.pairs = found.into_iter().flatten().collect();
+    }
+}

@@ -1,0 +1,80 @@
+//! Engine parameters, in one documented struct.
+
+use super::contact_law::{ContactLaw, NormalDamping};
+use super::link_law::LinkLaw;
+use crate::math::DVec3;
+
+/// How the time step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeStep {
+    /// `safety` times the critical step estimate.
+    Auto {
+        /// Fraction of the critical step, in (0, 1].
+        safety: f64,
+    },
+    /// A fixed step, s; an error if above the critical estimate.
+    Fixed(f64),
+}
+
+/// Everything the engine needs besides the scene. SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineParams {
+    /// Time step choice.
+    pub time_step: TimeStep,
+    /// Verlet skin, m: neighbour pairs and feature pairs are kept within this distance, and lists are
+    /// rebuilt when accumulated motion could close it.
+    pub skin: f64,
+    /// Cundall non-local damping coefficient alpha in [0, 1): F <- F (1 - alpha sign(F . v)), same for the
+    /// torque with the angular velocity.
+    pub cundall_damping: f64,
+    /// Gravity, m/s^2.
+    pub gravity: DVec3,
+    /// Law between unglued sectors.
+    pub sector_contact: ContactLaw,
+    /// Law between sectors and walls.
+    pub wall_contact: ContactLaw,
+    /// Law of the cohesive links.
+    pub link_law: LinkLaw,
+}
+
+impl Default for EngineParams {
+    /// The paper's URC reference case (Table 3 stiffnesses at 12 sectors, e_n^2 = 0.1, no gravity, no
+    /// Cundall damping).
+    fn default() -> Self {
+        Self {
+            time_step: TimeStep::Auto { safety: 0.3 },
+            skin: 5e-5,
+            cundall_damping: 0.0,
+            gravity: DVec3::ZERO,
+            sector_contact: ContactLaw {
+                kn: 5.5e6,
+                kt: 5.5e6,
+                mu: 0.3,
+                damping: NormalDamping::RestitutionSquared(0.1),
+            },
+            wall_contact: ContactLaw {
+                kn: 5.5e6,
+                kt: 5.5e6,
+                mu: 0.24,
+                damping: NormalDamping::RestitutionSquared(0.1),
+            },
+            link_law: LinkLaw { k_normal: 5.5e6, k_tangential: 5.5e6, q: 2.0 },
+        }
+    }
+}
+
+impl EngineParams {
+    /// The largest stiffness of any law, N/m (sets the critical step).
+    pub fn max_stiffness(&self) -> f64 {
+        [
+            self.sector_contact.kn,
+            self.sector_contact.kt,
+            self.wall_contact.kn,
+            self.wall_contact.kt,
+            self.link_law.k_normal,
+            self.link_law.k_tangential,
+        ]
+        .into_iter()
+        .fold(0.0, f64::max)
+    }
+}

@@ -1,0 +1,58 @@
+//! Outputs: CSV time series and JSON summaries, written so that a killed run keeps what it wrote.
+
+use serde::Serialize;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Error writing an output file, naming the file.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {path}: {source}")]
+pub struct OutputError {
+    path: PathBuf,
+    source: std::io::Error,
+}
+
+fn wrap(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+    move |source| OutputError { path: path.to_path_buf(), source }
+}
+
+/// Creates the output directory.
+pub fn ensure_dir(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(wrap(dir))
+}
+
+/// A CSV time series with a fixed header; every row is flushed, so an interrupted run keeps its rows.
+pub struct CsvSeries {
+    path: PathBuf,
+    writer: csv::Writer<BufWriter<File>>,
+}
+
+impl CsvSeries {
+    /// Creates (truncates) `path` and writes the header.
+    pub fn create(path: &Path, header: &[&str]) -> Result<Self, OutputError> {
+        let file = File::create(path).map_err(wrap(path))?;
+        let mut writer = csv::Writer::from_writer(BufWriter::new(file));
+        writer.write_record(header).map_err(|e| OutputError { path: path.to_path_buf(), source: e.into() })?;
+        Ok(Self { path: path.to_path_buf(), writer })
+    }
+
+    /// Appends one row of numbers (full precision) and flushes it.
+    pub fn row(&mut self, values: &[f64]) -> Result<(), OutputError> {
+        let rec: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
+        let path = &self.path;
+        self.writer.write_record(&rec).map_err(|e| OutputError { path: path.clone(), source: e.into() })?;
+        self.writer.flush().map_err(wrap(path))
+    }
+}
+
+/// Writes `value` as pretty JSON to `path` atomically (temporary file, then rename).
+pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputError> {
+    let tmp = path.with_extension("json.tmp");
+    let text = serde_json::to_string_pretty(value).expect("summary serialises");
+    let mut f = File::create(&tmp).map_err(wrap(&tmp))?;
+    f.write_all(text.as_bytes()).map_err(wrap(&tmp))?;
+    f.write_all(b"\n").map_err(wrap(&tmp))?;
+    f.sync_all().map_err(wrap(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(wrap(path))
+}

@@ -1,0 +1,17 @@
+//! shellcrush: discrete element simulation of brittle hollow tubes (shells) made of glued sectors.
+//!
+//! Data flows one way: config -> scene -> engine -> observers -> outputs.
+//! - [`geometry`]: sphero-polyhedra, mass properties, the tube and its sectors;
+//! - [`scene`]: bodies, interfaces and walls handed to the engine;
+//! - [`engine`]: the DEM loop (links, contacts, walls, neighbour lists, integration);
+//! - [`protocols`]: single-shell tests that drive the engine's walls and observe its state;
+//! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`].
+
+pub mod cli;
+pub mod config;
+pub mod engine;
+pub mod geometry;
+pub mod io;
+pub mod math;
+pub mod protocols;
+pub mod scene;

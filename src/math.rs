@@ -1,0 +1,90 @@
+//! Vector types and small linear-algebra helpers shared by every module.
+//!
+//! The vector library is glam (f64), the one parry and rapier use, re-exported through parry so that
+//! there is exactly one vector type in the hot path.
+
+pub use parry3d_f64::glamx::{DMat3, DQuat, DVec3};
+
+/// Eigen-decomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations.
+///
+/// Returns the eigenvalues (ascending) and a right-handed rotation matrix whose columns are the matching
+/// unit eigenvectors. Jacobi is used rather than the closed form because it stays accurate when
+/// eigenvalues are (nearly) equal, as for a sphero-cube's inertia.
+pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
+    let mut a = [[0.0f64; 3]; 3];
+    for (c, col) in [m.x_axis, m.y_axis, m.z_axis].iter().enumerate() {
+        a[0][c] = col.x;
+        a[1][c] = col.y;
+        a[2][c] = col.z;
+    }
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..50 {
+        let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+        let scale = a[0][0].powi(2) + a[1][1].powi(2) + a[2][2].powi(2);
+        if off <= 1e-30 * scale.max(f64::MIN_POSITIVE) {
+            break;
+        }
+        for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
+            if a[p][q].abs() < 1e-300 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for k in 0..3 {
+                let akp = a[k][p];
+                let akq = a[k][q];
+                a[k][p] = c * akp - s * akq;
+                a[k][q] = s * akp + c * akq;
+            }
+            for k in 0..3 {
+                let apk = a[p][k];
+                let aqk = a[q][k];
+                a[p][k] = c * apk - s * aqk;
+                a[q][k] = s * apk + c * aqk;
+            }
+            for row in v.iter_mut() {
+                let vp = row[p];
+                let vq = row[q];
+                row[p] = c * vp - s * vq;
+                row[q] = s * vp + c * vq;
+            }
+        }
+    }
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| a[i][i].total_cmp(&a[j][j]));
+    let vals = DVec3::new(a[order[0]][order[0]], a[order[1]][order[1]], a[order[2]][order[2]]);
+    let col = |k: usize| DVec3::new(v[0][k], v[1][k], v[2][k]);
+    let (c0, c1) = (col(order[0]), col(order[1]));
+    // Third axis from the cross product keeps the frame right-handed.
+    let c2 = c0.cross(c1);
+    (vals, DMat3::from_cols(c0, c1, c2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jacobi_recovers_a_rotated_diagonal_matrix() {
+        let r = DMat3::from_quat(DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7));
+        let d = DMat3::from_diagonal(DVec3::new(3.0, 1.0, 2.0));
+        let m = r * d * r.transpose();
+        let (vals, vecs) = symmetric_eigen(m);
+        assert!((vals - DVec3::new(1.0, 2.0, 3.0)).abs().max_element() < 1e-12);
+        let back = vecs * DMat3::from_diagonal(vals) * vecs.transpose();
+        for (a, b) in [(back.x_axis, m.x_axis), (back.y_axis, m.y_axis), (back.z_axis, m.z_axis)] {
+            assert!((a - b).length() < 1e-12);
+        }
+        assert!((vecs.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn jacobi_handles_equal_eigenvalues() {
+        let (vals, vecs) = symmetric_eigen(DMat3::from_diagonal(DVec3::splat(2.0)));
+        assert!((vals - DVec3::splat(2.0)).length() < 1e-15);
+        assert!((vecs.determinant() - 1.0).abs() < 1e-12);
+    }
+}

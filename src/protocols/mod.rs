@@ -1,0 +1,8 @@
+//! Protocols: tests that build a scene, drive the engine's walls and observe its state.
+//!
+//! Protocols use only the engine's public interface (wall drives, read-only state); they never reach into
+//! its internals.
+
+pub mod shear;
+pub mod single_shell;
+pub mod urc;

@@ -1,0 +1,284 @@
+//! Shared runner of the single-shell tests (URC and in-plane shear): one tube between walls, one side
+//! driven at constant velocity, a load-displacement series, the primary-breakage peak and the fragments.
+
+use crate::config::Model;
+use crate::engine::walls::Wall;
+use crate::engine::{Engine, EngineError};
+use crate::geometry::ShapeError;
+use crate::io::{CsvSeries, OutputError, ensure_dir, write_json_atomic};
+use crate::math::{DQuat, DVec3};
+use crate::scene::{GlueError, InterfaceKind, Scene};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// Columns of the load series (urc.csv, shear.csv).
+pub const SERIES_COLUMNS: [&str; 6] =
+    ["time_s", "displacement_m", "force_top_n", "force_bottom_n", "broken_interfaces", "kinetic_energy_j"];
+
+/// Any failure of a protocol run, as one line.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Bad configuration value.
+    #[error("{0}")]
+    Config(String),
+    /// Invalid sector shape.
+    #[error("sector shape: {0}")]
+    Shape(#[from] ShapeError),
+    /// Tube assembly failed.
+    #[error("{0}")]
+    Glue(#[from] GlueError),
+    /// Engine refused the setup.
+    #[error("{0}")]
+    Engine(#[from] EngineError),
+    /// Output could not be written.
+    #[error("{0}")]
+    Output(#[from] OutputError),
+}
+
+/// How a test measures its load: the displacement of the driven side and the forces on both sides.
+pub trait LoadFrame {
+    /// Imposed displacement since the start, m.
+    fn displacement(&self, engine: &Engine) -> f64;
+    /// Force on the driven side and on the fixed side, N, positive when the shell resists the loading.
+    fn forces(&self, engine: &Engine) -> (f64, f64);
+    /// Angle (deg) used to report where an interface lies in the test's frame.
+    fn interface_angle_deg(&self, kind: InterfaceKind) -> f64 {
+        match kind {
+            InterfaceKind::Circumferential { angle, .. } => angle.to_degrees(),
+            InterfaceKind::Axial { .. } => f64::NAN,
+        }
+    }
+}
+
+/// Stopping and output settings of a single-shell test.
+#[derive(Clone, Debug)]
+pub struct TestControl {
+    /// Driving velocity, m/s.
+    pub velocity: f64,
+    /// Stop at this imposed displacement, m.
+    pub max_displacement: f64,
+    /// Stop once the shell is in this many fragments (0: never).
+    pub stop_fragments: usize,
+    /// After primary breakage, stop when the force stays below this fraction of the peak...
+    pub collapse_force_fraction: f64,
+    /// ...over this much further displacement, m.
+    pub collapse_window: f64,
+    /// Write a series row every this many steps (rows are also written when an interface breaks).
+    pub output_every: usize,
+}
+
+/// One interface that broke during the test.
+#[derive(Clone, Debug, Serialize)]
+pub struct BrokenInterface {
+    /// Time of breakage, s.
+    pub time_s: f64,
+    /// Imposed displacement at breakage, m.
+    pub displacement_m: f64,
+    /// "circumferential" (axial crack, in a radial plane) or "axial" (between axial slices).
+    pub kind: &'static str,
+    /// Angular position of a circumferential interface in the test frame, degrees (see README).
+    pub angle_deg: Option<f64>,
+    /// Height of an axial interface along the tube axis, m.
+    pub z_m: Option<f64>,
+}
+
+/// Result of a single-shell test, as written to summary.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct TestSummary {
+    /// Which test.
+    pub test: String,
+    /// Largest force before the first interface breaks (primary breakage), N.
+    pub peak_force_n: f64,
+    /// Displacement at that force, m.
+    pub displacement_at_peak_m: f64,
+    /// Secant stiffness to 30 % of the peak, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Peak force over the nominal link strength of the test's mode (f_I* for URC, f_II* for shear).
+    pub alpha: f64,
+    /// Nominal link strength used for alpha, N.
+    pub reference_strength_n: f64,
+    /// Interfaces broken, in order.
+    pub broken_interfaces: Vec<BrokenInterface>,
+    /// Fragments at the end.
+    pub fragments: usize,
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// Final imposed displacement, m.
+    pub final_displacement_m: f64,
+    /// Link stiffnesses after scaling to N_circ, N/m.
+    pub link_k_normal_n_per_m: f64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Critical time step estimate, s.
+    pub critical_dt_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall-clock time of the loop, s.
+    pub wall_time_s: f64,
+    /// Wall-clock time per step, microseconds.
+    pub time_per_step_us: f64,
+}
+
+/// A scene with one tube, axis along z and centred at the origin, with its first interface at
+/// `first_interface_angle` (rad, from +x towards +y). Also returns the tube's extent (min, max corner).
+pub fn single_tube_scene(model: &Model, first_interface_angle: f64) -> Result<(Scene, DVec3, DVec3), RunError> {
+    let mut strengths = model.strength_model().map_err(RunError::Config)?;
+    let sector = model.tube.sector_body()?;
+    let mut scene = Scene::default();
+    let shape = scene.add_shape(sector.shape.clone());
+    scene.add_tube(model.tube, &sector, shape, DQuat::IDENTITY, DVec3::ZERO, first_interface_angle, &mut strengths)?;
+    let r = model.tube.sphere_radius;
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for i in 0..scene.bodies.len() {
+        for v in 0..scene.shapes[scene.bodies[i].shape as usize].vertices.len() {
+            let p = scene.vertex(i, v);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    Ok((scene, lo - DVec3::splat(r), hi + DVec3::splat(r)))
+}
+
+/// Runs a single-shell test to its stop criterion, writing `DIR/{name}.csv` and `DIR/summary.json`
+/// when `out` is given.
+#[allow(clippy::too_many_arguments)]
+pub fn run_test(
+    name: &str,
+    model: &Model,
+    scene: Scene,
+    walls: Vec<Wall>,
+    frame: &dyn LoadFrame,
+    control: &TestControl,
+    reference_strength: f64,
+    out: Option<&Path>,
+    progress: bool,
+) -> Result<TestSummary, RunError> {
+    positive_control(control)?;
+    let params = model.engine_params().map_err(RunError::Config)?;
+    let link_k = params.link_law.k_normal;
+    let kinds: Vec<InterfaceKind> = scene.interfaces.iter().map(|i| i.kind).collect();
+    let mut scene = scene;
+    scene.walls = walls;
+    let mut engine = Engine::new(scene, params)?;
+    let mut series = match out {
+        Some(dir) => {
+            ensure_dir(dir)?;
+            Some(CsvSeries::create(&dir.join(format!("{name}.csv")), &SERIES_COLUMNS)?)
+        }
+        None => None,
+    };
+    let total_steps = (control.max_displacement / (control.velocity * engine.dt())).ceil() as u64;
+    let bar = if progress { ProgressBar::new(total_steps) } else { ProgressBar::hidden() };
+    bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}").expect("template"));
+    bar.set_message(name.to_string());
+
+    let mut history: Vec<(f64, f64)> = Vec::new();
+    let (mut peak, mut d_peak) = (0.0f64, 0.0f64);
+    let mut broken: Vec<BrokenInterface> = Vec::new();
+    let mut low_since: Option<f64> = None;
+    let started = Instant::now();
+    let row = |e: &Engine, d: f64, nb: usize, s: &mut Option<CsvSeries>| -> Result<(), RunError> {
+        if let Some(s) = s {
+            let (ft, fb) = frame.forces(e);
+            s.row(&[e.time(), d, ft, fb, nb as f64, e.kinetic_energy()])?;
+        }
+        Ok(())
+    };
+    row(&engine, 0.0, 0, &mut series)?;
+    let stop_reason = loop {
+        engine.step();
+        let d = frame.displacement(&engine);
+        let (f_drive, _) = frame.forces(&engine);
+        if broken.is_empty() {
+            history.push((d, f_drive));
+            if f_drive > peak {
+                peak = f_drive;
+                d_peak = d;
+            }
+        }
+        for &i in engine.broken_last_step() {
+            let kind = kinds[i as usize];
+            let (k, angle, z) = match kind {
+                InterfaceKind::Circumferential { .. } => ("circumferential", Some(frame.interface_angle_deg(kind)), None),
+                InterfaceKind::Axial { z, .. } => ("axial", None, Some(z)),
+            };
+            broken.push(BrokenInterface { time_s: engine.time(), displacement_m: d, kind: k, angle_deg: angle, z_m: z });
+        }
+        let step = engine.counters().steps;
+        if step % control.output_every as u64 == 0 || !engine.broken_last_step().is_empty() {
+            row(&engine, d, broken.len(), &mut series)?;
+        }
+        if step % 1000 == 0 {
+            bar.set_position(step);
+        }
+        if d >= control.max_displacement {
+            break "max_displacement".to_string();
+        }
+        let fragments = engine.fragments();
+        if control.stop_fragments > 0 && fragments >= control.stop_fragments {
+            break format!("fragments >= {}", control.stop_fragments);
+        }
+        if !broken.is_empty() {
+            if f_drive < control.collapse_force_fraction * peak {
+                let since = *low_since.get_or_insert(d);
+                if d - since >= control.collapse_window {
+                    break "collapsed (force ~ 0)".to_string();
+                }
+            } else {
+                low_since = None;
+            }
+        }
+    };
+    bar.finish_and_clear();
+    let wall_time = started.elapsed().as_secs_f64();
+    let d_final = frame.displacement(&engine);
+    row(&engine, d_final, broken.len(), &mut series)?;
+    let summary = TestSummary {
+        test: name.to_string(),
+        peak_force_n: peak,
+        displacement_at_peak_m: d_peak,
+        stiffness_n_per_m: secant_stiffness(&history, 0.3 * peak),
+        alpha: peak / reference_strength,
+        reference_strength_n: reference_strength,
+        broken_interfaces: broken,
+        fragments: engine.fragments(),
+        stop_reason,
+        final_displacement_m: d_final,
+        link_k_normal_n_per_m: link_k,
+        dt_s: engine.dt(),
+        critical_dt_s: engine.critical_dt(),
+        steps: engine.counters().steps,
+        wall_time_s: wall_time,
+        time_per_step_us: wall_time * 1e6 / engine.counters().steps.max(1) as f64,
+    };
+    if let Some(dir) = out {
+        write_json_atomic(&dir.join("summary.json"), &summary)?;
+    }
+    Ok(summary)
+}
+
+fn positive_control(c: &TestControl) -> Result<(), RunError> {
+    use crate::config::positive;
+    positive("velocity", c.velocity, "m/s").map_err(RunError::Config)?;
+    positive("max_displacement", c.max_displacement, "m").map_err(RunError::Config)?;
+    positive("collapse_window", c.collapse_window, "m").map_err(RunError::Config)?;
+    if c.output_every == 0 {
+        return Err(RunError::Config("output_every must be >= 1 (steps)".into()));
+    }
+    Ok(())
+}
+
+/// Secant stiffness F/d at the first point where the force reaches `level` (linear interpolation).
+pub fn secant_stiffness(history: &[(f64, f64)], level: f64) -> f64 {
+    let mut prev = (0.0, 0.0);
+    for &(d, f) in history {
+        if f >= level {
+            let d_at = if f > prev.1 { prev.0 + (d - prev.0) * (level - prev.1) / (f - prev.1) } else { d };
+            return level / d_at;
+        }
+        prev = (d, f);
+    }
+    f64::NAN
+}

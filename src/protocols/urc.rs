@@ -1,0 +1,114 @@
+//! Uniaxial radial compression (URC) of one shell between two plates: the paper's mode-I calibration.
+//!
+//! Tube axis z, plate normal y; the bottom plate is fixed, the top plate moves down at constant velocity.
+
+use super::single_shell::{LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene};
+use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
+use crate::engine::Engine;
+use crate::engine::walls::Wall;
+use crate::geometry::TubeGeometry;
+use crate::math::DVec3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+use std::path::Path;
+
+/// What sits under each plate.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Orientation {
+    /// An interface under each plate (the reference case).
+    Interface,
+    /// A sector centred under each plate.
+    Sector,
+}
+
+/// `[urc]` section.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct UrcParams {
+    /// "interface" or "sector".
+    pub orientation: Orientation,
+    /// Speed of the top plate, m/s.
+    pub plate_velocity: f64,
+    /// Stop at this plate travel, m.
+    pub max_displacement: f64,
+    /// Stop once the shell is in this many fragments (0: never).
+    pub stop_fragments: usize,
+    /// After primary breakage, stop when the force stays below this fraction of the peak...
+    pub collapse_force_fraction: f64,
+    /// ...over this much further plate travel, m.
+    pub collapse_window: f64,
+    /// Series row every this many steps.
+    pub output_every: usize,
+}
+
+impl Default for UrcParams {
+    fn default() -> Self {
+        Self {
+            orientation: Orientation::Interface,
+            plate_velocity: 0.01,
+            max_displacement: 1.5e-3,
+            stop_fragments: 4,
+            collapse_force_fraction: 0.01,
+            collapse_window: 1e-4,
+            output_every: 100,
+        }
+    }
+}
+
+/// A URC run: the model and the `[urc]` section.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct UrcConfig {
+    /// `[tube]`.
+    pub tube: TubeGeometry,
+    /// `[links]`.
+    pub links: LinkConfig,
+    /// `[contact]`.
+    pub contact: ContactsConfig,
+    /// `[engine]`.
+    pub engine: EngineConfig,
+    /// `[urc]`.
+    pub urc: UrcParams,
+}
+
+/// Plates as walls 0 (bottom, fixed) and 1 (top, driven); displacement is the top plate's travel.
+struct Plates {
+    top_start: f64,
+}
+
+impl LoadFrame for Plates {
+    fn displacement(&self, e: &Engine) -> f64 {
+        self.top_start - e.walls()[1].position.y
+    }
+
+    fn forces(&self, e: &Engine) -> (f64, f64) {
+        (e.walls()[1].normal_load(), e.walls()[0].normal_load())
+    }
+}
+
+/// Runs the URC; writes DIR/urc.csv and DIR/summary.json when `out` is given.
+pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
+    let model = Model { tube: &cfg.tube, links: &cfg.links, contact: &cfg.contact, engine: &cfg.engine };
+    model.tube.validate("tube.").map_err(RunError::Config)?;
+    let first = match cfg.urc.orientation {
+        Orientation::Interface => FRAC_PI_2,
+        Orientation::Sector => FRAC_PI_2 - cfg.tube.sector_angle() / 2.0,
+    };
+    let (scene, lo, hi) = single_tube_scene(&model, first)?;
+    let p = &cfg.urc;
+    let walls = vec![
+        Wall::fixed("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),
+        Wall::fixed("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(DVec3::new(0.0, -p.plate_velocity, 0.0)),
+    ];
+    let control = TestControl {
+        velocity: p.plate_velocity,
+        max_displacement: p.max_displacement,
+        stop_fragments: p.stop_fragments,
+        collapse_force_fraction: p.collapse_force_fraction,
+        collapse_window: p.collapse_window,
+        output_every: p.output_every,
+    };
+    let strength = model.nominal_strength().map_err(RunError::Config)?.normal;
+    run_test("urc", &model, scene, walls, &Plates { top_start: hi.y }, &control, strength, out, progress)
+}
