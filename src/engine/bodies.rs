@@ -24,6 +24,8 @@ pub struct BodyStore {
     pub shape: Vec<u32>,
     /// Cluster (tube) the body belongs to.
     pub cluster: Vec<u32>,
+    /// Whether the body moves at an imposed velocity without rotating (a grip), instead of under its forces.
+    pub driven: Vec<bool>,
     /// Resultant force of the current step, N.
     pub force: Vec<DVec3>,
     /// Resultant torque about the centre of mass, N m.
@@ -64,6 +66,7 @@ impl BodyStore {
         self.principal_inertia.push(principal_inertia);
         self.shape.push(shape);
         self.cluster.push(cluster);
+        self.driven.push(false);
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
     }

@@ -246,7 +246,7 @@ impl Engine {
                 }
                 for v in 0..shape.vertices.len() as u16 {
                     let p = k.vertex(i as u32, v);
-                    if wall.signed_distance(p) - shape.radius < skin && wall.in_band(p, skin) {
+                    if wall.signed_distance(p) - shape.radius < skin {
                         let visc = visc_law.viscosity(self.bodies.mass[i]);
                         fresh_walls.push(WallContact::new(w as u32, i as u32, v, visc));
                     }
@@ -333,7 +333,7 @@ impl Engine {
             return;
         }
         let b = &mut self.bodies;
-        for i in 0..b.len() {
+        for i in (0..b.len()).filter(|&i| !b.driven[i]) {
             let sf = b.force[i].dot(b.velocity[i]);
             b.force[i] *= 1.0 - alpha * sign(sf);
             let st = b.torque[i].dot(b.angular_velocity[i]);
@@ -397,6 +397,16 @@ impl Engine {
     /// Walls, with the forces they received in the last step.
     pub fn walls(&self) -> &[Wall] {
         &self.walls
+    }
+
+    /// Imposes a constant velocity on body `i` and holds its rotation: the body then moves kinematically,
+    /// like a grip, and its `force` is the reaction it receives.
+    pub fn drive_body(&mut self, i: usize, velocity: DVec3) {
+        let b = &mut self.bodies;
+        b.driven[i] = true;
+        b.velocity[i] = velocity;
+        b.angular_momentum[i] = DVec3::ZERO;
+        b.angular_velocity[i] = DVec3::ZERO;
     }
 
     /// Mutable wall access, for protocols that drive walls (change their drive or velocity).

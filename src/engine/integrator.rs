@@ -12,23 +12,27 @@ use rayon::prelude::*;
 /// Bodies below this count are integrated sequentially (thread start-up would dominate).
 const PARALLEL_MIN: usize = 2048;
 
-/// Half kick: v += F/m dt/2, L += T dt/2.
+/// Half kick: v += F/m dt/2, L += T dt/2 (driven bodies keep their imposed motion).
 pub fn half_kick(b: &mut BodyStore, dt: f64) {
     let h = 0.5 * dt;
-    let kick = |((v, l), ((f, t), m)): ((&mut DVec3, &mut DVec3), ((&DVec3, &DVec3), &f64))| {
-        *v += *f * (h / *m);
-        *l += *t * h;
+    let kick = |(((v, l), d), ((f, t), m)): (((&mut DVec3, &mut DVec3), &bool), ((&DVec3, &DVec3), &f64))| {
+        if !*d {
+            *v += *f * (h / *m);
+            *l += *t * h;
+        }
     };
     if b.len() < PARALLEL_MIN {
         b.velocity
             .iter_mut()
             .zip(b.angular_momentum.iter_mut())
+            .zip(b.driven.iter())
             .zip(b.force.iter().zip(b.torque.iter()).zip(b.mass.iter()))
             .for_each(kick);
     } else {
         b.velocity
             .par_iter_mut()
             .zip(b.angular_momentum.par_iter_mut())
+            .zip(b.driven.par_iter())
             .zip(b.force.par_iter().zip(b.torque.par_iter()).zip(b.mass.par_iter()))
             .for_each(kick);
     }

@@ -54,13 +54,13 @@ impl WallContact {
     pub fn update(&mut self, k: &Kinematics, wall: &Wall, law: &ContactLaw, dt: f64) {
         let r = k.shape_of(self.body).radius;
         let p = k.vertex(self.body, self.vertex);
-        self.overlap = r - wall.signed_distance(p);
-        if self.overlap <= 0.0 || !wall.in_band(p, 0.0) {
+        let (gap, n) = wall.distance_and_normal(p);
+        self.overlap = r - gap;
+        if self.overlap <= 0.0 {
             self.force = DVec3::ZERO;
             self.tangential = DVec3::ZERO;
             return;
         }
-        let n = wall.normal;
         self.point = p - n * (r - 0.5 * self.overlap);
         let vrel = k.point_velocity(self.body, self.point) - wall.velocity;
         let vn = vrel.dot(n);

@@ -1,4 +1,4 @@
-//! Rigid walls: planes with imposed velocity or imposed force per axis.
+//! Rigid walls: planes and cylindrical cavities, with imposed velocity or imposed force per axis.
 
 use crate::math::DVec3;
 
@@ -11,26 +11,31 @@ pub enum AxisDrive {
     Force(f64),
 }
 
-/// Restricts a wall to a band: it acts only on vertices whose coordinate along `axis`, measured from
-/// the wall's current position, lies in [min, max]. Used for the two halves of a shear box.
+/// Geometry of a wall relative to its moving reference point `Wall::position`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WallBand {
-    /// Unit direction in the wall plane.
-    pub axis: DVec3,
-    /// Lower bound, m.
-    pub min: f64,
-    /// Upper bound, m.
-    pub max: f64,
+pub enum WallShape {
+    /// A plane through the reference point; the free side is where `(p - position) . normal >= 0`.
+    Plane {
+        /// Unit normal pointing into the domain.
+        normal: DVec3,
+    },
+    /// The inside of a cylinder whose axis passes through the reference point: a cell or a cage.
+    CylinderInside {
+        /// Unit axis direction.
+        axis: DVec3,
+        /// Inner radius, m.
+        radius: f64,
+    },
 }
 
-/// A rigid plane. The half-space `(p - position) . normal >= 0` is the free side.
+/// A rigid wall with a drive per axis and the force it receives.
 #[derive(Clone, Debug)]
 pub struct Wall {
     /// Name used in outputs.
     pub name: String,
-    /// Unit normal pointing into the domain.
-    pub normal: DVec3,
-    /// A point of the plane (its motion is the wall's motion), m.
+    /// Plane or cylinder.
+    pub shape: WallShape,
+    /// Reference point (on the plane, or on the cylinder axis); its motion is the wall's motion, m.
     pub position: DVec3,
     /// Velocity, m/s.
     pub velocity: DVec3,
@@ -38,23 +43,29 @@ pub struct Wall {
     pub drive: [AxisDrive; 3],
     /// Mass used by force-driven axes, kg.
     pub mass: f64,
-    /// Optional band limiting where the wall acts.
-    pub band: Option<WallBand>,
     /// Sum of the contact forces the wall received in the last step, N.
     pub force: DVec3,
 }
 
 impl Wall {
-    /// A fixed infinite plane.
-    pub fn fixed(name: &str, position: DVec3, normal: DVec3) -> Self {
+    /// A fixed infinite plane through `position` with unit `normal` pointing into the domain.
+    pub fn plane(name: &str, position: DVec3, normal: DVec3) -> Self {
+        Self::fixed(name, position, WallShape::Plane { normal: normal.normalize() })
+    }
+
+    /// A fixed cylindrical cavity of `radius` around the axis through `position` along `axis`.
+    pub fn cylinder_inside(name: &str, position: DVec3, axis: DVec3, radius: f64) -> Self {
+        Self::fixed(name, position, WallShape::CylinderInside { axis: axis.normalize(), radius })
+    }
+
+    fn fixed(name: &str, position: DVec3, shape: WallShape) -> Self {
         Self {
             name: name.to_string(),
-            normal: normal.normalize(),
+            shape,
             position,
             velocity: DVec3::ZERO,
             drive: [AxisDrive::Velocity(0.0); 3],
             mass: 1.0,
-            band: None,
             force: DVec3::ZERO,
         }
     }
@@ -66,34 +77,35 @@ impl Wall {
         self
     }
 
-    /// Restricts the wall to a band.
-    pub fn with_band(mut self, band: WallBand) -> Self {
-        self.band = Some(band);
-        self
-    }
-
-    /// Signed distance of `p` from the plane, m (positive on the free side).
+    /// Signed distance of `p` from the wall surface (positive on the free side), m, and the unit normal
+    /// there, pointing into the domain.
     #[inline]
-    pub fn signed_distance(&self, p: DVec3) -> f64 {
-        (p - self.position).dot(self.normal)
-    }
-
-    /// Whether `p` lies in the wall's band, widened by `margin` on both sides.
-    #[inline]
-    pub fn in_band(&self, p: DVec3, margin: f64) -> bool {
-        match self.band {
-            None => true,
-            Some(b) => {
-                let s = (p - self.position).dot(b.axis);
-                s >= b.min - margin && s <= b.max + margin
+    pub fn distance_and_normal(&self, p: DVec3) -> (f64, DVec3) {
+        let d = p - self.position;
+        match self.shape {
+            WallShape::Plane { normal } => (d.dot(normal), normal),
+            WallShape::CylinderInside { axis, radius } => {
+                let radial = d - axis * d.dot(axis);
+                let rho = radial.length();
+                let n = if rho > 0.0 { -radial / rho } else { DVec3::ZERO };
+                (radius - rho, n)
             }
         }
     }
 
-    /// The compressive force the wall receives along its normal, N: -force . normal, positive when the
-    /// bodies push on it.
-    pub fn normal_load(&self) -> f64 {
-        -self.force.dot(self.normal)
+    /// Signed distance of `p` from the wall surface, m (positive on the free side).
+    #[inline]
+    pub fn signed_distance(&self, p: DVec3) -> f64 {
+        self.distance_and_normal(p).0
+    }
+
+    /// For a plane, the compressive force it receives along its normal, N: -force . normal, positive when
+    /// the bodies push on it. None for a cylinder (use `force`).
+    pub fn normal_load(&self) -> Option<f64> {
+        match self.shape {
+            WallShape::Plane { normal } => Some(-self.force.dot(normal)),
+            WallShape::CylinderInside { .. } => None,
+        }
     }
 
     /// First half of a velocity-Verlet step: half kick of force-driven axes, imposed velocities, drift.

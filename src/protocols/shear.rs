@@ -1,13 +1,18 @@
 //! In-plane shear of one shell caged in a two-part box: the paper's mode-II calibration.
 //!
 //! The ring lies in the xy-plane (tube axis z) with interfaces at 0 and 180 degrees, on the shear plane
-//! y = 0. Each half-box is three walls (two sides and a lid) acting only on its side of y = 0; the lower
-//! half is fixed, the upper half moves along +x, so that two axial cracks form at the shear plane.
+//! y = 0. Each half of the box grips its half-ring: the sectors above the plane move with the upper half
+//! at constant velocity along +x, those below stay with the fixed lower half, and neither half rotates.
+//! Only the two interfaces on the shear plane deform, so two axial cracks form there in mode II.
+//!
+//! Why grips and not walls: walls that only touch the ring (flat plates at the sides, or a split
+//! cylindrical cavity) were tried first. They push the two half-rings at opposite ends of a diameter, so
+//! the ring ovalises in diametral compression and fails in mode I (or, with a high f_I*, keeps
+//! deforming past 1200 N without shearing); a cage that fits the shell has to hold it.
 
 use super::single_shell::{LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene};
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;
-use crate::engine::walls::{Wall, WallBand};
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
@@ -60,25 +65,23 @@ pub struct ShearConfig {
     pub shear: ShearParams,
 }
 
-/// Walls 0-2 form the fixed lower half, 3-5 the moving upper half.
+/// The two grips: sectors held by the moving upper half and by the fixed lower half.
 struct ShearBox {
-    start_x: f64,
+    upper: Vec<usize>,
+    lower: Vec<usize>,
+    velocity: f64,
 }
-
-const MOVING: std::ops::Range<usize> = 3..6;
-const FIXED: std::ops::Range<usize> = 0..3;
 
 impl LoadFrame for ShearBox {
     fn displacement(&self, e: &Engine) -> f64 {
-        e.walls()[MOVING.start].position.x - self.start_x
+        self.velocity * e.time()
     }
 
-    /// The x-force resisting the moving half, and the x-force pushing the fixed half.
+    /// The x-force resisting the moving half, and the x-force pushing the fixed half: the resultants of
+    /// the interactions across the shear plane on each grip.
     fn forces(&self, e: &Engine) -> (f64, f64) {
-        let w = e.walls();
-        let moving: f64 = w[MOVING].iter().map(|w| -w.force.x).sum();
-        let fixed: f64 = w[FIXED].iter().map(|w| w.force.x).sum();
-        (moving, fixed)
+        let f = &e.bodies().force;
+        (-self.upper.iter().map(|&i| f[i].x).sum::<f64>(), self.lower.iter().map(|&i| f[i].x).sum::<f64>())
     }
 }
 
@@ -86,19 +89,12 @@ impl LoadFrame for ShearBox {
 pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
     let model = Model { tube: &cfg.tube, links: &cfg.links, contact: &cfg.contact, engine: &cfg.engine };
     model.tube.validate("tube.").map_err(RunError::Config)?;
-    let (scene, lo, hi) = single_tube_scene(&model, 0.0)?;
+    let (scene, _, _) = single_tube_scene(&model, 0.0)?;
     let p = &cfg.shear;
-    let below = WallBand { axis: DVec3::Y, min: f64::NEG_INFINITY, max: 0.0 };
-    let above = WallBand { axis: DVec3::Y, min: 0.0, max: f64::INFINITY };
-    let v = DVec3::new(p.velocity, 0.0, 0.0);
-    let walls = vec![
-        Wall::fixed("lower_left", DVec3::new(lo.x, 0.0, 0.0), DVec3::X).with_band(below),
-        Wall::fixed("lower_right", DVec3::new(hi.x, 0.0, 0.0), -DVec3::X).with_band(below),
-        Wall::fixed("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),
-        Wall::fixed("upper_left", DVec3::new(lo.x, 0.0, 0.0), DVec3::X).with_band(above).with_velocity(v),
-        Wall::fixed("upper_right", DVec3::new(hi.x, 0.0, 0.0), -DVec3::X).with_band(above).with_velocity(v),
-        Wall::fixed("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(v),
-    ];
+    let (upper, lower): (Vec<usize>, Vec<usize>) = (0..scene.bodies.len()).partition(|&i| scene.bodies[i].position.y > 0.0);
+    let mut grips = Vec::new();
+    grips.extend(upper.iter().map(|&i| (i, DVec3::new(p.velocity, 0.0, 0.0))));
+    grips.extend(lower.iter().map(|&i| (i, DVec3::ZERO)));
     let control = TestControl {
         velocity: p.velocity,
         max_displacement: p.max_displacement,
@@ -108,5 +104,6 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         output_every: p.output_every,
     };
     let strength = model.nominal_strength().map_err(RunError::Config)?.tangential;
-    run_test("shear", &model, scene, walls, &ShearBox { start_x: lo.x }, &control, strength, out, progress)
+    let frame = ShearBox { upper, lower, velocity: p.velocity };
+    run_test("shear", &model, scene, Vec::new(), &grips, &frame, &control, strength, out, progress)
 }

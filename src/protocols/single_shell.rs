@@ -141,7 +141,8 @@ pub fn single_tube_scene(model: &Model, first_interface_angle: f64) -> Result<(S
     Ok((scene, lo - DVec3::splat(r), hi + DVec3::splat(r)))
 }
 
-/// Runs a single-shell test to its stop criterion, writing `DIR/{name}.csv` and `DIR/summary.json`
+/// Runs a single-shell test to its stop criterion, with `walls` and bodies driven as `grips` (index,
+/// velocity), writing `DIR/{name}.csv` and `DIR/summary.json`
 /// when `out` is given.
 #[allow(clippy::too_many_arguments)]
 pub fn run_test(
@@ -149,6 +150,7 @@ pub fn run_test(
     model: &Model,
     scene: Scene,
     walls: Vec<Wall>,
+    grips: &[(usize, DVec3)],
     frame: &dyn LoadFrame,
     control: &TestControl,
     reference_strength: f64,
@@ -162,6 +164,9 @@ pub fn run_test(
     let mut scene = scene;
     scene.walls = walls;
     let mut engine = Engine::new(scene, params)?;
+    for &(i, v) in grips {
+        engine.drive_body(i, v);
+    }
     let mut series = match out {
         Some(dir) => {
             ensure_dir(dir)?;

@@ -83,7 +83,8 @@ impl LoadFrame for Plates {
     }
 
     fn forces(&self, e: &Engine) -> (f64, f64) {
-        (e.walls()[1].normal_load(), e.walls()[0].normal_load())
+        let load = |w: usize| e.walls()[w].normal_load().expect("plates are planes");
+        (load(1), load(0))
     }
 }
 
@@ -98,8 +99,8 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
     let (scene, lo, hi) = single_tube_scene(&model, first)?;
     let p = &cfg.urc;
     let walls = vec![
-        Wall::fixed("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),
-        Wall::fixed("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(DVec3::new(0.0, -p.plate_velocity, 0.0)),
+        Wall::plane("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),
+        Wall::plane("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(DVec3::new(0.0, -p.plate_velocity, 0.0)),
     ];
     let control = TestControl {
         velocity: p.plate_velocity,
@@ -110,5 +111,5 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
         output_every: p.output_every,
     };
     let strength = model.nominal_strength().map_err(RunError::Config)?.normal;
-    run_test("urc", &model, scene, walls, &Plates { top_start: hi.y }, &control, strength, out, progress)
+    run_test("urc", &model, scene, walls, &[], &Plates { top_start: hi.y }, &control, strength, out, progress)
 }
