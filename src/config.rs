@@ -140,7 +140,7 @@ pub struct EngineConfig {
 
 impl Default for EngineConfig {
     fn default() -> Self {
-        Self { dt: DtSetting::Auto, dt_safety: 0.3, skin: 5e-5, cundall_damping: 0.0, gravity: [0.0; 3] }
+        Self { dt: DtSetting::Auto, dt_safety: 0.15, skin: 5e-5, cundall_damping: 0.0, gravity: [0.0; 3] }
     }
 }
 

@@ -159,6 +159,19 @@ impl SubContact {
 pub fn detect_pair(k: &Kinematics, a: u32, b: u32, skin: f64, viscosity: f64, out: &mut Vec<SubContact>) {
     let (sa, sb) = (k.shape_of(a), k.shape_of(b));
     let cutoff = sa.radius + sb.radius + skin;
+    // Boxes of the two cores, grown by the cutoff: most neighbour pairs (long sectors have large bounding
+    // spheres) are rejected here before the feature loops.
+    let core_box = |body: u32, n: usize| {
+        (0..n as u16).fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), v| {
+            let p = k.vertex(body, v);
+            (lo.min(p), hi.max(p))
+        })
+    };
+    let (lo_a, hi_a) = core_box(a, sa.vertices.len());
+    let (lo_b, hi_b) = core_box(b, sb.vertices.len());
+    if (lo_a - hi_b).max_element() > cutoff || (lo_b - hi_a).max_element() > cutoff {
+        return;
+    }
     // Vertex-vertex.
     for va in 0..sa.vertices.len() as u16 {
         let pa = k.vertex(a, va);

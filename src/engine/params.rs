@@ -42,7 +42,7 @@ impl Default for EngineParams {
     /// Cundall damping).
     fn default() -> Self {
         Self {
-            time_step: TimeStep::Auto { safety: 0.3 },
+            time_step: TimeStep::Auto { safety: 0.15 },
             skin: 5e-5,
             cundall_damping: 0.0,
             gravity: DVec3::ZERO,

@@ -219,19 +219,26 @@ impl TubeGeometry {
         out
     }
 
-    /// Volume enclosed by the tube: the prism on the regular N_circ-gon formed by the flat inner faces of
-    /// the sectors (the convention of the paper's E0 values).
+    /// Volume enclosed by the tube, pi R_in^2 H (m^3).
     pub fn enclosed_void_volume(&self) -> f64 {
-        let r = self.sphere_radius;
-        let rho_in = self.inner_radius() + r;
-        let apothem = rho_in * self.vertex_half_angle(rho_in).cos() - r;
-        let n = self.n_circ as f64;
-        n * apothem * apothem * (PI / n).tan() * self.length
+        PI * self.inner_radius().powi(2) * self.length
     }
 
-    /// Cluster-scale void ratio E0 = V_v / V_s (enclosed void over solid volume of all sectors).
-    pub fn cluster_void_ratio(&self) -> Result<f64, ShapeError> {
-        let solid = self.reference_sector()?.volume() * (self.n_circ * self.n_axial) as f64;
-        Ok(self.enclosed_void_volume() / solid)
+    /// Solid volume of the real (undivided) tube wall, pi (R_out^2 - R_in^2) H (m^3).
+    pub fn nominal_solid_volume(&self) -> f64 {
+        PI * (self.outer_radius().powi(2) - self.inner_radius().powi(2)) * self.length
+    }
+
+    /// Solid volume of the model shell: the sum of its sphero-polyhedral sectors (m^3). It is a few
+    /// percent below the nominal volume because the sectors' rounded edges leave gaps between them.
+    pub fn model_solid_volume(&self) -> Result<f64, ShapeError> {
+        Ok(self.reference_sector()?.volume() * (self.n_circ * self.n_axial) as f64)
+    }
+
+    /// Cluster-scale void ratio E0 = V_v / V_s of the paper, from the nominal tube volumes:
+    /// R_in^2 / (R_out^2 - R_in^2). This reproduces the paper's E0 = 1.062, 0.498 and 0.234 for the
+    /// 17 mm shell with walls of 2.4, 3.6 and 4.8 mm.
+    pub fn cluster_void_ratio(&self) -> f64 {
+        self.enclosed_void_volume() / self.nominal_solid_volume()
     }
 }

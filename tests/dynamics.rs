@@ -1,0 +1,161 @@
+//! Integration and interaction physics: free rotation, energy in collisions, thread-count independence.
+
+use shellcrush::engine::contact_law::NormalDamping;
+use shellcrush::engine::{Engine, EngineParams};
+use shellcrush::geometry::TubeGeometry;
+use shellcrush::math::{DQuat, DVec3};
+use shellcrush::scene::{Scene, SceneBody, StrengthModel};
+use shellcrush::engine::link_law::LinkStrength;
+
+fn sector_scene(bodies: &[(DVec3, DQuat, DVec3, DVec3)]) -> Scene {
+    let tube = TubeGeometry::default();
+    let sector = tube.sector_body().unwrap();
+    let mut scene = Scene::default();
+    let shape = scene.add_shape(sector.shape.clone());
+    for (k, &(position, orientation, velocity, angular_velocity)) in bodies.iter().enumerate() {
+        scene.bodies.push(SceneBody {
+            shape,
+            mass: sector.mass.mass,
+            inertia: sector.mass.principal_inertia,
+            position,
+            orientation,
+            velocity,
+            angular_velocity,
+            cluster: k as u32,
+            sector: (0, 0),
+        });
+    }
+    scene
+}
+
+fn undamped() -> EngineParams {
+    let mut p = EngineParams::default();
+    p.sector_contact.damping = NormalDamping::CriticalFraction(0.0);
+    p.wall_contact.damping = NormalDamping::CriticalFraction(0.0);
+    p
+}
+
+#[test]
+fn free_sector_spinning_about_a_non_principal_axis_conserves_energy_and_momentum() {
+    let w0 = DVec3::new(40.0, -25.0, 90.0);
+    let scene = sector_scene(&[(DVec3::ZERO, DQuat::from_rotation_y(0.3), DVec3::ZERO, w0)]);
+    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    let (k0, l0) = (e.kinetic_energy(), e.bodies().angular_momentum[0]);
+    let mut worst_k = 0.0f64;
+    for _ in 0..100_000 {
+        e.step();
+        worst_k = worst_k.max((e.kinetic_energy() - k0).abs() / k0);
+    }
+    let l = e.bodies().angular_momentum[0];
+    assert!(worst_k < 1e-6, "kinetic energy drift {worst_k:e}");
+    assert!((l - l0).length() / l0.length() < 1e-6);
+    // The body really tumbles: its angular velocity is no longer the initial one.
+    assert!((e.bodies().angular_velocity[0] - w0).length() > 1.0);
+}
+
+#[test]
+fn rotation_about_a_principal_axis_matches_the_exact_solution() {
+    let w = 50.0;
+    let scene = sector_scene(&[(DVec3::ZERO, DQuat::IDENTITY, DVec3::ZERO, DVec3::new(0.0, 0.0, w))]);
+    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    for _ in 0..10_000 {
+        e.step();
+    }
+    let expected = DQuat::from_rotation_z(w * e.time());
+    assert!(e.bodies().orientation[0].dot(expected).abs() > 1.0 - 1e-12);
+}
+
+/// Two sectors meeting nearly face to face (the struck one tilted by 0.02 rad), without viscosity, at the
+/// automatic dt: frictionless with an axial offset (both translate and spin after the impact), and
+/// frictional head-on (no sliding). The total energy after separation equals the initial one.
+///
+/// Not covered, on purpose: exactly coincident faces. Their corners sit on the boundary of the other
+/// face, so edge-edge and vertex-face feature pairs switch on and off from one step to the next (the
+/// feature-pair model of Rockable double-counts a corner there) and an undamped impact gains about 1 %.
+/// With friction and an offset the sectors slide, and friction dissipates energy, as it should.
+#[test]
+fn undamped_collision_of_two_sectors_conserves_energy() {
+    for (mu, offset) in [(0.0, 6e-3), (0.3, 0.0)] {
+        let v = 0.05;
+        let gap = 3e-4; // clears the tilted end of the struck sector
+        // Both sectors in the reference orientation (world x radial): the outer face of one meets the
+        // inner face of the other, offset along the axis z so that the impact is eccentric.
+        let tube = TubeGeometry::default();
+        let sector = tube.sector_body().unwrap();
+        let q = sector.body_to_reference;
+        let reach = |s: f64| {
+            sector.shape.vertices.iter().map(|p| s * (q * *p).x).fold(f64::NEG_INFINITY, f64::max) + tube.sphere_radius
+        };
+        let d = reach(1.0) + reach(-1.0) + gap;
+        let scene = sector_scene(&[
+            (DVec3::ZERO, q, DVec3::new(v, 0.0, 0.0), DVec3::ZERO),
+            (DVec3::new(d, 0.0, offset), DQuat::from_rotation_y(0.02) * q, DVec3::ZERO, DVec3::ZERO),
+        ]);
+        let mut p = undamped();
+        p.sector_contact.mu = mu;
+
+        let mut e = Engine::new(scene, p).unwrap();
+        let e0 = e.kinetic_energy();
+        let p0 = e.bodies().linear_momentum();
+        let mut touched = false;
+        for _ in 0..200_000 {
+            e.step();
+            let active = e.contacts().iter().any(|c| c.overlap > 0.0);
+            touched |= active;
+            if touched && !active && e.elastic_energy() == 0.0 {
+                break;
+            }
+        }
+        assert!(touched, "the sectors never met");
+        let e1 = e.kinetic_energy();
+        assert!((e1 - e0).abs() / e0 < 1e-3, "mu = {mu}: energy {e0} -> {e1}");
+        assert!((e.bodies().linear_momentum() - p0).length() < 1e-9 * p0.length().max(1e-12));
+        assert!(e.bodies().velocity[1].x > 0.0, "the struck sector moves");
+        if offset != 0.0 {
+            assert!(e.bodies().angular_velocity[1].length() > 1.0, "an eccentric impact makes it spin");
+        }
+    }
+}
+
+/// A grid of tubes thrown at each other, large enough for the parallel paths: bit-identical results on
+/// one and on two threads.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let tube = TubeGeometry::default();
+            let sector = tube.sector_body().unwrap();
+            let mut scene = Scene::default();
+            let shape = scene.add_shape(sector.shape.clone());
+            let mut strengths = StrengthModel::weibull(LinkStrength { normal: 85.0, tangential: 250.0 }, 5.0, 7);
+            let pitch = 0.0201;
+            for i in 0..6 {
+                for j in 0..6 {
+                    let at = DVec3::new(i as f64 * pitch, j as f64 * pitch, 0.0);
+                    let rot = DQuat::from_rotation_z(0.1 * (i + j) as f64);
+                    let range = scene.add_tube(&tube, &sector, shape, rot, at, 0.0, &mut strengths).unwrap();
+                    for b in range {
+                        // Neighbouring tubes approach each other pairwise at 1 m/s.
+                        scene.bodies[b].velocity = DVec3::new(0.5 * sign(i), 0.5 * sign(j), 0.01 * j as f64);
+                    }
+                }
+            }
+            let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+            let mut touched = false;
+            for _ in 0..1500 {
+                e.step();
+                touched |= e.contacts().iter().any(|c| c.overlap > 0.0);
+            }
+            assert!(touched, "no contact formed");
+            (e.bodies().position.clone(), e.bodies().angular_momentum.clone(), e.links().len())
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2, "results differ between 1 and 2 threads");
+}
+
+/// +1 for even, -1 for odd indices.
+fn sign(i: usize) -> f64 {
+    if i % 2 == 0 { 1.0 } else { -1.0 }
+}
