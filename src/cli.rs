@@ -42,7 +42,10 @@ enum Command {
 pub fn run() -> Result<(), String> {
     let cli = Cli::parse();
     if cli.threads > 0 {
-        rayon::ThreadPoolBuilder::new().num_threads(cli.threads).build_global().map_err(|e| e.to_string())?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(cli.threads)
+            .build_global()
+            .map_err(|e| e.to_string())?;
     }
     let progress = std::io::stderr().is_terminal();
     match cli.command {
@@ -61,8 +64,17 @@ pub fn run() -> Result<(), String> {
 }
 
 fn print_summary(s: &TestSummary, out: &std::path::Path, strength: &str) {
-    println!("{}: peak force {:.2} N at {:.4} mm (alpha = peak/{strength} = {:.3})", s.test, s.peak_force_n, s.displacement_at_peak_m * 1e3, s.alpha);
-    println!("  secant stiffness to 30 % of peak: {:.4e} N/m", s.stiffness_n_per_m);
+    println!(
+        "{}: peak force {:.2} N at {:.4} mm (alpha = peak/{strength} = {:.3})",
+        s.test,
+        s.peak_force_n,
+        s.displacement_at_peak_m * 1e3,
+        s.alpha
+    );
+    println!(
+        "  secant stiffness to 30 % of peak: {:.4e} N/m",
+        s.stiffness_n_per_m
+    );
     let angles: Vec<String> = s
         .broken_interfaces
         .iter()
@@ -72,8 +84,20 @@ fn print_summary(s: &TestSummary, out: &std::path::Path, strength: &str) {
             _ => "?".into(),
         })
         .collect();
-    println!("  broken interfaces: {} [{}]", s.broken_interfaces.len(), angles.join(", "));
-    println!("  fragments: {}, stopped: {} at {:.4} mm", s.fragments, s.stop_reason, s.final_displacement_m * 1e3);
-    println!("  dt {:.3e} s (critical {:.3e} s), {} steps, {:.2} s wall, {:.2} us/step", s.dt_s, s.critical_dt_s, s.steps, s.wall_time_s, s.time_per_step_us);
+    println!(
+        "  broken interfaces: {} [{}]",
+        s.broken_interfaces.len(),
+        angles.join(", ")
+    );
+    println!(
+        "  fragments: {}, stopped: {} at {:.4} mm",
+        s.fragments,
+        s.stop_reason,
+        s.final_displacement_m * 1e3
+    );
+    println!(
+        "  dt {:.3e} s (critical {:.3e} s), {} steps, {:.2} s wall, {:.2} us/step",
+        s.dt_s, s.critical_dt_s, s.steps, s.wall_time_s, s.time_per_step_us
+    );
     println!("  outputs: {}", out.display());
 }

@@ -2,7 +2,9 @@
 //! to the paper's values. See README.md for the full key list.
 
 use crate::engine::contact_law::{ContactLaw, NormalDamping};
-use crate::engine::link_law::{LinkLaw, LinkStrength, scaled_link_stiffness, scaled_tensile_strength};
+use crate::engine::link_law::{
+    LinkLaw, LinkStrength, scaled_link_stiffness, scaled_tensile_strength,
+};
 use crate::engine::{EngineParams, TimeStep};
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
@@ -83,8 +85,17 @@ pub struct ContactsConfig {
 
 impl Default for ContactsConfig {
     fn default() -> Self {
-        let c = |mu| ContactConfig { kn: 5.5e6, kt: 5.5e6, mu, restitution_squared: Some(0.1), damping_ratio: None };
-        Self { sector: c(0.3), wall: c(0.24) }
+        let c = |mu| ContactConfig {
+            kn: 5.5e6,
+            kt: 5.5e6,
+            mu,
+            restitution_squared: Some(0.1),
+            damping_ratio: None,
+        };
+        Self {
+            sector: c(0.3),
+            wall: c(0.24),
+        }
     }
 }
 
@@ -116,7 +127,9 @@ impl<'de> Deserialize<'de> for DtSetting {
         }
         match Raw::deserialize(d)? {
             Raw::Text(t) if t == "auto" => Ok(DtSetting::Auto),
-            Raw::Text(t) => Err(serde::de::Error::custom(format!("dt = \"{t}\": expected \"auto\" or seconds"))),
+            Raw::Text(t) => Err(serde::de::Error::custom(format!(
+                "dt = \"{t}\": expected \"auto\" or seconds"
+            ))),
             Raw::Number(v) => Ok(DtSetting::Fixed(v)),
         }
     }
@@ -140,7 +153,13 @@ pub struct EngineConfig {
 
 impl Default for EngineConfig {
     fn default() -> Self {
-        Self { dt: DtSetting::Auto, dt_safety: 0.15, skin: 5e-5, cundall_damping: 0.0, gravity: [0.0; 3] }
+        Self {
+            dt: DtSetting::Auto,
+            dt_safety: 0.15,
+            skin: 5e-5,
+            cundall_damping: 0.0,
+            gravity: [0.0; 3],
+        }
     }
 }
 
@@ -162,12 +181,16 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
 
 /// Requires a finite number > 0.
 pub fn positive(name: &str, v: f64, unit: &str) -> Result<(), String> {
-    check(v.is_finite() && v > 0.0, || format!("{name} = {v} must be a positive number ({unit})"))
+    check(v.is_finite() && v > 0.0, || {
+        format!("{name} = {v} must be a positive number ({unit})")
+    })
 }
 
 /// Requires a finite number >= 0.
 pub fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
-    check(v.is_finite() && v >= 0.0, || format!("{name} = {v} must be >= 0 ({unit})"))
+    check(v.is_finite() && v >= 0.0, || {
+        format!("{name} = {v} must be >= 0 ({unit})")
+    })
 }
 
 impl ContactConfig {
@@ -177,19 +200,30 @@ impl ContactConfig {
         non_negative(&format!("{name}.mu"), self.mu, "friction coefficient")?;
         let damping = match (self.restitution_squared, self.damping_ratio) {
             (Some(_), Some(_)) => {
-                return Err(format!("{name}: give restitution_squared or damping_ratio, not both"));
+                return Err(format!(
+                    "{name}: give restitution_squared or damping_ratio, not both"
+                ));
             }
             (Some(e2), None) => {
-                check(e2 > 0.0 && e2 <= 1.0, || format!("{name}.restitution_squared = {e2} must be in (0, 1]"))?;
+                check(e2 > 0.0 && e2 <= 1.0, || {
+                    format!("{name}.restitution_squared = {e2} must be in (0, 1]")
+                })?;
                 NormalDamping::RestitutionSquared(e2)
             }
             (None, Some(z)) => {
-                check((0.0..=1.0).contains(&z), || format!("{name}.damping_ratio = {z} must be in [0, 1]"))?;
+                check((0.0..=1.0).contains(&z), || {
+                    format!("{name}.damping_ratio = {z} must be in [0, 1]")
+                })?;
                 NormalDamping::CriticalFraction(z)
             }
             (None, None) => NormalDamping::RestitutionSquared(0.1),
         };
-        Ok(ContactLaw { kn: self.kn, kt: self.kt, mu: self.mu, damping })
+        Ok(ContactLaw {
+            kn: self.kn,
+            kt: self.kt,
+            mu: self.mu,
+            damping,
+        })
     }
 }
 
@@ -202,17 +236,26 @@ impl Model<'_> {
         positive("links.k_normal", l.k_normal, "N/m")?;
         positive("links.k_tangential", l.k_tangential, "N/m")?;
         positive("links.q", l.q, "yield exponent")?;
-        check(l.reference_n_circ > 0, || "links.reference_n_circ must be >= 1".into())?;
+        check(l.reference_n_circ > 0, || {
+            "links.reference_n_circ must be >= 1".into()
+        })?;
         let e = self.engine;
         let time_step = match e.dt {
-            DtSetting::Auto => TimeStep::Auto { safety: e.dt_safety },
+            DtSetting::Auto => TimeStep::Auto {
+                safety: e.dt_safety,
+            },
             DtSetting::Fixed(dt) => TimeStep::Fixed(dt),
         };
         positive("engine.skin", e.skin, "m")?;
         check((0.0..1.0).contains(&e.cundall_damping), || {
-            format!("engine.cundall_damping = {} must be in [0, 1)", e.cundall_damping)
+            format!(
+                "engine.cundall_damping = {} must be in [0, 1)",
+                e.cundall_damping
+            )
         })?;
-        check(e.gravity.iter().all(|g| g.is_finite()), || "engine.gravity must be finite".into())?;
+        check(e.gravity.iter().all(|g| g.is_finite()), || {
+            "engine.gravity must be finite".into()
+        })?;
         let n = self.tube.n_circ;
         Ok(EngineParams {
             time_step,
@@ -234,9 +277,15 @@ impl Model<'_> {
         let l = self.links;
         positive("links.strength_normal", l.strength_normal, "N")?;
         positive("links.strength_tangential", l.strength_tangential, "N")?;
-        check(l.reference_n_axial > 0, || "links.reference_n_axial must be >= 1".into())?;
+        check(l.reference_n_axial > 0, || {
+            "links.reference_n_axial must be >= 1".into()
+        })?;
         Ok(LinkStrength {
-            normal: scaled_tensile_strength(l.strength_normal, l.reference_n_axial, self.tube.n_axial),
+            normal: scaled_tensile_strength(
+                l.strength_normal,
+                l.reference_n_axial,
+                self.tube.n_axial,
+            ),
             tangential: l.strength_tangential,
         })
     }
@@ -261,7 +310,9 @@ pub struct ConfigError(pub String);
 
 /// Reads a TOML config, or the defaults when `path` is None. Unknown keys are errors.
 pub fn load<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T, ConfigError> {
-    let Some(path) = path else { return Ok(T::default()) };
+    let Some(path) = path else {
+        return Ok(T::default());
+    };
     let text = std::fs::read_to_string(path)
         .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
     toml::from_str(&text).map_err(|e| {

@@ -7,6 +7,9 @@
 //! - [`protocols`]: single-shell tests that drive the engine's walls and observe its state;
 //! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`].
 
+// Validation writes `!(x > 0.0)` on purpose: NaN must fail it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod cli;
 pub mod config;
 pub mod engine;

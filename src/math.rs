@@ -10,6 +10,7 @@ pub use parry3d_f64::glamx::{DMat3, DQuat, DVec3};
 /// Returns the eigenvalues (ascending) and a right-handed rotation matrix whose columns are the matching
 /// unit eigenvectors. Jacobi is used rather than the closed form because it stays accurate when
 /// eigenvalues are (nearly) equal, as for a sphero-cube's inertia.
+#[allow(clippy::needless_range_loop)] // index form mirrors the textbook Jacobi rotation
 pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
     let mut a = [[0.0f64; 3]; 3];
     for (c, col) in [m.x_axis, m.y_axis, m.z_axis].iter().enumerate() {
@@ -55,7 +56,11 @@ pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
     }
     let mut order = [0usize, 1, 2];
     order.sort_by(|&i, &j| a[i][i].total_cmp(&a[j][j]));
-    let vals = DVec3::new(a[order[0]][order[0]], a[order[1]][order[1]], a[order[2]][order[2]]);
+    let vals = DVec3::new(
+        a[order[0]][order[0]],
+        a[order[1]][order[1]],
+        a[order[2]][order[2]],
+    );
     let col = |k: usize| DVec3::new(v[0][k], v[1][k], v[2][k]);
     let (c0, c1) = (col(order[0]), col(order[1]));
     // Third axis from the cross product keeps the frame right-handed.
@@ -69,13 +74,20 @@ mod tests {
 
     #[test]
     fn jacobi_recovers_a_rotated_diagonal_matrix() {
-        let r = DMat3::from_quat(DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7));
+        let r = DMat3::from_quat(DQuat::from_axis_angle(
+            DVec3::new(1.0, 2.0, 3.0).normalize(),
+            0.7,
+        ));
         let d = DMat3::from_diagonal(DVec3::new(3.0, 1.0, 2.0));
         let m = r * d * r.transpose();
         let (vals, vecs) = symmetric_eigen(m);
         assert!((vals - DVec3::new(1.0, 2.0, 3.0)).abs().max_element() < 1e-12);
         let back = vecs * DMat3::from_diagonal(vals) * vecs.transpose();
-        for (a, b) in [(back.x_axis, m.x_axis), (back.y_axis, m.y_axis), (back.z_axis, m.z_axis)] {
+        for (a, b) in [
+            (back.x_axis, m.x_axis),
+            (back.y_axis, m.y_axis),
+            (back.z_axis, m.z_axis),
+        ] {
             assert!((a - b).length() < 1e-12);
         }
         assert!((vecs.determinant() - 1.0).abs() < 1e-12);

@@ -114,16 +114,27 @@ pub enum StrengthModel {
 impl StrengthModel {
     /// A Weibull model with an explicit seed.
     pub fn weibull(scale: LinkStrength, modulus: f64, seed: u64) -> Self {
-        StrengthModel::Weibull { scale, modulus, rng: Box::new(StdRng::seed_from_u64(seed)) }
+        StrengthModel::Weibull {
+            scale,
+            modulus,
+            rng: Box::new(StdRng::seed_from_u64(seed)),
+        }
     }
 
     /// Thresholds of the next link.
-    pub fn next(&mut self) -> LinkStrength {
+    pub fn draw(&mut self) -> LinkStrength {
         match self {
             StrengthModel::Uniform(s) => *s,
-            StrengthModel::Weibull { scale, modulus, rng } => {
+            StrengthModel::Weibull {
+                scale,
+                modulus,
+                rng,
+            } => {
                 let w = Weibull::new(scale.normal, *modulus).expect("validated Weibull parameters");
-                LinkStrength { normal: w.sample(rng.as_mut()), tangential: scale.tangential }
+                LinkStrength {
+                    normal: w.sample(rng.as_mut()),
+                    tangential: scale.tangential,
+                }
             }
         }
     }
@@ -180,12 +191,27 @@ impl Scene {
             for circ in 0..geom.n_circ {
                 let next = (circ + 1) % geom.n_circ;
                 let angle = first_interface_angle + (circ + 1) as f64 * dphi;
-                let kind = InterfaceKind::Circumferential { angle: angle.rem_euclid(2.0 * std::f64::consts::PI), axial };
-                self.glue(index(circ, axial), index(next, axial), geom.sphere_radius, kind, strengths)?;
+                let kind = InterfaceKind::Circumferential {
+                    angle: angle.rem_euclid(2.0 * std::f64::consts::PI),
+                    axial,
+                };
+                self.glue(
+                    index(circ, axial),
+                    index(next, axial),
+                    geom.sphere_radius,
+                    kind,
+                    strengths,
+                )?;
                 if axial + 1 < geom.n_axial {
                     let z = -geom.length / 2.0 + (axial + 1) as f64 * geom.sector_length();
                     let kind = InterfaceKind::Axial { circ, z };
-                    self.glue(index(circ, axial), index(circ, axial + 1), geom.sphere_radius, kind, strengths)?;
+                    self.glue(
+                        index(circ, axial),
+                        index(circ, axial + 1),
+                        geom.sphere_radius,
+                        kind,
+                        strengths,
+                    )?;
                 }
             }
         }
@@ -214,14 +240,28 @@ impl Scene {
             for vb in 0..nb {
                 let d = (self.vertex(b, vb) - self.vertex(a, va)).length();
                 if (d - 2.0 * r).abs() < 1e-6 * r {
-                    links.push(SceneLink { va: va as u16, vb: vb as u16, rest_length: d, strength: strengths.next() });
+                    links.push(SceneLink {
+                        va: va as u16,
+                        vb: vb as u16,
+                        rest_length: d,
+                        strength: strengths.draw(),
+                    });
                 }
             }
         }
         if links.len() != 4 {
-            return Err(GlueError { a, b, found: links.len() });
+            return Err(GlueError {
+                a,
+                b,
+                found: links.len(),
+            });
         }
-        self.interfaces.push(SceneInterface { a: a as u32, b: b as u32, links, kind });
+        self.interfaces.push(SceneInterface {
+            a: a as u32,
+            b: b as u32,
+            links,
+            kind,
+        });
         Ok(())
     }
 }

@@ -1,11 +1,11 @@
 //! Integration and interaction physics: free rotation, energy in collisions, thread-count independence.
 
 use shellcrush::engine::contact_law::NormalDamping;
+use shellcrush::engine::link_law::LinkStrength;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::geometry::TubeGeometry;
 use shellcrush::math::{DQuat, DVec3};
 use shellcrush::scene::{Scene, SceneBody, StrengthModel};
-use shellcrush::engine::link_law::LinkStrength;
 
 fn sector_scene(bodies: &[(DVec3, DQuat, DVec3, DVec3)]) -> Scene {
     let tube = TubeGeometry::default();
@@ -56,7 +56,12 @@ fn free_sector_spinning_about_a_non_principal_axis_conserves_energy_and_momentum
 #[test]
 fn rotation_about_a_principal_axis_matches_the_exact_solution() {
     let w = 50.0;
-    let scene = sector_scene(&[(DVec3::ZERO, DQuat::IDENTITY, DVec3::ZERO, DVec3::new(0.0, 0.0, w))]);
+    let scene = sector_scene(&[(
+        DVec3::ZERO,
+        DQuat::IDENTITY,
+        DVec3::ZERO,
+        DVec3::new(0.0, 0.0, w),
+    )]);
     let mut e = Engine::new(scene, EngineParams::default()).unwrap();
     for _ in 0..10_000 {
         e.step();
@@ -84,12 +89,23 @@ fn undamped_collision_of_two_sectors_conserves_energy() {
         let sector = tube.sector_body().unwrap();
         let q = sector.body_to_reference;
         let reach = |s: f64| {
-            sector.shape.vertices.iter().map(|p| s * (q * *p).x).fold(f64::NEG_INFINITY, f64::max) + tube.sphere_radius
+            sector
+                .shape
+                .vertices
+                .iter()
+                .map(|p| s * (q * *p).x)
+                .fold(f64::NEG_INFINITY, f64::max)
+                + tube.sphere_radius
         };
         let d = reach(1.0) + reach(-1.0) + gap;
         let scene = sector_scene(&[
             (DVec3::ZERO, q, DVec3::new(v, 0.0, 0.0), DVec3::ZERO),
-            (DVec3::new(d, 0.0, offset), DQuat::from_rotation_y(0.02) * q, DVec3::ZERO, DVec3::ZERO),
+            (
+                DVec3::new(d, 0.0, offset),
+                DQuat::from_rotation_y(0.02) * q,
+                DVec3::ZERO,
+                DVec3::ZERO,
+            ),
         ]);
         let mut p = undamped();
         p.sector_contact.mu = mu;
@@ -108,11 +124,17 @@ fn undamped_collision_of_two_sectors_conserves_energy() {
         }
         assert!(touched, "the sectors never met");
         let e1 = e.kinetic_energy();
-        assert!((e1 - e0).abs() / e0 < 1e-3, "mu = {mu}: energy {e0} -> {e1}");
+        assert!(
+            (e1 - e0).abs() / e0 < 1e-3,
+            "mu = {mu}: energy {e0} -> {e1}"
+        );
         assert!((e.bodies().linear_momentum() - p0).length() < 1e-9 * p0.length().max(1e-12));
         assert!(e.bodies().velocity[1].x > 0.0, "the struck sector moves");
         if offset != 0.0 {
-            assert!(e.bodies().angular_velocity[1].length() > 1.0, "an eccentric impact makes it spin");
+            assert!(
+                e.bodies().angular_velocity[1].length() > 1.0,
+                "an eccentric impact makes it spin"
+            );
         }
     }
 }
@@ -122,22 +144,35 @@ fn undamped_collision_of_two_sectors_conserves_energy() {
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let tube = TubeGeometry::default();
             let sector = tube.sector_body().unwrap();
             let mut scene = Scene::default();
             let shape = scene.add_shape(sector.shape.clone());
-            let mut strengths = StrengthModel::weibull(LinkStrength { normal: 85.0, tangential: 250.0 }, 5.0, 7);
+            let mut strengths = StrengthModel::weibull(
+                LinkStrength {
+                    normal: 85.0,
+                    tangential: 250.0,
+                },
+                5.0,
+                7,
+            );
             let pitch = 0.0201;
             for i in 0..6 {
                 for j in 0..6 {
                     let at = DVec3::new(i as f64 * pitch, j as f64 * pitch, 0.0);
                     let rot = DQuat::from_rotation_z(0.1 * (i + j) as f64);
-                    let range = scene.add_tube(&tube, &sector, shape, rot, at, 0.0, &mut strengths).unwrap();
+                    let range = scene
+                        .add_tube(&tube, &sector, shape, rot, at, 0.0, &mut strengths)
+                        .unwrap();
                     for b in range {
                         // Neighbouring tubes approach each other pairwise at 1 m/s.
-                        scene.bodies[b].velocity = DVec3::new(0.5 * sign(i), 0.5 * sign(j), 0.01 * j as f64);
+                        scene.bodies[b].velocity =
+                            DVec3::new(0.5 * sign(i), 0.5 * sign(j), 0.01 * j as f64);
                     }
                 }
             }
@@ -148,14 +183,21 @@ fn results_do_not_depend_on_the_thread_count() {
                 touched |= e.contacts().iter().any(|c| c.overlap > 0.0);
             }
             assert!(touched, "no contact formed");
-            (e.bodies().position.clone(), e.bodies().angular_momentum.clone(), e.links().len())
+            (
+                e.bodies().position.clone(),
+                e.bodies().angular_momentum.clone(),
+                e.links().len(),
+            )
         })
     };
     let (a, b) = (run(1), run(2));
-    assert!(a.0 == b.0 && a.1 == b.1 && a.2 == b.2, "results differ between 1 and 2 threads");
+    assert!(
+        a.0 == b.0 && a.1 == b.1 && a.2 == b.2,
+        "results differ between 1 and 2 threads"
+    );
 }
 
 /// +1 for even, -1 for odd indices.
 fn sign(i: usize) -> f64 {
-    if i % 2 == 0 { 1.0 } else { -1.0 }
+    if i.is_multiple_of(2) { 1.0 } else { -1.0 }
 }

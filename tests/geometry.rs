@@ -1,4 +1,5 @@
 //! Geometry: sector cores, exact volumes, mass properties, tube void ratio, parry conversion.
+#![allow(clippy::excessive_precision)] // reference values copied digit for digit from Rockable files
 
 use shellcrush::geometry::{MassProperties, SpheroPolyhedron, TubeGeometry};
 use shellcrush::math::DVec3;
@@ -20,26 +21,46 @@ fn sphero_box_exact(a: f64, b: f64, c: f64, r: f64) -> (f64, f64, f64, f64) {
         let qd = a * a * PI * r * r / 4.0 + 2.0 * a * r.powi(3) / 3.0 + PI * r.powi(4) / 16.0;
         let edges_across_x = 4.0 * qd * (2.0 * p) + 4.0 * qd * (2.0 * q);
         let edges_along_x = 4.0 * (2.0 * a.powi(3) / 3.0) * (PI * r * r / 4.0);
-        let octant = a * a * PI * r.powi(3) / 6.0 + 2.0 * a * PI * r.powi(4) / 16.0 + PI * r.powi(5) / 30.0;
+        let octant =
+            a * a * PI * r.powi(3) / 6.0 + 2.0 * a * PI * r.powi(4) / 16.0 + PI * r.powi(5) / 30.0;
         box_ + slabs_x + slabs_yz + edges_across_x + edges_along_x + 8.0 * octant
     };
     let (x2, y2, z2) = (sxx(a, b, c), sxx(b, c, a), sxx(c, a, b));
-    let v = 8.0 * a * b * c + 8.0 * (a * b + b * c + c * a) * r + 2.0 * PI * (a + b + c) * r * r + 4.0 / 3.0 * PI * r.powi(3);
+    let v = 8.0 * a * b * c
+        + 8.0 * (a * b + b * c + c * a) * r
+        + 2.0 * PI * (a + b + c) * r * r
+        + 4.0 / 3.0 * PI * r.powi(3);
     (v, y2 + z2, z2 + x2, x2 + y2)
 }
 
 #[test]
 fn sphero_box_volume_and_inertia_match_the_exact_decomposition() {
-    for (a, b, c, r) in [(1.0, 1.0, 1.0, 0.3), (2.0, 0.5, 1.0, 0.25), (3e-3, 1e-3, 8e-3, 5e-4)] {
+    for (a, b, c, r) in [
+        (1.0, 1.0, 1.0, 0.3),
+        (2.0, 0.5, 1.0, 0.25),
+        (3e-3, 1e-3, 8e-3, 5e-4),
+    ] {
         let s = SpheroPolyhedron::sphero_box(DVec3::new(a, b, c), r).unwrap();
         let (v, ixx, iyy, izz) = sphero_box_exact(a, b, c, r);
-        assert!(rel(s.volume(), v) < 1e-12, "Steiner volume {} vs {v}", s.volume());
+        assert!(
+            rel(s.volume(), v) < 1e-12,
+            "Steiner volume {} vs {v}",
+            s.volume()
+        );
         let m = MassProperties::of(&s, 1000.0);
-        assert!(rel(m.volume_numeric, v) < 5e-3, "numerical volume {} vs {v}", m.volume_numeric);
+        assert!(
+            rel(m.volume_numeric, v) < 5e-3,
+            "numerical volume {} vs {v}",
+            m.volume_numeric
+        );
         assert!(m.center_of_mass.length() < 1e-3 * (a + b + c));
         let diag = [m.inertia.x_axis.x, m.inertia.y_axis.y, m.inertia.z_axis.z];
         for (got, want) in diag.iter().zip([ixx, iyy, izz]) {
-            assert!(rel(*got, 1000.0 * want) < 5e-3, "inertia {got} vs {}", 1000.0 * want);
+            assert!(
+                rel(*got, 1000.0 * want) < 5e-3,
+                "inertia {got} vs {}",
+                1000.0 * want
+            );
         }
     }
 }
@@ -59,12 +80,20 @@ fn reference_sector_matches_rockable_shape_file() {
     // I/m = (3.4646770318746650e-05, 3.3369855740357242e-05, 2.1613753524697396e-06) m^2.
     let tube = TubeGeometry::default();
     let shape = tube.reference_sector().unwrap();
-    assert!(rel(shape.volume(), 2.1105635780739139e-07) < 2e-3, "volume {}", shape.volume());
+    assert!(
+        rel(shape.volume(), 2.1105635780739139e-07) < 2e-3,
+        "volume {}",
+        shape.volume()
+    );
     let body = tube.sector_body().unwrap();
     let im = body.mass.principal_inertia / body.mass.mass;
     let mut got = [im.x, im.y, im.z];
     got.sort_by(f64::total_cmp);
-    let want = [2.1613753524697396e-06, 3.3369855740357242e-05, 3.4646770318746650e-05];
+    let want = [
+        2.1613753524697396e-06,
+        3.3369855740357242e-05,
+        3.4646770318746650e-05,
+    ];
     for (g, w) in got.iter().zip(want) {
         assert!(rel(*g, w) < 5e-3, "I/m {g} vs {w}");
     }
@@ -74,31 +103,49 @@ fn reference_sector_matches_rockable_shape_file() {
     let (mut inner, mut outer): (Vec<DVec3>, Vec<DVec3>) = (Vec::new(), Vec::new());
     for p in v {
         let radial = p.dot(body.body_to_reference.inverse() * DVec3::X);
-        if radial < 0.0 { inner.push(*p) } else { outer.push(*p) }
+        if radial < 0.0 {
+            inner.push(*p)
+        } else {
+            outer.push(*p)
+        }
     }
     assert_eq!((inner.len(), outer.len()), (4, 4));
     let to_ref = |p: DVec3| body.body_to_reference * p;
-    for (set, x, w) in [(&inner, -7.1885629950645472e-04, 1.6094734190588008e-03), (&outer, 6.3564198266843723e-04, 1.9724101399169061e-03)] {
+    for (set, x, w) in [
+        (&inner, -7.1885629950645472e-04, 1.6094734190588008e-03),
+        (&outer, 6.3564198266843723e-04, 1.9724101399169061e-03),
+    ] {
         for p in set.iter().map(|p| to_ref(*p)) {
             assert!((p.x - x).abs() < 5e-6, "radial coordinate {} vs {x}", p.x);
-            assert!((p.y.abs() - w).abs() < 1e-12, "half-width {} vs {w}", p.y.abs());
+            assert!(
+                (p.y.abs() - w).abs() < 1e-12,
+                "half-width {} vs {w}",
+                p.y.abs()
+            );
         }
     }
 }
 
 #[test]
 fn adjacent_sectors_touch_with_zero_gap() {
-    let tube = TubeGeometry { n_axial: 2, ..TubeGeometry::default() };
+    let tube = TubeGeometry {
+        n_axial: 2,
+        ..TubeGeometry::default()
+    };
     let v = tube.reference_core_vertices();
     let r = tube.sphere_radius;
     let half = tube.sector_angle() / 2.0;
     // Distance of each vertex from the bounding radial plane at +half, and from the end planes.
     for p in v {
         let d_plane = (p.x * half.sin() - p.y.abs() * half.cos()).abs();
-        assert!((d_plane - r).abs() < 1e-12, "radial plane distance {d_plane}");
+        assert!(
+            (d_plane - r).abs() < 1e-12,
+            "radial plane distance {d_plane}"
+        );
         assert!((tube.sector_length() / 2.0 - p.z.abs() - r).abs() < 1e-12);
         let rho = (p.x * p.x + p.y * p.y).sqrt();
-        let ok = (rho - (tube.inner_radius() + r)).abs() < 1e-12 || (rho - (tube.outer_radius() - r)).abs() < 1e-12;
+        let ok = (rho - (tube.inner_radius() + r)).abs() < 1e-12
+            || (rho - (tube.outer_radius() - r)).abs() < 1e-12;
         assert!(ok, "vertex radius {rho}");
     }
 }
@@ -107,14 +154,23 @@ fn adjacent_sectors_touch_with_zero_gap() {
 fn cluster_void_ratio_of_the_paper_shells() {
     // The paper's E0 = 1.062, 0.498, 0.234 for walls of 2.4, 3.6, 4.8 mm on the 17 mm x 17 mm shell.
     for (t, e0) in [(0.0024, 1.062), (0.0036, 0.498), (0.0048, 0.234)] {
-        let tube = TubeGeometry { outer_diameter: 0.017, length: 0.017, wall_thickness: t, ..TubeGeometry::default() };
+        let tube = TubeGeometry {
+            outer_diameter: 0.017,
+            length: 0.017,
+            wall_thickness: t,
+            ..TubeGeometry::default()
+        };
         let got = tube.cluster_void_ratio();
         assert!(rel(got, e0) < 0.002, "t = {t}: E0 {got} vs {e0}");
     }
     let big = TubeGeometry::default().cluster_void_ratio();
     assert!((big - 1.37).abs() < 0.01, "20 mm shell E0 {big}");
     // The model's sectors of the 17 mm shell: Rockable's ShellSector12 has 1.4832125100195655e-07 m^3.
-    let tube = TubeGeometry { outer_diameter: 0.017, length: 0.017, ..TubeGeometry::default() };
+    let tube = TubeGeometry {
+        outer_diameter: 0.017,
+        length: 0.017,
+        ..TubeGeometry::default()
+    };
     let v = tube.model_solid_volume().unwrap() / 12.0;
     assert!(rel(v, 1.4832125100195655e-07) < 2e-3, "sector volume {v}");
     assert!(tube.model_solid_volume().unwrap() < tube.nominal_solid_volume());
@@ -140,14 +196,21 @@ fn parry_round_polyhedron_has_the_same_extent() {
     // a Rapier collider of a sector must be given the sector's own mass properties.
     let mp = shape.mass_properties(1.0);
     let core_mm3 = body.shape.core_volume() / mm.powi(3);
-    assert!(rel(mp.mass(), core_mm3) < 1e-6, "parry {} vs core {core_mm3}", mp.mass());
+    assert!(
+        rel(mp.mass(), core_mm3) < 1e-6,
+        "parry {} vs core {core_mm3}",
+        mp.mass()
+    );
     assert!(body.shape.volume() / mm.powi(3) > 2.0 * core_mm3);
 }
 
 #[test]
 fn bad_shapes_are_rejected() {
     assert!(SpheroPolyhedron::sphero_box(DVec3::ONE, 0.0).is_err());
-    let bad = TubeGeometry { sphere_radius: 0.0012, ..TubeGeometry::default() };
+    let bad = TubeGeometry {
+        sphere_radius: 0.0012,
+        ..TubeGeometry::default()
+    };
     let err = bad.validate("tube.").unwrap_err();
     assert!(err.contains("tube.sphere_radius"), "{err}");
 }

@@ -84,13 +84,17 @@ impl BodyStore {
 
     /// Total linear momentum, kg m/s.
     pub fn linear_momentum(&self) -> DVec3 {
-        (0..self.len()).map(|i| self.velocity[i] * self.mass[i]).sum()
+        (0..self.len())
+            .map(|i| self.velocity[i] * self.mass[i])
+            .sum()
     }
 
     /// Total angular momentum about the origin, kg m^2/s.
     pub fn angular_momentum_about_origin(&self) -> DVec3 {
         (0..self.len())
-            .map(|i| self.angular_momentum[i] + self.position[i].cross(self.velocity[i] * self.mass[i]))
+            .map(|i| {
+                self.angular_momentum[i] + self.position[i].cross(self.velocity[i] * self.mass[i])
+            })
             .sum()
     }
 }

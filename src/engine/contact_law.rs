@@ -62,12 +62,23 @@ impl ContactLaw {
     /// (keeping its magnitude), incremented by -k_t v_t dt, and capped at mu f_n (sliding).
     /// `vt` is the tangential velocity of the body receiving the force relative to the other one.
     #[inline]
-    pub fn tangential_force(&self, previous: DVec3, normal: DVec3, vt: DVec3, dt: f64, fn_: f64) -> DVec3 {
+    pub fn tangential_force(
+        &self,
+        previous: DVec3,
+        normal: DVec3,
+        vt: DVec3,
+        dt: f64,
+        fn_: f64,
+    ) -> DVec3 {
         let ft = rotate_into_plane(previous, normal) - vt * (self.kt * dt);
         let cap = self.mu * fn_;
         let mag2 = ft.length_squared();
         if mag2 > cap * cap {
-            if mag2 > 0.0 { ft * (cap / mag2.sqrt()) } else { ft }
+            if mag2 > 0.0 {
+                ft * (cap / mag2.sqrt())
+            } else {
+                ft
+            }
         } else {
             ft
         }
@@ -84,7 +95,11 @@ pub fn rotate_into_plane(v: DVec3, normal: DVec3) -> DVec3 {
     }
     let t = v - normal * v.dot(normal);
     let t2 = t.length_squared();
-    if t2 > 0.0 { t * (mag2 / t2).sqrt() } else { DVec3::ZERO }
+    if t2 > 0.0 {
+        t * (mag2 / t2).sqrt()
+    } else {
+        DVec3::ZERO
+    }
 }
 
 #[cfg(test)]
@@ -92,7 +107,12 @@ mod tests {
     use super::*;
 
     fn law(mu: f64) -> ContactLaw {
-        ContactLaw { kn: 1e6, kt: 5e5, mu, damping: NormalDamping::CriticalFraction(0.0) }
+        ContactLaw {
+            kn: 1e6,
+            kt: 5e5,
+            mu,
+            damping: NormalDamping::CriticalFraction(0.0),
+        }
     }
 
     #[test]
@@ -107,11 +127,17 @@ mod tests {
 
     #[test]
     fn restitution_to_damping_ratio() {
-        // e = 0.5: zeta = ln2 / sqrt(ln2^2 + pi^2) = 0.21545...
+        // e = 0.5: zeta = ln2 / sqrt(ln2^2 + pi^2) = 0.693147 / 3.217150 = 0.215454
         let z = NormalDamping::RestitutionSquared(0.25).critical_fraction();
-        assert!((z - 0.215_545_4).abs() < 1e-6, "{z}");
-        assert_eq!(NormalDamping::RestitutionSquared(1.0).critical_fraction(), 0.0);
-        let l = ContactLaw { damping: NormalDamping::CriticalFraction(0.95), ..law(0.3) };
+        assert!((z - 0.215_454).abs() < 1e-6, "{z}");
+        assert_eq!(
+            NormalDamping::RestitutionSquared(1.0).critical_fraction(),
+            0.0
+        );
+        let l = ContactLaw {
+            damping: NormalDamping::CriticalFraction(0.95),
+            ..law(0.3)
+        };
         assert!((l.viscosity(4.0) - 2.0 * 0.95 * (1e6f64 * 4.0).sqrt()).abs() < 1e-9);
     }
 

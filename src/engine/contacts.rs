@@ -84,7 +84,8 @@ impl SubContact {
             FeatureKind::VertexEdge => {
                 let p = k.vertex(self.a, self.fa);
                 let [e0, e1] = sb.edges[self.fb as usize];
-                let (t, q) = point_segment(p, k.vertex(self.b, e0 as u16), k.vertex(self.b, e1 as u16));
+                let (t, q) =
+                    point_segment(p, k.vertex(self.b, e0 as u16), k.vertex(self.b, e1 as u16));
                 if t <= 0.0 || t >= 1.0 {
                     return None;
                 }
@@ -156,16 +157,26 @@ impl SubContact {
 
 /// Appends to `out` every feature pair of bodies a and b (a < b) whose core features are closer than
 /// `cutoff` = r_a + r_b + skin, or could become so within a motion of `skin`.
-pub fn detect_pair(k: &Kinematics, a: u32, b: u32, skin: f64, viscosity: f64, out: &mut Vec<SubContact>) {
+pub fn detect_pair(
+    k: &Kinematics,
+    a: u32,
+    b: u32,
+    skin: f64,
+    viscosity: f64,
+    out: &mut Vec<SubContact>,
+) {
     let (sa, sb) = (k.shape_of(a), k.shape_of(b));
     let cutoff = sa.radius + sb.radius + skin;
     // Boxes of the two cores, grown by the cutoff: most neighbour pairs (long sectors have large bounding
     // spheres) are rejected here before the feature loops.
     let core_box = |body: u32, n: usize| {
-        (0..n as u16).fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), v| {
-            let p = k.vertex(body, v);
-            (lo.min(p), hi.max(p))
-        })
+        (0..n as u16).fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| {
+                let p = k.vertex(body, v);
+                (lo.min(p), hi.max(p))
+            },
+        )
     };
     let (lo_a, hi_a) = core_box(a, sa.vertices.len());
     let (lo_b, hi_b) = core_box(b, sb.vertices.len());
@@ -177,7 +188,14 @@ pub fn detect_pair(k: &Kinematics, a: u32, b: u32, skin: f64, viscosity: f64, ou
         let pa = k.vertex(a, va);
         for vb in 0..sb.vertices.len() as u16 {
             if (k.vertex(b, vb) - pa).length() < cutoff {
-                out.push(SubContact::new(a, b, FeatureKind::VertexVertex, va, vb, viscosity));
+                out.push(SubContact::new(
+                    a,
+                    b,
+                    FeatureKind::VertexVertex,
+                    va,
+                    vb,
+                    viscosity,
+                ));
             }
         }
     }
@@ -192,7 +210,14 @@ pub fn detect_pair(k: &Kinematics, a: u32, b: u32, skin: f64, viscosity: f64, ou
                 let (t, q) = point_segment(p, verts[e0], verts[e1]);
                 let margin = skin / (verts[e1] - verts[e0]).length();
                 if t > -margin && t < 1.0 + margin && (p - q).length() < cutoff {
-                    out.push(SubContact::new(x, y, FeatureKind::VertexEdge, vx, ei as u16, viscosity));
+                    out.push(SubContact::new(
+                        x,
+                        y,
+                        FeatureKind::VertexEdge,
+                        vx,
+                        ei as u16,
+                        viscosity,
+                    ));
                 }
             }
             for (fi, face) in sy.faces.iter().enumerate() {
@@ -202,7 +227,14 @@ pub fn detect_pair(k: &Kinematics, a: u32, b: u32, skin: f64, viscosity: f64, ou
                 }
                 let (d, _) = point_polygon(p, verts, &face.vertices, n);
                 if d < cutoff {
-                    out.push(SubContact::new(x, y, FeatureKind::VertexFace, vx, fi as u16, viscosity));
+                    out.push(SubContact::new(
+                        x,
+                        y,
+                        FeatureKind::VertexFace,
+                        vx,
+                        fi as u16,
+                        viscosity,
+                    ));
                 }
             }
         }
@@ -213,12 +245,21 @@ pub fn detect_pair(k: &Kinematics, a: u32, b: u32, skin: f64, viscosity: f64, ou
         let ma = skin / (pa1 - pa0).length();
         for (eb, &[b0, b1]) in sb.edges.iter().enumerate() {
             let (pb0, pb1) = (k.vertex(b, b0 as u16), k.vertex(b, b1 as u16));
-            let Some((s, t)) = line_line(pa0, pa1, pb0, pb1) else { continue };
+            let Some((s, t)) = line_line(pa0, pa1, pb0, pb1) else {
+                continue;
+            };
             let mb = skin / (pb1 - pb0).length();
             if s > -ma && s < 1.0 + ma && t > -mb && t < 1.0 + mb {
                 let d = (pa0 + (pa1 - pa0) * s) - (pb0 + (pb1 - pb0) * t);
                 if d.length() < cutoff {
-                    out.push(SubContact::new(a, b, FeatureKind::EdgeEdge, ea as u16, eb as u16, viscosity));
+                    out.push(SubContact::new(
+                        a,
+                        b,
+                        FeatureKind::EdgeEdge,
+                        ea as u16,
+                        eb as u16,
+                        viscosity,
+                    ));
                 }
             }
         }

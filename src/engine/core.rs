@@ -25,7 +25,7 @@ const PARALLEL_MIN: usize = 1024;
 pub enum EngineError {
     /// The explicit time step is above the critical estimate.
     #[error(
-        "engine.dt = {dt:e} s is above the critical time step {critical:e} s (largest stiffness {k_max:e} N/m, smallest body {m_min:e} kg); use dt <= {critical:e} or dt = \"auto\""
+        "engine.dt = {dt:e} s is above the critical time step {critical:.3e} s (largest stiffness {k_max:.3e} N/m, smallest body {m_min:.3e} kg); use dt <= {critical:.3e} or dt = \"auto\""
     )]
     TimeStepTooLarge {
         /// Requested step.
@@ -72,7 +72,10 @@ impl Engine {
     /// evaluates the initial forces.
     pub fn new(scene: Scene, params: EngineParams) -> Result<Self, EngineError> {
         if !(params.skin > 0.0) {
-            return Err(EngineError::Invalid(format!("engine.skin = {} m must be > 0", params.skin)));
+            return Err(EngineError::Invalid(format!(
+                "engine.skin = {} m must be > 0",
+                params.skin
+            )));
         }
         if !(0.0..1.0).contains(&params.cundall_damping) {
             return Err(EngineError::Invalid(format!(
@@ -82,7 +85,16 @@ impl Engine {
         }
         let mut bodies = BodyStore::default();
         for b in &scene.bodies {
-            bodies.push(b.position, b.orientation, b.velocity, b.angular_velocity, b.mass, b.inertia, b.shape, b.cluster);
+            bodies.push(
+                b.position,
+                b.orientation,
+                b.velocity,
+                b.angular_velocity,
+                b.mass,
+                b.inertia,
+                b.shape,
+                b.cluster,
+            );
         }
         let k_max = params.max_stiffness();
         let mut critical_dt = f64::INFINITY;
@@ -98,16 +110,25 @@ impl Engine {
         let dt = match params.time_step {
             TimeStep::Auto { safety } => {
                 if !(safety > 0.0 && safety <= 1.0) {
-                    return Err(EngineError::Invalid(format!("engine.dt_safety = {safety} must be in (0, 1]")));
+                    return Err(EngineError::Invalid(format!(
+                        "engine.dt_safety = {safety} must be in (0, 1]"
+                    )));
                 }
                 safety * critical_dt
             }
             TimeStep::Fixed(dt) => {
                 if !(dt > 0.0) {
-                    return Err(EngineError::Invalid(format!("engine.dt = {dt} s must be > 0")));
+                    return Err(EngineError::Invalid(format!(
+                        "engine.dt = {dt} s must be > 0"
+                    )));
                 }
                 if dt > critical_dt {
-                    return Err(EngineError::TimeStepTooLarge { dt, critical: critical_dt, k_max, m_min });
+                    return Err(EngineError::TimeStepTooLarge {
+                        dt,
+                        critical: critical_dt,
+                        k_max,
+                        m_min,
+                    });
                 }
                 dt
             }
@@ -116,7 +137,10 @@ impl Engine {
         let mut vertex_owner = Vec::new();
         for (i, &s) in bodies.shape.iter().enumerate() {
             vertex_start.push(vertex_owner.len() as u32);
-            vertex_owner.extend(std::iter::repeat_n(i as u32, scene.shapes[s as usize].vertices.len()));
+            vertex_owner.extend(std::iter::repeat_n(
+                i as u32,
+                scene.shapes[s as usize].vertices.len(),
+            ));
         }
         let (interfaces, links) = build_links(&scene.interfaces);
         let mut engine = Self {
@@ -124,7 +148,11 @@ impl Engine {
             critical_dt,
             time: 0.0,
             bounding_radius: scene.shapes.iter().map(|s| s.bounding_radius()).collect(),
-            vertex_reach: scene.shapes.iter().map(|s| s.bounding_radius() - s.radius).collect(),
+            vertex_reach: scene
+                .shapes
+                .iter()
+                .map(|s| s.bounding_radius() - s.radius)
+                .collect(),
             shapes: scene.shapes,
             world_vertices: vec![DVec3::ZERO; vertex_owner.len()],
             vertex_start,
@@ -198,27 +226,40 @@ impl Engine {
         if self.world_vertices.len() < 8 * PARALLEL_MIN {
             self.world_vertices.iter_mut().enumerate().for_each(fill);
         } else {
-            self.world_vertices.par_iter_mut().enumerate().for_each(fill);
+            self.world_vertices
+                .par_iter_mut()
+                .enumerate()
+                .for_each(fill);
         }
         self.counters.integration += t0.elapsed();
     }
-
 
     /// Rebuilds the body-pair list and every feature pair when motion could have closed the skin (or an
     /// interface broke), carrying the tangential history of surviving feature pairs over.
     fn update_neighbours(&mut self) {
         let skin = self.params.skin;
         if !self.rebuild_requested
-            && !self.neighbours.needs_rebuild(&self.bodies, &self.vertex_reach, &self.walls, skin)
+            && !self
+                .neighbours
+                .needs_rebuild(&self.bodies, &self.vertex_reach, &self.walls, skin)
         {
             return;
         }
         let t0 = Instant::now();
         let glued = &self.glued_pairs;
-        self.neighbours.rebuild(&self.bodies, &self.bounding_radius, &self.walls, skin, |a, b| {
-            glued.binary_search(&(a, b)).is_err()
-        });
-        let k = Kinematics::of(&self.bodies, &self.shapes, &self.vertex_start, &self.world_vertices);
+        self.neighbours.rebuild(
+            &self.bodies,
+            &self.bounding_radius,
+            &self.walls,
+            skin,
+            |a, b| glued.binary_search(&(a, b)).is_err(),
+        );
+        let k = Kinematics::of(
+            &self.bodies,
+            &self.shapes,
+            &self.vertex_start,
+            &self.world_vertices,
+        );
         let law = &self.params.sector_contact;
         let mass = &self.bodies.mass;
         let found: Vec<Vec<SubContact>> = self
@@ -234,7 +275,13 @@ impl Engine {
             })
             .collect();
         let mut fresh: Vec<SubContact> = found.into_iter().flatten().collect();
-        carry_history(&self.contacts, &mut fresh, SubContact::key, |c| c.tangential, |c, t| c.tangential = t);
+        carry_history(
+            &self.contacts,
+            &mut fresh,
+            SubContact::key,
+            |c| c.tangential,
+            |c, t| c.tangential = t,
+        );
         let mut fresh_walls = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
             let visc_law = &self.params.wall_contact;
@@ -253,9 +300,13 @@ impl Engine {
                 }
             }
         }
-        carry_history(&self.wall_contacts, &mut fresh_walls, WallContact::key, |c| c.tangential, |c, t| {
-            c.tangential = t
-        });
+        carry_history(
+            &self.wall_contacts,
+            &mut fresh_walls,
+            WallContact::key,
+            |c| c.tangential,
+            |c, t| c.tangential = t,
+        );
         self.contacts = fresh;
         self.wall_contacts = fresh_walls;
         self.rebuild_requested = false;
@@ -268,7 +319,12 @@ impl Engine {
         let dt = self.dt;
         let t0 = Instant::now();
         {
-            let k = Kinematics::of(&self.bodies, &self.shapes, &self.vertex_start, &self.world_vertices);
+            let k = Kinematics::of(
+                &self.bodies,
+                &self.shapes,
+                &self.vertex_start,
+                &self.world_vertices,
+            );
             let law = &self.params.link_law;
             for_each_maybe_parallel(&mut self.links, |l| l.update(&k, law, dt));
             let t1 = Instant::now();
@@ -279,7 +335,9 @@ impl Engine {
             self.counters.contacts += t2 - t1;
             let law = &self.params.wall_contact;
             let walls = &self.walls;
-            for_each_maybe_parallel(&mut self.wall_contacts, |c| c.update(&k, &walls[c.wall as usize], law, dt));
+            for_each_maybe_parallel(&mut self.wall_contacts, |c| {
+                c.update(&k, &walls[c.wall as usize], law, dt)
+            });
             self.counters.walls += t2.elapsed();
         }
         let t3 = Instant::now();
@@ -352,7 +410,8 @@ impl Engine {
         }
         if !self.broken_last_step.is_empty() {
             let interfaces = &self.interfaces;
-            self.links.retain(|l| interfaces[l.interface as usize].holds());
+            self.links
+                .retain(|l| interfaces[l.interface as usize].holds());
             self.refresh_glued_pairs();
             self.rebuild_requested = true;
         }
@@ -466,7 +525,8 @@ impl Engine {
             .links
             .iter()
             .map(|l| {
-                l.normal_force.powi(2) / (2.0 * ll.k_normal) + l.tangential.length_squared() / (2.0 * ll.k_tangential)
+                l.normal_force.powi(2) / (2.0 * ll.k_normal)
+                    + l.tangential.length_squared() / (2.0 * ll.k_tangential)
             })
             .sum();
         let cl = &self.params.sector_contact;
@@ -474,14 +534,18 @@ impl Engine {
             .contacts
             .iter()
             .filter(|c| c.overlap > 0.0)
-            .map(|c| 0.5 * cl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * cl.kt))
+            .map(|c| {
+                0.5 * cl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * cl.kt)
+            })
             .sum();
         let wl = &self.params.wall_contact;
         let walls: f64 = self
             .wall_contacts
             .iter()
             .filter(|c| c.overlap > 0.0)
-            .map(|c| 0.5 * wl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * wl.kt))
+            .map(|c| {
+                0.5 * wl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * wl.kt)
+            })
             .sum();
         links + contacts + walls
     }
@@ -497,10 +561,15 @@ impl Engine {
             i
         }
         for i in self.interfaces.iter().filter(|i| i.holds()) {
-            let (ra, rb) = (root(&mut parent, i.a as usize), root(&mut parent, i.b as usize));
+            let (ra, rb) = (
+                root(&mut parent, i.a as usize),
+                root(&mut parent, i.b as usize),
+            );
             parent[ra] = rb;
         }
-        (0..self.bodies.len()).filter(|&i| root(&mut parent, i) == i).count()
+        (0..self.bodies.len())
+            .filter(|&i| root(&mut parent, i) == i)
+            .count()
     }
 }
 
@@ -531,7 +600,7 @@ fn carry_history<T, K: Ord + Copy>(
     set: impl Fn(&mut T, DVec3),
 ) {
     let mut history: Vec<(K, DVec3)> = old.iter().map(|c| (key(c), get(c))).collect();
-    history.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+    history.sort_unstable_by_key(|h| h.0);
     for c in fresh.iter_mut() {
         if let Ok(i) = history.binary_search_by(|h| h.0.cmp(&key(c))) {
             set(c, history[i].1);
@@ -543,9 +612,21 @@ fn build_links(spec: &[SceneInterface]) -> (Vec<Interface>, Vec<Link>) {
     let mut interfaces = Vec::with_capacity(spec.len());
     let mut links = Vec::new();
     for (k, s) in spec.iter().enumerate() {
-        interfaces.push(Interface { a: s.a, b: s.b, broken_at: None });
+        interfaces.push(Interface {
+            a: s.a,
+            b: s.b,
+            broken_at: None,
+        });
         for l in &s.links {
-            links.push(Link::new(s.a, s.b, l.va, l.vb, k as u32, l.rest_length, l.strength));
+            links.push(Link::new(
+                s.a,
+                s.b,
+                l.va,
+                l.vb,
+                k as u32,
+                l.rest_length,
+                l.strength,
+            ));
         }
     }
     (interfaces, links)

@@ -32,7 +32,11 @@ impl Counters {
     /// One-line human summary.
     pub fn summary(&self) -> String {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        let per = if self.steps > 0 { ms(self.total()) * 1e3 / self.steps as f64 } else { 0.0 };
+        let per = if self.steps > 0 {
+            ms(self.total()) * 1e3 / self.steps as f64
+        } else {
+            0.0
+        };
         format!(
             "steps {} ({:.2} us/step), rebuilds {}; ms: rebuild {:.1}, links {:.1}, contacts {:.1}, walls {:.1}, scatter {:.1}, integration {:.1}",
             self.steps,

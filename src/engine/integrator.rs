@@ -12,10 +12,21 @@ use rayon::prelude::*;
 /// Bodies below this count are integrated sequentially (thread start-up would dominate).
 const PARALLEL_MIN: usize = 2048;
 
+/// Per-body items zipped for the half kick: ((velocity, angular momentum), driven), ((force, torque), mass).
+type KickItem<'a> = (
+    ((&'a mut DVec3, &'a mut DVec3), &'a bool),
+    ((&'a DVec3, &'a DVec3), &'a f64),
+);
+/// Per-body items zipped for the drift: ((position, orientation), angular velocity), ((velocity, L), inertia).
+type DriftItem<'a> = (
+    ((&'a mut DVec3, &'a mut DQuat), &'a mut DVec3),
+    ((&'a DVec3, &'a DVec3), &'a DVec3),
+);
+
 /// Half kick: v += F/m dt/2, L += T dt/2 (driven bodies keep their imposed motion).
 pub fn half_kick(b: &mut BodyStore, dt: f64) {
     let h = 0.5 * dt;
-    let kick = |(((v, l), d), ((f, t), m)): (((&mut DVec3, &mut DVec3), &bool), ((&DVec3, &DVec3), &f64))| {
+    let kick = |(((v, l), d), ((f, t), m)): KickItem| {
         if !*d {
             *v += *f * (h / *m);
             *l += *t * h;
@@ -33,17 +44,19 @@ pub fn half_kick(b: &mut BodyStore, dt: f64) {
             .par_iter_mut()
             .zip(b.angular_momentum.par_iter_mut())
             .zip(b.driven.par_iter())
-            .zip(b.force.par_iter().zip(b.torque.par_iter()).zip(b.mass.par_iter()))
+            .zip(
+                b.force
+                    .par_iter()
+                    .zip(b.torque.par_iter())
+                    .zip(b.mass.par_iter()),
+            )
             .for_each(kick);
     }
 }
 
 /// Drift: x += v dt, and the exact-splitting free rotation over dt; refreshes the angular velocity.
 pub fn drift(b: &mut BodyStore, dt: f64) {
-    let step = |(((x, q), w), ((v, l), inertia)): (
-        ((&mut DVec3, &mut DQuat), &mut DVec3),
-        ((&DVec3, &DVec3), &DVec3),
-    )| {
+    let step = |(((x, q), w), ((v, l), inertia)): DriftItem| {
         *x += *v * dt;
         *q = free_rotation(*q, *l, *inertia, dt);
         *w = angular_velocity(*q, *l, *inertia);
@@ -53,14 +66,24 @@ pub fn drift(b: &mut BodyStore, dt: f64) {
             .iter_mut()
             .zip(b.orientation.iter_mut())
             .zip(b.angular_velocity.iter_mut())
-            .zip(b.velocity.iter().zip(b.angular_momentum.iter()).zip(b.principal_inertia.iter()))
+            .zip(
+                b.velocity
+                    .iter()
+                    .zip(b.angular_momentum.iter())
+                    .zip(b.principal_inertia.iter()),
+            )
             .for_each(step);
     } else {
         b.position
             .par_iter_mut()
             .zip(b.orientation.par_iter_mut())
             .zip(b.angular_velocity.par_iter_mut())
-            .zip(b.velocity.par_iter().zip(b.angular_momentum.par_iter()).zip(b.principal_inertia.par_iter()))
+            .zip(
+                b.velocity
+                    .par_iter()
+                    .zip(b.angular_momentum.par_iter())
+                    .zip(b.principal_inertia.par_iter()),
+            )
             .for_each(step);
     }
 }
@@ -68,7 +91,11 @@ pub fn drift(b: &mut BodyStore, dt: f64) {
 /// Refreshes the angular velocity of every body from its angular momentum (after the final half kick).
 pub fn refresh_angular_velocity(b: &mut BodyStore) {
     for i in 0..b.len() {
-        b.angular_velocity[i] = angular_velocity(b.orientation[i], b.angular_momentum[i], b.principal_inertia[i]);
+        b.angular_velocity[i] = angular_velocity(
+            b.orientation[i],
+            b.angular_momentum[i],
+            b.principal_inertia[i],
+        );
     }
 }
 

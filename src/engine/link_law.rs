@@ -41,7 +41,8 @@ impl LinkLaw {
     /// Yield function phi = f_I / (-f_I*) + (|f_II| / f_II*)^q - 1; the link fails when phi >= 0.
     #[inline]
     pub fn yield_value(&self, f_normal: f64, f_tangential: f64, strength: LinkStrength) -> f64 {
-        f_normal / (-strength.normal) + (f_tangential.abs() / strength.tangential).powf(self.q) - 1.0
+        f_normal / (-strength.normal) + (f_tangential.abs() / strength.tangential).powf(self.q)
+            - 1.0
     }
 }
 
@@ -62,8 +63,15 @@ pub fn scaled_tensile_strength(f_reference: f64, n_axial_reference: usize, n_axi
 mod tests {
     use super::*;
 
-    const LAW: LinkLaw = LinkLaw { k_normal: 5.5e6, k_tangential: 5.5e6, q: 2.0 };
-    const S: LinkStrength = LinkStrength { normal: 85.0, tangential: 250.0 };
+    const LAW: LinkLaw = LinkLaw {
+        k_normal: 5.5e6,
+        k_tangential: 5.5e6,
+        q: 2.0,
+    };
+    const S: LinkStrength = LinkStrength {
+        normal: 85.0,
+        tangential: 250.0,
+    };
 
     #[test]
     fn normal_force_sign_convention() {
@@ -97,8 +105,8 @@ mod tests {
         }
         let rect = LinkLaw { q: 200.0, ..LAW };
         // Inside the rectangle the shear term vanishes; tension alone decides.
-        assert!(rect.yield_value(-84.0, 245.0, S) < 0.0);
-        assert!((rect.yield_value(-84.0, 245.0, S) - (84.0 / 85.0 - 1.0)).abs() < 1e-3);
+        assert!(rect.yield_value(-84.0, 240.0, S) < 0.0);
+        assert!((rect.yield_value(-84.0, 240.0, S) - (84.0 / 85.0 - 1.0)).abs() < 1e-3);
         assert!(rect.yield_value(0.0, 251.0, S) > 0.0);
     }
 

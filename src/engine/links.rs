@@ -53,7 +53,15 @@ pub struct Link {
 
 impl Link {
     /// A link at rest.
-    pub fn new(a: u32, b: u32, va: u16, vb: u16, interface: u32, rest_length: f64, strength: LinkStrength) -> Self {
+    pub fn new(
+        a: u32,
+        b: u32,
+        va: u16,
+        vb: u16,
+        interface: u32,
+        rest_length: f64,
+        strength: LinkStrength,
+    ) -> Self {
         Self {
             a,
             b,
@@ -87,6 +95,7 @@ impl Link {
         self.normal_force = law.normal_force(dist - self.rest_length);
         self.tangential = law.tangential_force(self.tangential, n, vt, dt);
         self.force = n * self.normal_force + self.tangential;
-        self.yield_value = law.yield_value(self.normal_force, self.tangential.length(), self.strength);
+        self.yield_value =
+            law.yield_value(self.normal_force, self.tangential.length(), self.strength);
     }
 }

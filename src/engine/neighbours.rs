@@ -20,7 +20,12 @@ impl NeighbourList {
     /// Upper bound on how far any core point of any body, or any wall, moved since the last build, as
     /// (largest body bound, largest wall displacement). A body's bound is |dx| + R theta, with theta the
     /// rotation angle and R its largest vertex distance from the centre of mass.
-    pub fn motion_since_build(&self, bodies: &BodyStore, vertex_reach: &[f64], walls: &[Wall]) -> (f64, f64) {
+    pub fn motion_since_build(
+        &self,
+        bodies: &BodyStore,
+        vertex_reach: &[f64],
+        walls: &[Wall],
+    ) -> (f64, f64) {
         if self.reference_position.len() != bodies.len() {
             return (f64::INFINITY, f64::INFINITY);
         }
@@ -40,7 +45,13 @@ impl NeighbourList {
     }
 
     /// Whether the list must be rebuilt: two bodies may have closed the skin, or a body and a wall.
-    pub fn needs_rebuild(&self, bodies: &BodyStore, vertex_reach: &[f64], walls: &[Wall], skin: f64) -> bool {
+    pub fn needs_rebuild(
+        &self,
+        bodies: &BodyStore,
+        vertex_reach: &[f64],
+        walls: &[Wall],
+        skin: f64,
+    ) -> bool {
         let (body, wall) = self.motion_since_build(bodies, vertex_reach, walls);
         2.0 * body >= skin || body + wall >= skin
     }
@@ -71,7 +82,9 @@ impl NeighbourList {
         };
         let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
         for i in 0..n {
-            grid.entry(key(bodies.position[i])).or_default().push(i as u32);
+            grid.entry(key(bodies.position[i]))
+                .or_default()
+                .push(i as u32);
         }
         let found: Vec<Vec<(u32, u32)>> = (0..n as u32)
             .into_par_iter()
@@ -84,7 +97,9 @@ impl NeighbourList {
                 for dx in -1..=1 {
                     for dy in -1..=1 {
                         for dz in -1..=1 {
-                            let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else { continue };
+                            let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
+                                continue;
+                            };
                             for &j in list {
                                 if j <= i {
                                     continue;

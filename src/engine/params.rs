@@ -58,7 +58,11 @@ impl Default for EngineParams {
                 mu: 0.24,
                 damping: NormalDamping::RestitutionSquared(0.1),
             },
-            link_law: LinkLaw { k_normal: 5.5e6, k_tangential: 5.5e6, q: 2.0 },
+            link_law: LinkLaw {
+                k_normal: 5.5e6,
+                k_tangential: 5.5e6,
+                q: 2.0,
+            },
         }
     }
 }

@@ -50,12 +50,25 @@ pub struct Wall {
 impl Wall {
     /// A fixed infinite plane through `position` with unit `normal` pointing into the domain.
     pub fn plane(name: &str, position: DVec3, normal: DVec3) -> Self {
-        Self::fixed(name, position, WallShape::Plane { normal: normal.normalize() })
+        Self::fixed(
+            name,
+            position,
+            WallShape::Plane {
+                normal: normal.normalize(),
+            },
+        )
     }
 
     /// A fixed cylindrical cavity of `radius` around the axis through `position` along `axis`.
     pub fn cylinder_inside(name: &str, position: DVec3, axis: DVec3, radius: f64) -> Self {
-        Self::fixed(name, position, WallShape::CylinderInside { axis: axis.normalize(), radius })
+        Self::fixed(
+            name,
+            position,
+            WallShape::CylinderInside {
+                axis: axis.normalize(),
+                radius,
+            },
+        )
     }
 
     fn fixed(name: &str, position: DVec3, shape: WallShape) -> Self {
@@ -72,7 +85,11 @@ impl Wall {
 
     /// Imposes a constant velocity on all three axes.
     pub fn with_velocity(mut self, v: DVec3) -> Self {
-        self.drive = [AxisDrive::Velocity(v.x), AxisDrive::Velocity(v.y), AxisDrive::Velocity(v.z)];
+        self.drive = [
+            AxisDrive::Velocity(v.x),
+            AxisDrive::Velocity(v.y),
+            AxisDrive::Velocity(v.z),
+        ];
         self.velocity = v;
         self
     }
@@ -87,7 +104,11 @@ impl Wall {
             WallShape::CylinderInside { axis, radius } => {
                 let radial = d - axis * d.dot(axis);
                 let rho = radial.length();
-                let n = if rho > 0.0 { -radial / rho } else { DVec3::ZERO };
+                let n = if rho > 0.0 {
+                    -radial / rho
+                } else {
+                    DVec3::ZERO
+                };
                 (radius - rho, n)
             }
         }
@@ -119,7 +140,9 @@ impl Wall {
         for k in 0..3 {
             match self.drive[k] {
                 AxisDrive::Velocity(v) => self.velocity[k] = v,
-                AxisDrive::Force(f) => self.velocity[k] += 0.5 * dt * (self.force[k] + f) / self.mass,
+                AxisDrive::Force(f) => {
+                    self.velocity[k] += 0.5 * dt * (self.force[k] + f) / self.mass
+                }
             }
         }
     }

@@ -41,7 +41,9 @@ impl MassProperties {
         lo -= DVec3::splat(r);
         hi += DVec3::splat(r);
         let ext = hi - lo;
-        let h = (ext.x * ext.y * ext.z / TARGET_CELLS).cbrt().min(ext.min_element() / 24.0);
+        let h = (ext.x * ext.y * ext.z / TARGET_CELLS)
+            .cbrt()
+            .min(ext.min_element() / 24.0);
         let nf = (ext / h).ceil();
         let n = (nf.x as u32, nf.y as u32, nf.z as u32);
         let cell = ext / nf;
@@ -105,6 +107,14 @@ impl MassProperties {
             DVec3::new(-zx, -yz, xx + yy),
         ) * mass;
         let (principal_inertia, principal_axes) = symmetric_eigen(inertia);
-        Self { volume, volume_numeric: vn, mass, center_of_mass: com, inertia, principal_inertia, principal_axes }
+        Self {
+            volume,
+            volume_numeric: vn,
+            mass,
+            center_of_mass: com,
+            inertia,
+            principal_inertia,
+            principal_axes,
+        }
     }
 }

@@ -35,18 +35,40 @@ pub enum ShapeError {
     NonPlanarFace { face: usize, distance: f64 },
     /// The core is not convex (a vertex lies outside a face plane).
     #[error("the core is not convex: vertex {vertex} lies {distance:e} m outside face {face}")]
-    NotConvex { vertex: usize, face: usize, distance: f64 },
+    NotConvex {
+        vertex: usize,
+        face: usize,
+        distance: f64,
+    },
     /// The sphere radius is not positive.
     #[error("sphere radius must be > 0, got {0}")]
     BadRadius(f64),
 }
 
 /// Edges of the standard hexahedron numbering: bottom loop 0-1-2-3, top loop 4-5-6-7, vertex k above k-4.
-const HEX_EDGES: [[usize; 2]; 12] =
-    [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]];
+const HEX_EDGES: [[usize; 2]; 12] = [
+    [0, 1],
+    [1, 2],
+    [2, 3],
+    [3, 0],
+    [4, 5],
+    [5, 6],
+    [6, 7],
+    [7, 4],
+    [0, 4],
+    [1, 5],
+    [2, 6],
+    [3, 7],
+];
 /// Faces of the standard hexahedron numbering (orientation fixed afterwards from the centroid).
-const HEX_FACES: [[usize; 4]; 6] =
-    [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
+const HEX_FACES: [[usize; 4]; 6] = [
+    [0, 1, 2, 3],
+    [4, 5, 6, 7],
+    [0, 1, 5, 4],
+    [1, 2, 6, 5],
+    [2, 3, 7, 6],
+    [3, 0, 4, 7],
+];
 
 impl SpheroPolyhedron {
     /// Builds a dilated hexahedron from 8 vertices numbered as bottom loop 0-1-2-3 and top loop 4-7
@@ -56,7 +78,10 @@ impl SpheroPolyhedron {
             return Err(ShapeError::BadRadius(radius));
         }
         let centroid = vertices.iter().copied().sum::<DVec3>() / 8.0;
-        let size = vertices.iter().map(|v| (*v - centroid).length()).fold(0.0, f64::max);
+        let size = vertices
+            .iter()
+            .map(|v| (*v - centroid).length())
+            .fold(0.0, f64::max);
         let tol = 1e-9 * size.max(1e-300);
         let mut faces = Vec::with_capacity(6);
         for (fi, f) in HEX_FACES.iter().enumerate() {
@@ -70,18 +95,33 @@ impl SpheroPolyhedron {
             for &v in f {
                 let dist = (vertices[v] - a).dot(n).abs();
                 if dist > tol {
-                    return Err(ShapeError::NonPlanarFace { face: fi, distance: dist });
+                    return Err(ShapeError::NonPlanarFace {
+                        face: fi,
+                        distance: dist,
+                    });
                 }
             }
             for (vi, v) in vertices.iter().enumerate() {
                 let dist = (*v - a).dot(n);
                 if dist > tol {
-                    return Err(ShapeError::NotConvex { vertex: vi, face: fi, distance: dist });
+                    return Err(ShapeError::NotConvex {
+                        vertex: vi,
+                        face: fi,
+                        distance: dist,
+                    });
                 }
             }
-            faces.push(Face { vertices: loop_, normal: n });
+            faces.push(Face {
+                vertices: loop_,
+                normal: n,
+            });
         }
-        Ok(Self { vertices: vertices.to_vec(), edges: HEX_EDGES.to_vec(), faces, radius })
+        Ok(Self {
+            vertices: vertices.to_vec(),
+            edges: HEX_EDGES.to_vec(),
+            faces,
+            radius,
+        })
     }
 
     /// Dilated axis-aligned box with half-extents `half` and sphere radius `radius`, centred at the origin.
@@ -105,12 +145,19 @@ impl SpheroPolyhedron {
     /// The same shape with every point mapped by `p -> rotation * (p - origin)`.
     pub fn transformed(&self, origin: DVec3, rotation: DMat3) -> Self {
         Self {
-            vertices: self.vertices.iter().map(|v| rotation * (*v - origin)).collect(),
+            vertices: self
+                .vertices
+                .iter()
+                .map(|v| rotation * (*v - origin))
+                .collect(),
             edges: self.edges.clone(),
             faces: self
                 .faces
                 .iter()
-                .map(|f| Face { vertices: f.vertices.clone(), normal: rotation * f.normal })
+                .map(|f| Face {
+                    vertices: f.vertices.clone(),
+                    normal: rotation * f.normal,
+                })
                 .collect(),
             radius: self.radius,
         }
@@ -152,7 +199,11 @@ impl SpheroPolyhedron {
                     .filter(|f| f.vertices.contains(&a) && f.vertices.contains(&b))
                     .collect();
                 debug_assert_eq!(owners.len(), 2, "edge must border exactly two faces");
-                owners[0].normal.dot(owners[1].normal).clamp(-1.0, 1.0).acos()
+                owners[0]
+                    .normal
+                    .dot(owners[1].normal)
+                    .clamp(-1.0, 1.0)
+                    .acos()
             })
             .collect()
     }
@@ -168,7 +219,10 @@ impl SpheroPolyhedron {
             .zip(self.edge_exterior_angles())
             .map(|(&[a, b], psi)| (self.vertices[b] - self.vertices[a]).length() * psi / 2.0)
             .sum();
-        self.core_volume() + area * r + edge_term * r * r + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+        self.core_volume()
+            + area * r
+            + edge_term * r * r
+            + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
     }
 
     /// Distance from `p` to the core (0 inside) and the closest core point.
@@ -182,7 +236,8 @@ impl SpheroPolyhedron {
         }
         let mut best = (f64::INFINITY, p);
         for f in &self.faces {
-            let (d, q) = crate::engine::features::point_polygon(p, &self.vertices, &f.vertices, f.normal);
+            let (d, q) =
+                crate::engine::features::point_polygon(p, &self.vertices, &f.vertices, f.normal);
             if d < best.0 {
                 best = (d, q);
             }

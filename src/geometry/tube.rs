@@ -102,10 +102,18 @@ impl TubeGeometry {
             }
         }
         if self.n_circ < 3 {
-            return Err(format!("{} = {} must be at least 3", f("n_circ"), self.n_circ));
+            return Err(format!(
+                "{} = {} must be at least 3",
+                f("n_circ"),
+                self.n_circ
+            ));
         }
         if self.n_axial < 1 {
-            return Err(format!("{} = {} must be at least 1", f("n_axial"), self.n_axial));
+            return Err(format!(
+                "{} = {} must be at least 1",
+                f("n_axial"),
+                self.n_axial
+            ));
         }
         if self.wall_thickness >= self.outer_diameter / 2.0 {
             return Err(format!(
@@ -155,7 +163,10 @@ impl TubeGeometry {
     pub fn reference_core_vertices(&self) -> [DVec3; 8] {
         let r = self.sphere_radius;
         let (rho_in, rho_out) = (self.inner_radius() + r, self.outer_radius() - r);
-        let (b_in, b_out) = (self.vertex_half_angle(rho_in), self.vertex_half_angle(rho_out));
+        let (b_in, b_out) = (
+            self.vertex_half_angle(rho_in),
+            self.vertex_half_angle(rho_out),
+        );
         let hz = self.sector_length() / 2.0 - r;
         let ring = |z: f64| {
             [
@@ -202,12 +213,17 @@ impl TubeGeometry {
 
     /// Placements of all sectors in the tube frame; the interfaces sit at `first_interface_angle + k 2pi/N`.
     /// Sectors are listed axial-major: index = axial * n_circ + circ.
-    pub fn placements(&self, body: &SectorBody, first_interface_angle: f64) -> Vec<SectorPlacement> {
+    pub fn placements(
+        &self,
+        body: &SectorBody,
+        first_interface_angle: f64,
+    ) -> Vec<SectorPlacement> {
         let mut out = Vec::with_capacity(self.n_circ * self.n_axial);
         for axial in 0..self.n_axial {
             let z = -self.length / 2.0 + (axial as f64 + 0.5) * self.sector_length();
             for circ in 0..self.n_circ {
-                let rot = DQuat::from_rotation_z(self.sector_mid_angle(circ, first_interface_angle));
+                let rot =
+                    DQuat::from_rotation_z(self.sector_mid_angle(circ, first_interface_angle));
                 out.push(SectorPlacement {
                     circ,
                     axial,

@@ -14,7 +14,10 @@ pub struct OutputError {
 }
 
 fn wrap(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
-    move |source| OutputError { path: path.to_path_buf(), source }
+    move |source| OutputError {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Creates the output directory.
@@ -33,15 +36,24 @@ impl CsvSeries {
     pub fn create(path: &Path, header: &[&str]) -> Result<Self, OutputError> {
         let file = File::create(path).map_err(wrap(path))?;
         let mut writer = csv::Writer::from_writer(BufWriter::new(file));
-        writer.write_record(header).map_err(|e| OutputError { path: path.to_path_buf(), source: e.into() })?;
-        Ok(Self { path: path.to_path_buf(), writer })
+        writer.write_record(header).map_err(|e| OutputError {
+            path: path.to_path_buf(),
+            source: e.into(),
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer,
+        })
     }
 
     /// Appends one row of numbers (full precision) and flushes it.
     pub fn row(&mut self, values: &[f64]) -> Result<(), OutputError> {
         let rec: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
         let path = &self.path;
-        self.writer.write_record(&rec).map_err(|e| OutputError { path: path.clone(), source: e.into() })?;
+        self.writer.write_record(&rec).map_err(|e| OutputError {
+            path: path.clone(),
+            source: e.into(),
+        })?;
         self.writer.flush().map_err(wrap(path))
     }
 }

@@ -10,7 +10,9 @@
 //! the ring ovalises in diametral compression and fails in mode I (or, with a high f_I*, keeps
 //! deforming past 1200 N without shearing); a cage that fits the shell has to hold it.
 
-use super::single_shell::{LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene};
+use super::single_shell::{
+    LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene,
+};
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;
 use crate::geometry::TubeGeometry;
@@ -81,17 +83,26 @@ impl LoadFrame for ShearBox {
     /// the interactions across the shear plane on each grip.
     fn forces(&self, e: &Engine) -> (f64, f64) {
         let f = &e.bodies().force;
-        (-self.upper.iter().map(|&i| f[i].x).sum::<f64>(), self.lower.iter().map(|&i| f[i].x).sum::<f64>())
+        (
+            -self.upper.iter().map(|&i| f[i].x).sum::<f64>(),
+            self.lower.iter().map(|&i| f[i].x).sum::<f64>(),
+        )
     }
 }
 
 /// Runs the shear test; writes DIR/shear.csv and DIR/summary.json when `out` is given.
 pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
-    let model = Model { tube: &cfg.tube, links: &cfg.links, contact: &cfg.contact, engine: &cfg.engine };
+    let model = Model {
+        tube: &cfg.tube,
+        links: &cfg.links,
+        contact: &cfg.contact,
+        engine: &cfg.engine,
+    };
     model.tube.validate("tube.").map_err(RunError::Config)?;
     let (scene, _, _) = single_tube_scene(&model, 0.0)?;
     let p = &cfg.shear;
-    let (upper, lower): (Vec<usize>, Vec<usize>) = (0..scene.bodies.len()).partition(|&i| scene.bodies[i].position.y > 0.0);
+    let (upper, lower): (Vec<usize>, Vec<usize>) =
+        (0..scene.bodies.len()).partition(|&i| scene.bodies[i].position.y > 0.0);
     let mut grips = Vec::new();
     grips.extend(upper.iter().map(|&i| (i, DVec3::new(p.velocity, 0.0, 0.0))));
     grips.extend(lower.iter().map(|&i| (i, DVec3::ZERO)));
@@ -103,7 +114,25 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         collapse_window: p.collapse_window,
         output_every: p.output_every,
     };
-    let strength = model.nominal_strength().map_err(RunError::Config)?.tangential;
-    let frame = ShearBox { upper, lower, velocity: p.velocity };
-    run_test("shear", &model, scene, Vec::new(), &grips, &frame, &control, strength, out, progress)
+    let strength = model
+        .nominal_strength()
+        .map_err(RunError::Config)?
+        .tangential;
+    let frame = ShearBox {
+        upper,
+        lower,
+        velocity: p.velocity,
+    };
+    run_test(
+        "shear",
+        &model,
+        scene,
+        Vec::new(),
+        &grips,
+        &frame,
+        &control,
+        strength,
+        out,
+        progress,
+    )
 }

@@ -14,8 +14,14 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Columns of the load series (urc.csv, shear.csv).
-pub const SERIES_COLUMNS: [&str; 6] =
-    ["time_s", "displacement_m", "force_top_n", "force_bottom_n", "broken_interfaces", "kinetic_energy_j"];
+pub const SERIES_COLUMNS: [&str; 6] = [
+    "time_s",
+    "displacement_m",
+    "force_top_n",
+    "force_bottom_n",
+    "broken_interfaces",
+    "kinetic_energy_j",
+];
 
 /// Any failure of a protocol run, as one line.
 #[derive(Debug, thiserror::Error)]
@@ -123,12 +129,23 @@ pub struct TestSummary {
 
 /// A scene with one tube, axis along z and centred at the origin, with its first interface at
 /// `first_interface_angle` (rad, from +x towards +y). Also returns the tube's extent (min, max corner).
-pub fn single_tube_scene(model: &Model, first_interface_angle: f64) -> Result<(Scene, DVec3, DVec3), RunError> {
+pub fn single_tube_scene(
+    model: &Model,
+    first_interface_angle: f64,
+) -> Result<(Scene, DVec3, DVec3), RunError> {
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
     let sector = model.tube.sector_body()?;
     let mut scene = Scene::default();
     let shape = scene.add_shape(sector.shape.clone());
-    scene.add_tube(model.tube, &sector, shape, DQuat::IDENTITY, DVec3::ZERO, first_interface_angle, &mut strengths)?;
+    scene.add_tube(
+        model.tube,
+        &sector,
+        shape,
+        DQuat::IDENTITY,
+        DVec3::ZERO,
+        first_interface_angle,
+        &mut strengths,
+    )?;
     let r = model.tube.sphere_radius;
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for i in 0..scene.bodies.len() {
@@ -170,13 +187,22 @@ pub fn run_test(
     let mut series = match out {
         Some(dir) => {
             ensure_dir(dir)?;
-            Some(CsvSeries::create(&dir.join(format!("{name}.csv")), &SERIES_COLUMNS)?)
+            Some(CsvSeries::create(
+                &dir.join(format!("{name}.csv")),
+                &SERIES_COLUMNS,
+            )?)
         }
         None => None,
     };
     let total_steps = (control.max_displacement / (control.velocity * engine.dt())).ceil() as u64;
-    let bar = if progress { ProgressBar::new(total_steps) } else { ProgressBar::hidden() };
-    bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}").expect("template"));
+    let bar = if progress {
+        ProgressBar::new(total_steps)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}").expect("template"),
+    );
     bar.set_message(name.to_string());
 
     let mut history: Vec<(f64, f64)> = Vec::new();
@@ -206,10 +232,20 @@ pub fn run_test(
         for &i in engine.broken_last_step() {
             let kind = kinds[i as usize];
             let (k, angle, z) = match kind {
-                InterfaceKind::Circumferential { .. } => ("circumferential", Some(frame.interface_angle_deg(kind)), None),
+                InterfaceKind::Circumferential { .. } => (
+                    "circumferential",
+                    Some(frame.interface_angle_deg(kind)),
+                    None,
+                ),
                 InterfaceKind::Axial { z, .. } => ("axial", None, Some(z)),
             };
-            broken.push(BrokenInterface { time_s: engine.time(), displacement_m: d, kind: k, angle_deg: angle, z_m: z });
+            broken.push(BrokenInterface {
+                time_s: engine.time(),
+                displacement_m: d,
+                kind: k,
+                angle_deg: angle,
+                z_m: z,
+            });
         }
         let step = engine.counters().steps;
         if step % control.output_every as u64 == 0 || !engine.broken_last_step().is_empty() {
@@ -280,7 +316,11 @@ pub fn secant_stiffness(history: &[(f64, f64)], level: f64) -> f64 {
     let mut prev = (0.0, 0.0);
     for &(d, f) in history {
         if f >= level {
-            let d_at = if f > prev.1 { prev.0 + (d - prev.0) * (level - prev.1) / (f - prev.1) } else { d };
+            let d_at = if f > prev.1 {
+                prev.0 + (d - prev.0) * (level - prev.1) / (f - prev.1)
+            } else {
+                d
+            };
             return level / d_at;
         }
         prev = (d, f);

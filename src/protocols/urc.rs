@@ -2,7 +2,9 @@
 //!
 //! Tube axis z, plate normal y; the bottom plate is fixed, the top plate moves down at constant velocity.
 
-use super::single_shell::{LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene};
+use super::single_shell::{
+    LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene,
+};
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;
 use crate::engine::walls::Wall;
@@ -90,7 +92,12 @@ impl LoadFrame for Plates {
 
 /// Runs the URC; writes DIR/urc.csv and DIR/summary.json when `out` is given.
 pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
-    let model = Model { tube: &cfg.tube, links: &cfg.links, contact: &cfg.contact, engine: &cfg.engine };
+    let model = Model {
+        tube: &cfg.tube,
+        links: &cfg.links,
+        contact: &cfg.contact,
+        engine: &cfg.engine,
+    };
     model.tube.validate("tube.").map_err(RunError::Config)?;
     let first = match cfg.urc.orientation {
         Orientation::Interface => FRAC_PI_2,
@@ -100,7 +107,11 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
     let p = &cfg.urc;
     let walls = vec![
         Wall::plane("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),
-        Wall::plane("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(DVec3::new(0.0, -p.plate_velocity, 0.0)),
+        Wall::plane("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(DVec3::new(
+            0.0,
+            -p.plate_velocity,
+            0.0,
+        )),
     ];
     let control = TestControl {
         velocity: p.plate_velocity,
@@ -111,5 +122,16 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
         output_every: p.output_every,
     };
     let strength = model.nominal_strength().map_err(RunError::Config)?.normal;
-    run_test("urc", &model, scene, walls, &[], &Plates { top_start: hi.y }, &control, strength, out, progress)
+    run_test(
+        "urc",
+        &model,
+        scene,
+        walls,
+        &[],
+        &Plates { top_start: hi.y },
+        &control,
+        strength,
+        out,
+        progress,
+    )
 }

@@ -1,0 +1,145 @@
+//! The command line: the default run and its outputs, and one-line errors for bad inputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shellcrush"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shellcrush-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run_with_config(name: &str, command: &str, toml: &str) -> Output {
+    let dir = scratch(name);
+    let cfg = dir.join("config.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    bin()
+        .args([
+            command,
+            cfg.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap()
+}
+
+/// Exits non-zero with exactly one line on stderr that contains every `needle`.
+fn assert_one_line_error(out: &Output, needles: &[&str]) {
+    assert!(!out.status.success(), "expected failure, got success");
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line, got: {err}");
+    for n in needles {
+        assert!(
+            lines[0].contains(n),
+            "'{}' does not mention '{n}'",
+            lines[0]
+        );
+    }
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_name_and_line() {
+    let out = run_with_config(
+        "unknown",
+        "urc",
+        "[tube]\nouter_diameter = 0.02\nouter_diamter = 0.02\n",
+    );
+    assert_one_line_error(&out, &["outer_diamter", ":3:"]);
+}
+
+#[test]
+fn negative_stiffness_is_rejected() {
+    let out = run_with_config("kneg", "urc", "[links]\nk_normal = -5.5e6\n");
+    assert_one_line_error(&out, &["links.k_normal"]);
+    let out = run_with_config(
+        "kcontact",
+        "shear",
+        "[contact.sector]\nkn = -1.0\nkt = 5.5e6\nmu = 0.3\n",
+    );
+    assert_one_line_error(&out, &["contact.sector.kn"]);
+}
+
+#[test]
+fn sphere_radius_of_half_the_wall_is_rejected() {
+    let out = run_with_config(
+        "radius",
+        "urc",
+        "[tube]\nwall_thickness = 0.0024\nsphere_radius = 0.0012\n",
+    );
+    assert_one_line_error(&out, &["tube.sphere_radius", "wall_thickness/2"]);
+}
+
+#[test]
+fn time_step_above_critical_is_rejected_with_both_numbers() {
+    let out = run_with_config("dt", "urc", "[engine]\ndt = 1e-4\n");
+    assert_one_line_error(&out, &["engine.dt", "1e-4", "critical time step", "auto"]);
+}
+
+#[test]
+fn missing_config_file_is_reported() {
+    let out = bin()
+        .args(["urc", "/nonexistent/urc.toml"])
+        .output()
+        .unwrap();
+    assert_one_line_error(&out, &["cannot read config", "/nonexistent/urc.toml"]);
+}
+
+#[test]
+fn shipped_calibration_configs_parse() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for f in [
+        "calibration/urc.toml",
+        "calibration/urc-sector.toml",
+        "calibration/urc-24.toml",
+    ] {
+        let text = std::fs::read_to_string(root.join(f)).unwrap();
+        let _: shellcrush::protocols::urc::UrcConfig =
+            toml::from_str(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
+    }
+    for f in ["calibration/shear.toml", "calibration/shear-mode2.toml"] {
+        let text = std::fs::read_to_string(root.join(f)).unwrap();
+        let _: shellcrush::protocols::shear::ShearConfig =
+            toml::from_str(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
+    }
+}
+
+#[test]
+fn default_urc_run_writes_the_documented_outputs() {
+    let dir = scratch("default");
+    let out = bin()
+        .args(["urc", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("peak force"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.join("urc.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "time_s,displacement_m,force_top_n,force_bottom_n,broken_interfaces,kinetic_energy_j"
+    );
+    assert!(csv.lines().count() > 100);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "peak_force_n",
+        "displacement_at_peak_m",
+        "stiffness_n_per_m",
+        "alpha",
+        "broken_interfaces",
+        "fragments",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(summary["fragments"], 4);
+}
