@@ -265,3 +265,35 @@ impl Scene {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weibull_strengths_are_reproducible_and_follow_the_law() {
+        let scale = LinkStrength {
+            normal: 85.0,
+            tangential: 250.0,
+        };
+        let draw = |seed| {
+            let mut m = StrengthModel::weibull(scale, 5.0, seed);
+            (0..20_000).map(|_| m.draw()).collect::<Vec<_>>()
+        };
+        let (a, b, c) = (draw(3), draw(3), draw(4));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| x == y),
+            "same seed, same strengths"
+        );
+        assert!(a.iter().zip(&c).any(|(x, y)| x != y));
+        assert!(a.iter().all(|s| s.tangential == 250.0));
+        // Median of a Weibull law: x0 (ln 2)^(1/m) = 85 * 0.92932 = 78.99 N.
+        let mut v: Vec<f64> = a.iter().map(|s| s.normal).collect();
+        v.sort_by(f64::total_cmp);
+        let median = v[v.len() / 2];
+        assert!(
+            (median / (85.0 * 2f64.ln().powf(0.2)) - 1.0).abs() < 0.01,
+            "median {median}"
+        );
+    }
+}

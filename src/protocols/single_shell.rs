@@ -121,6 +121,8 @@ pub struct TestSummary {
     pub critical_dt_s: f64,
     /// Steps taken.
     pub steps: u64,
+    /// Neighbour-list rebuilds.
+    pub neighbour_rebuilds: u64,
     /// Wall-clock time of the loop, s.
     pub wall_time_s: f64,
     /// Wall-clock time per step, microseconds.
@@ -291,6 +293,7 @@ pub fn run_test(
         dt_s: engine.dt(),
         critical_dt_s: engine.critical_dt(),
         steps: engine.counters().steps,
+        neighbour_rebuilds: engine.counters().rebuilds,
         wall_time_s: wall_time,
         time_per_step_us: wall_time * 1e6 / engine.counters().steps.max(1) as f64,
     };
