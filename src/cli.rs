@@ -99,5 +99,15 @@ fn print_summary(s: &TestSummary, out: &std::path::Path, strength: &str) {
         "  dt {:.3e} s (critical {:.3e} s), {} steps, {:.2} s wall, {:.2} us/step",
         s.dt_s, s.critical_dt_s, s.steps, s.wall_time_s, s.time_per_step_us
     );
+    let stages: Vec<String> = s
+        .stage_ms
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.1}"))
+        .collect();
+    println!(
+        "  {} neighbour rebuilds; ms per stage: {}",
+        s.neighbour_rebuilds,
+        stages.join(", ")
+    );
     println!("  outputs: {}", out.display());
 }

@@ -113,6 +113,7 @@ fn undamped_collision_of_two_sectors_conserves_energy() {
         let mut e = Engine::new(scene, p).unwrap();
         let e0 = e.kinetic_energy();
         let p0 = e.bodies().linear_momentum();
+        let l0 = e.bodies().angular_momentum_about_origin();
         let mut touched = false;
         for _ in 0..200_000 {
             e.step();
@@ -129,6 +130,12 @@ fn undamped_collision_of_two_sectors_conserves_energy() {
             "mu = {mu}: energy {e0} -> {e1}"
         );
         assert!((e.bodies().linear_momentum() - p0).length() < 1e-9 * p0.length().max(1e-12));
+        let l1 = e.bodies().angular_momentum_about_origin();
+        // Scale: momentum times the sector length.
+        assert!(
+            (l1 - l0).length() < 1e-9 * p0.length() * 0.02,
+            "angular momentum {l0} -> {l1}"
+        );
         assert!(e.bodies().velocity[1].x > 0.0, "the struck sector moves");
         if offset != 0.0 {
             assert!(

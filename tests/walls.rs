@@ -124,3 +124,25 @@ fn skin_changes_rebuild_count_but_not_the_result() {
         b.steps
     );
 }
+
+#[test]
+fn cylindrical_cavity_pushes_radially_inward() {
+    // The reference sector's outer vertices sit at radius R_out - r = 9.5 mm, at +-beta about the x axis:
+    // a cavity of radius R_out - 1 um overlaps each of the four by 1 um.
+    let (mut scene, params, _) = one_sector(DVec3::ZERO);
+    let tube = TubeGeometry::default();
+    let com = tube.sector_body().unwrap().com_in_reference;
+    scene.bodies[0].position = com;
+    let radius = tube.outer_radius() - 1e-6;
+    scene.walls = vec![Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius)];
+    let e = Engine::new(scene, params).unwrap();
+    let v = tube.reference_core_vertices()[1];
+    let beta = v.y.atan2(v.x).abs();
+    let expected = 4.0 * 5.5e6 * 1e-6 * beta.cos();
+    let f = e.walls()[0].force;
+    assert!(
+        (f.x / expected - 1.0).abs() < 1e-6 && f.y.abs() < 1e-9 && f.z.abs() < 1e-9,
+        "wall force {f}"
+    );
+    assert!(e.walls()[0].normal_load().is_none());
+}

@@ -1,5 +1,6 @@
 //! Per-stage timing and event counters, built into the engine (as in Rapier).
 
+use std::collections::BTreeMap;
 use std::time::Duration;
 
 /// Cumulative wall-clock time per stage of the step and event counts.
@@ -24,30 +25,18 @@ pub struct Counters {
 }
 
 impl Counters {
-    /// Total time accounted for.
-    pub fn total(&self) -> Duration {
-        self.rebuild + self.links + self.contacts + self.walls + self.scatter + self.integration
-    }
-
-    /// One-line human summary.
-    pub fn summary(&self) -> String {
-        let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        let per = if self.steps > 0 {
-            ms(self.total()) * 1e3 / self.steps as f64
-        } else {
-            0.0
-        };
-        format!(
-            "steps {} ({:.2} us/step), rebuilds {}; ms: rebuild {:.1}, links {:.1}, contacts {:.1}, walls {:.1}, scatter {:.1}, integration {:.1}",
-            self.steps,
-            per,
-            self.rebuilds,
-            ms(self.rebuild),
-            ms(self.links),
-            ms(self.contacts),
-            ms(self.walls),
-            ms(self.scatter),
-            ms(self.integration)
-        )
+    /// Milliseconds spent per stage, by stage name.
+    pub fn stage_ms(&self) -> BTreeMap<String, f64> {
+        [
+            ("rebuild", self.rebuild),
+            ("links", self.links),
+            ("contacts", self.contacts),
+            ("walls", self.walls),
+            ("scatter", self.scatter),
+            ("integration", self.integration),
+        ]
+        .into_iter()
+        .map(|(k, d)| (k.to_string(), d.as_secs_f64() * 1e3))
+        .collect()
     }
 }

@@ -123,6 +123,8 @@ pub struct TestSummary {
     pub steps: u64,
     /// Neighbour-list rebuilds.
     pub neighbour_rebuilds: u64,
+    /// Wall-clock milliseconds per stage of the step (rebuild, links, contacts, walls, scatter, integration).
+    pub stage_ms: std::collections::BTreeMap<String, f64>,
     /// Wall-clock time of the loop, s.
     pub wall_time_s: f64,
     /// Wall-clock time per step, microseconds.
@@ -294,6 +296,7 @@ pub fn run_test(
         critical_dt_s: engine.critical_dt(),
         steps: engine.counters().steps,
         neighbour_rebuilds: engine.counters().rebuilds,
+        stage_ms: engine.counters().stage_ms(),
         wall_time_s: wall_time,
         time_per_step_us: wall_time * 1e6 / engine.counters().steps.max(1) as f64,
     };
