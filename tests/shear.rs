@@ -12,12 +12,7 @@ fn shear_peak_is_eight_link_strengths_when_tension_cannot_interfere() {
         "peak {}",
         s.peak_force_n
     );
-    let mut angles: Vec<f64> = s
-        .broken_interfaces
-        .iter()
-        .filter_map(|b| b.angle_deg)
-        .collect();
-    angles.sort_by(f64::total_cmp);
+    let angles = s.broken_angles_deg();
     assert_eq!(
         angles,
         vec![0.0, 180.0],

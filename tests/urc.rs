@@ -154,12 +154,7 @@ fn sector_orientation_breaks_symmetrically_beside_the_loaded_sectors() {
         c.urc.orientation = Orientation::Sector;
         c.urc.max_displacement = 3.5e-4;
     });
-    let mut angles: Vec<f64> = s
-        .broken_interfaces
-        .iter()
-        .filter_map(|b| b.angle_deg)
-        .collect();
-    angles.sort_by(f64::total_cmp);
+    let angles = s.broken_angles_deg();
     // The loaded sectors are centred on 90 and 270 degrees; their sides are at 75, 105, 255 and 285.
     assert!(
         angles.len() >= 2
@@ -179,4 +174,53 @@ fn sector_orientation_breaks_symmetrically_beside_the_loaded_sectors() {
         s.peak_force_n > urc(|_| {}).peak_force_n,
         "a sector under the plate is the stronger orientation"
     );
+}
+
+/// Mean of `f` over the records whose displacement lies within `half` of `d`.
+fn mean_force_near(curve: &[(f64, f64)], d: f64, half: f64) -> f64 {
+    let near: Vec<f64> = curve
+        .iter()
+        .filter(|(x, _)| (x - d).abs() <= half)
+        .map(|(_, f)| *f)
+        .collect();
+    assert!(!near.is_empty(), "no record near {d}");
+    near.iter().sum::<f64>() / near.len() as f64
+}
+
+fn read_curve(path: &std::path::Path) -> Vec<(f64, f64)> {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            (rec[1].parse().unwrap(), rec[2].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn whole_curve_follows_the_native_code_before_and_after_primary_breakage() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let reference = read_curve(&root.join("data/reference/rockable-urc12-interface.csv"));
+    let dir = std::env::temp_dir().join(format!("shellcrush-urc-curve-{}", std::process::id()));
+    let mut cfg = UrcConfig::default();
+    cfg.urc.max_displacement = 5.0e-4;
+    run(&cfg, Some(&dir), false).unwrap();
+    let ours = read_curve(&dir.join("urc.csv"));
+    // Loading branch (linear elastic ring), then the two half-rings after primary breakage.
+    for (d, tol) in [
+        (0.05e-3, 0.02),
+        (0.10e-3, 0.02),
+        (0.15e-3, 0.02),
+        (0.20e-3, 0.02),
+        (0.30e-3, 0.05),
+        (0.35e-3, 0.05),
+        (0.40e-3, 0.05),
+        (0.45e-3, 0.05),
+    ] {
+        let (a, b) = (
+            mean_force_near(&ours, d, 1e-5),
+            mean_force_near(&reference, d, 1e-5),
+        );
+        assert!(rel(a, b) < tol, "at {d} m: {a} N vs native {b} N");
+    }
 }

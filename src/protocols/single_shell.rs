@@ -131,6 +131,19 @@ pub struct TestSummary {
     pub time_per_step_us: f64,
 }
 
+impl TestSummary {
+    /// Angular positions of the broken circumferential interfaces, ascending, degrees.
+    pub fn broken_angles_deg(&self) -> Vec<f64> {
+        let mut a: Vec<f64> = self
+            .broken_interfaces
+            .iter()
+            .filter_map(|b| b.angle_deg)
+            .collect();
+        a.sort_by(f64::total_cmp);
+        a
+    }
+}
+
 /// A scene with one tube, axis along z and centred at the origin, with its first interface at
 /// `first_interface_angle` (rad, from +x towards +y). Also returns the tube's extent (min, max corner).
 pub fn single_tube_scene(
