@@ -155,7 +155,7 @@ impl Default for EngineConfig {
     fn default() -> Self {
         Self {
             dt: DtSetting::Auto,
-            dt_safety: 0.15,
+            dt_safety: 0.35,
             skin: 5e-5,
             cundall_damping: 0.0,
             gravity: [0.0; 3],

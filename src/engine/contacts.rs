@@ -1,12 +1,19 @@
 //! Frictional sub-contacts between sphero-polyhedral bodies: detection of feature pairs and forces.
 //!
 //! A body pair in the neighbour list holds a persistent list of feature pairs (vertex-vertex,
-//! vertex-edge, vertex-face, edge-edge) whose core features are within r_a + r_b + skin. Every step only
-//! these pairs are re-evaluated; a pair whose closest points leave the feature interiors carries no force
-//! (the neighbouring feature pair takes over), as in Rockable.
+//! vertex-edge, vertex-face, edge-edge) whose core features are within r_a + r_b + skin (distances between
+//! the features themselves, clamped to them). Every step only these pairs are re-evaluated; a pair is
+//! active when its closest points lie inside both features, as in Rockable.
+//!
+//! Known limitation, shared with Rockable: the sum over feature pairs counts a flat face-to-face contact
+//! several times (a vertex near a face corner acts through vertex-face, vertex-edge and vertex-vertex
+//! pairs at once). Two coincident faces, as left by a broken interface, are 2.75 to 3.5 times stiffer in
+//! normal compression than four links, and which boundary pairs are active there depends on round-off.
 
 use super::contact_law::ContactLaw;
-use super::features::{line_line, point_polygon, point_segment, projects_inside};
+use super::features::{
+    line_line, point_polygon, point_segment, projects_inside, segment_segment_distance,
+};
 use super::kinematics::Kinematics;
 use crate::math::DVec3;
 
@@ -155,8 +162,9 @@ impl SubContact {
     }
 }
 
-/// Appends to `out` every feature pair of bodies a and b (a < b) whose core features are closer than
-/// `cutoff` = r_a + r_b + skin, or could become so within a motion of `skin`.
+/// Appends to `out` every feature pair of bodies a and b (a < b) whose core features (as point sets) are
+/// closer than r_a + r_b + skin. A feature moves by at most the motion bound of its body, and an active
+/// pair's distance is its features' distance, so no pair can become active before the list is rebuilt.
 pub fn detect_pair(
     k: &Kinematics,
     a: u32,
@@ -207,9 +215,8 @@ pub fn detect_pair(
         for vx in 0..sx.vertices.len() as u16 {
             let p = k.vertex(x, vx);
             for (ei, &[e0, e1]) in sy.edges.iter().enumerate() {
-                let (t, q) = point_segment(p, verts[e0], verts[e1]);
-                let margin = skin / (verts[e1] - verts[e0]).length();
-                if t > -margin && t < 1.0 + margin && (p - q).length() < cutoff {
+                let (_, q) = point_segment(p, verts[e0], verts[e1]);
+                if (p - q).length() < cutoff {
                     out.push(SubContact::new(
                         x,
                         y,
@@ -222,9 +229,6 @@ pub fn detect_pair(
             }
             for (fi, face) in sy.faces.iter().enumerate() {
                 let n = k.orientation[y as usize] * face.normal;
-                if (p - verts[face.vertices[0]]).dot(n) <= 0.0 {
-                    continue;
-                }
                 let (d, _) = point_polygon(p, verts, &face.vertices, n);
                 if d < cutoff {
                     out.push(SubContact::new(
@@ -242,25 +246,17 @@ pub fn detect_pair(
     // Edge-edge.
     for (ea, &[a0, a1]) in sa.edges.iter().enumerate() {
         let (pa0, pa1) = (k.vertex(a, a0 as u16), k.vertex(a, a1 as u16));
-        let ma = skin / (pa1 - pa0).length();
         for (eb, &[b0, b1]) in sb.edges.iter().enumerate() {
             let (pb0, pb1) = (k.vertex(b, b0 as u16), k.vertex(b, b1 as u16));
-            let Some((s, t)) = line_line(pa0, pa1, pb0, pb1) else {
-                continue;
-            };
-            let mb = skin / (pb1 - pb0).length();
-            if s > -ma && s < 1.0 + ma && t > -mb && t < 1.0 + mb {
-                let d = (pa0 + (pa1 - pa0) * s) - (pb0 + (pb1 - pb0) * t);
-                if d.length() < cutoff {
-                    out.push(SubContact::new(
-                        a,
-                        b,
-                        FeatureKind::EdgeEdge,
-                        ea as u16,
-                        eb as u16,
-                        viscosity,
-                    ));
-                }
+            if segment_segment_distance(pa0, pa1, pb0, pb1) < cutoff {
+                out.push(SubContact::new(
+                    a,
+                    b,
+                    FeatureKind::EdgeEdge,
+                    ea as u16,
+                    eb as u16,
+                    viscosity,
+                ));
             }
         }
     }

@@ -25,15 +25,17 @@ const PARALLEL_MIN: usize = 1024;
 pub enum EngineError {
     /// The explicit time step is above the critical estimate.
     #[error(
-        "engine.dt = {dt:e} s is above the critical time step {critical:.3e} s (largest stiffness {k_max:.3e} N/m, smallest body {m_min:.3e} kg); use dt <= {critical:.3e} or dt = \"auto\""
+        "engine.dt = {dt:e} s is above the critical time step {critical:.3e} s (vertex stiffness {k_max:.3e} N/m, damping ratio {zeta:.2}, smallest body {m_min:.3e} kg); use dt <= {critical:.3e} or dt = \"auto\""
     )]
     TimeStepTooLarge {
         /// Requested step.
         dt: f64,
         /// Critical estimate.
         critical: f64,
-        /// Largest stiffness.
+        /// Stiffness one vertex may carry.
         k_max: f64,
+        /// Largest damping ratio.
+        zeta: f64,
         /// Smallest body mass.
         m_min: f64,
     },
@@ -96,7 +98,20 @@ impl Engine {
                 b.cluster,
             );
         }
-        let k_max = params.max_stiffness();
+        for w in &scene.walls {
+            let force_driven = w
+                .drive
+                .iter()
+                .any(|d| matches!(d, super::walls::AxisDrive::Force(_)));
+            if force_driven && !(w.mass.is_finite() && w.mass > 0.0) {
+                return Err(EngineError::Invalid(format!(
+                    "wall {}: mass = {} kg must be a positive number for a force-driven axis",
+                    w.name, w.mass
+                )));
+            }
+        }
+        let k_max = params.max_vertex_stiffness();
+        let zeta = params.max_damping_ratio();
         let mut critical_dt = f64::INFINITY;
         let mut m_min = f64::INFINITY;
         for b in &scene.bodies {
@@ -104,7 +119,8 @@ impl Engine {
         }
         for (s, shape) in scene.shapes.iter().enumerate() {
             if let Some(b) = scene.bodies.iter().find(|b| b.shape as usize == s) {
-                critical_dt = critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max));
+                critical_dt =
+                    critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max, zeta));
             }
         }
         let dt = match params.time_step {
@@ -127,6 +143,7 @@ impl Engine {
                         dt,
                         critical: critical_dt,
                         k_max,
+                        zeta,
                         m_min,
                     });
                 }

@@ -63,6 +63,35 @@ pub fn line_line(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> Option<(f64, f64
     Some(((e * b - a * d) / f, (c * b - e * a) / f))
 }
 
+/// Distance between segments [a0, a1] and [b0, b1] (closest points clamped to the segments; parallel
+/// segments included), after Ericson, Real-Time Collision Detection, 5.1.9.
+pub fn segment_segment_distance(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> f64 {
+    let d1 = a1 - a0;
+    let d2 = b1 - b0;
+    let r = a0 - b0;
+    let a = d1.dot(d1);
+    let e = d2.dot(d2);
+    let f = d2.dot(r);
+    let c = d1.dot(r);
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    // Closest point on line 1 to line 2, clamped; parallel lines: any s, take 0.
+    let mut s = if denom > 1e-12 * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    ((a0 + d1 * s) - (b0 + d2 * t)).length()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -83,6 +112,24 @@ mod tests {
         assert!((d - 2.0).abs() < 1e-15 && (q - DVec3::new(0.3, 0.4, 0.0)).length() < 1e-15);
         let (d, _) = point_polygon(DVec3::new(2.0, 0.5, 0.0), &v, &l, DVec3::Z);
         assert!((d - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn segment_distances_crossing_parallel_and_end_to_end() {
+        let d = |a0: [f64; 3], a1: [f64; 3], b0: [f64; 3], b1: [f64; 3]| {
+            let v = |p: [f64; 3]| DVec3::from_array(p);
+            segment_segment_distance(v(a0), v(a1), v(b0), v(b1))
+        };
+        // Crossing at height 1.
+        assert!((d([-1., 0., 0.], [1., 0., 0.], [0., -1., 1.], [0., 1., 1.]) - 1.0).abs() < 1e-15);
+        // Parallel and overlapping, 0.5 apart.
+        assert!((d([0., 0., 0.], [2., 0., 0.], [1., 0.5, 0.], [3., 0.5, 0.]) - 0.5).abs() < 1e-15);
+        // Parallel, end to end along the same line: gap 1.
+        assert!((d([0., 0., 0.], [1., 0., 0.], [2., 0., 0.], [3., 0., 0.]) - 1.0).abs() < 1e-15);
+        // Lines cross outside both segments: closest points are the near endpoints.
+        assert!(
+            (d([0., 0., 0.], [1., 0., 0.], [2., 1., 0.], [2., 2., 0.]) - 2f64.sqrt()).abs() < 1e-15
+        );
     }
 
     #[test]

@@ -42,7 +42,7 @@ impl Default for EngineParams {
     /// Cundall damping).
     fn default() -> Self {
         Self {
-            time_step: TimeStep::Auto { safety: 0.15 },
+            time_step: TimeStep::Auto { safety: 0.35 },
             skin: 5e-5,
             cundall_damping: 0.0,
             gravity: DVec3::ZERO,
@@ -68,17 +68,22 @@ impl Default for EngineParams {
 }
 
 impl EngineParams {
-    /// The largest stiffness of any law, N/m (sets the critical step).
-    pub fn max_stiffness(&self) -> f64 {
-        [
-            self.sector_contact.kn,
-            self.sector_contact.kt,
-            self.wall_contact.kn,
-            self.wall_contact.kt,
-            self.link_law.k_normal,
-            self.link_law.k_tangential,
-        ]
-        .into_iter()
-        .fold(0.0, f64::max)
+    /// Stiffness one vertex may carry at once, N/m: the stiffest link plus the stiffest contact (a linked
+    /// corner of a sector can also touch a wall or another tube). Sets the critical step.
+    pub fn max_vertex_stiffness(&self) -> f64 {
+        let link = self.link_law.k_normal.max(self.link_law.k_tangential);
+        let contact = [self.sector_contact, self.wall_contact]
+            .iter()
+            .map(|c| c.kn.max(c.kt))
+            .fold(0.0, f64::max);
+        link + contact
+    }
+
+    /// The largest viscous damping ratio of the contact laws (links carry none).
+    pub fn max_damping_ratio(&self) -> f64 {
+        self.sector_contact
+            .damping
+            .critical_fraction()
+            .max(self.wall_contact.damping.critical_fraction())
     }
 }

@@ -1,0 +1,181 @@
+//! Sub-contact detection is conservative: between two rebuilds, no feature pair becomes active unless it
+//! was listed.
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use shellcrush::engine::bodies::BodyStore;
+use shellcrush::engine::contacts::{FeatureKind, SubContact, detect_pair};
+use shellcrush::engine::kinematics::Kinematics;
+use shellcrush::geometry::{SpheroPolyhedron, TubeGeometry};
+use shellcrush::math::{DQuat, DVec3};
+use std::collections::HashSet;
+
+fn world_vertices(b: &BodyStore, shape: &SpheroPolyhedron) -> Vec<DVec3> {
+    (0..b.len())
+        .flat_map(|i| {
+            shape
+                .vertices
+                .iter()
+                .map(move |v| b.position[i] + b.orientation[i] * *v)
+        })
+        .collect()
+}
+
+/// Every conceivable feature pair of bodies 0 and 1.
+fn all_pairs(s: &SpheroPolyhedron) -> Vec<SubContact> {
+    let (nv, ne, nf) = (
+        s.vertices.len() as u16,
+        s.edges.len() as u16,
+        s.faces.len() as u16,
+    );
+    let mut out = Vec::new();
+    for (x, y) in [(0u32, 1u32), (1, 0)] {
+        for v in 0..nv {
+            if x == 0 {
+                out.extend(
+                    (0..nv).map(|w| SubContact::new(x, y, FeatureKind::VertexVertex, v, w, 0.0)),
+                );
+            }
+            out.extend((0..ne).map(|e| SubContact::new(x, y, FeatureKind::VertexEdge, v, e, 0.0)));
+            out.extend((0..nf).map(|f| SubContact::new(x, y, FeatureKind::VertexFace, v, f, 0.0)));
+        }
+    }
+    for e in 0..ne {
+        out.extend((0..ne).map(|g| SubContact::new(0, 1, FeatureKind::EdgeEdge, e, g, 0.0)));
+    }
+    out
+}
+
+fn random_rotation(rng: &mut StdRng, max_angle: f64) -> DQuat {
+    let axis = DVec3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    );
+    DQuat::from_axis_angle(
+        axis.normalize_or(DVec3::X),
+        rng.random_range(0.0..max_angle),
+    )
+}
+
+#[test]
+fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
+    let tube = TubeGeometry::default();
+    let shape = tube.sector_body().unwrap().shape;
+    let shapes = vec![shape.clone()];
+    let starts = [0u32, 8];
+    let skin = 5e-5;
+    let reach = shape.bounding_radius() - shape.radius;
+    let candidates = all_pairs(&shape);
+    let mut rng = StdRng::seed_from_u64(11);
+    let (mut checked, mut active_seen) = (0usize, 0usize);
+    for trial in 0..6_000 {
+        // Relative pose: near-aligned (as neighbouring sectors and fragments) or arbitrary.
+        let qa = random_rotation(&mut rng, std::f64::consts::PI);
+        let qb = if trial % 2 == 0 {
+            qa * random_rotation(&mut rng, 0.3)
+        } else {
+            random_rotation(&mut rng, std::f64::consts::PI)
+        };
+        let dir = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        )
+        .normalize_or(DVec3::Y);
+        let mut b = BodyStore::default();
+        b.push(
+            DVec3::ZERO,
+            qa,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            1.0,
+            DVec3::ONE,
+            0,
+            0,
+        );
+        b.push(
+            DVec3::ZERO,
+            qb,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            1.0,
+            DVec3::ONE,
+            0,
+            1,
+        );
+        // Push b out along `dir` until the dilated surfaces are separated by a gap in [-0.3, 0.6] skin.
+        let target = rng.random_range(-0.3..0.6) * skin;
+        // Surface gap: the closest points of two convex cores are those of some active feature pair.
+        let gap = |b: &BodyStore| {
+            let wv = world_vertices(b, &shape);
+            let k = Kinematics::of(b, &shapes, &starts, &wv);
+            candidates
+                .iter()
+                .filter_map(|c| c.geometry(&k).map(|g| g.0))
+                .fold(f64::INFINITY, f64::min)
+                - 2.0 * shape.radius
+        };
+        let (mut lo, mut hi) = (0.0, 0.05);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            b.position[1] = dir * mid;
+            if gap(&b) < target { lo = mid } else { hi = mid }
+        }
+        b.position[1] = dir * hi;
+        let wv = world_vertices(&b, &shape);
+        let mut listed = Vec::new();
+        detect_pair(
+            &Kinematics::of(&b, &shapes, &starts, &wv),
+            0,
+            1,
+            skin,
+            0.0,
+            &mut listed,
+        );
+        let keys: HashSet<_> = listed.iter().map(|c| c.key()).collect();
+        // Move each body by less than half the skin (|dx| + R theta < skin/2): no rebuild would happen.
+        for i in 0..2 {
+            let budget = 0.499 * skin * rng.random_range(0.0..1.0);
+            let share = rng.random_range(0.0..1.0);
+            let dx = DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize_or(DVec3::X);
+            b.position[i] += dx * (budget * share);
+            let axis = DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize_or(DVec3::Z);
+            b.orientation[i] =
+                DQuat::from_axis_angle(axis, budget * (1.0 - share) / reach) * b.orientation[i];
+        }
+        let wv = world_vertices(&b, &shape);
+        let k = Kinematics::of(&b, &shapes, &starts, &wv);
+        for c in &candidates {
+            if let Some((d, _, _)) = c.geometry(&k) {
+                if 2.0 * shape.radius - d > 0.0 {
+                    active_seen += 1;
+                    assert!(
+                        keys.contains(&c.key()),
+                        "trial {trial}: active {:?} {}-{} overlap {:e} m was not listed",
+                        c.kind,
+                        c.fa,
+                        c.fb,
+                        2.0 * shape.radius - d
+                    );
+                }
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 6_000);
+    assert!(
+        active_seen > 2_000,
+        "too few active pairs ({active_seen}) for the test to mean anything"
+    );
+}
