@@ -5,6 +5,7 @@ use crate::engine::contact_law::{ContactLaw, NormalDamping};
 use crate::engine::link_law::{
     LinkLaw, LinkStrength, scaled_link_stiffness, scaled_tensile_strength,
 };
+use crate::engine::params::DEFAULT_DT_SAFETY;
 use crate::engine::{EngineParams, TimeStep};
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
@@ -34,8 +35,8 @@ pub struct LinkConfig {
     pub reference_n_axial: usize,
     /// Weibull modulus m of f_I*; absent: every link has the same strength.
     pub weibull_modulus: Option<f64>,
-    /// Seed of the strength draw.
-    pub seed: u64,
+    /// Seed of the Weibull draw (default 1); only with `weibull_modulus`.
+    pub seed: Option<u64>,
 }
 
 impl Default for LinkConfig {
@@ -49,7 +50,7 @@ impl Default for LinkConfig {
             reference_n_circ: 12,
             reference_n_axial: 1,
             weibull_modulus: None,
-            seed: 1,
+            seed: None,
         }
     }
 }
@@ -141,8 +142,8 @@ impl<'de> Deserialize<'de> for DtSetting {
 pub struct EngineConfig {
     /// "auto" or seconds.
     pub dt: DtSetting,
-    /// Fraction of the critical step used by "auto".
-    pub dt_safety: f64,
+    /// Fraction of the critical step used by "auto" (default 0.35); only with dt = "auto".
+    pub dt_safety: Option<f64>,
     /// Verlet skin, m.
     pub skin: f64,
     /// Cundall non-local damping coefficient (paper: 0.3 in oedometer runs; 0 for calibration tests).
@@ -155,7 +156,7 @@ impl Default for EngineConfig {
     fn default() -> Self {
         Self {
             dt: DtSetting::Auto,
-            dt_safety: 0.35,
+            dt_safety: None,
             skin: 5e-5,
             cundall_damping: 0.0,
             gravity: [0.0; 3],
@@ -240,19 +241,17 @@ impl Model<'_> {
             "links.reference_n_circ must be >= 1".into()
         })?;
         let e = self.engine;
-        let time_step = match e.dt {
-            DtSetting::Auto => TimeStep::Auto {
-                safety: e.dt_safety,
+        let time_step = match (e.dt, e.dt_safety) {
+            (DtSetting::Auto, safety) => TimeStep::Auto {
+                safety: safety.unwrap_or(DEFAULT_DT_SAFETY),
             },
-            DtSetting::Fixed(dt) => TimeStep::Fixed(dt),
+            (DtSetting::Fixed(_), Some(_)) => {
+                return Err(
+                    "engine.dt_safety applies only to dt = \"auto\": remove it or dt".into(),
+                );
+            }
+            (DtSetting::Fixed(dt), None) => TimeStep::Fixed(dt),
         };
-        positive("engine.skin", e.skin, "m")?;
-        check((0.0..1.0).contains(&e.cundall_damping), || {
-            format!(
-                "engine.cundall_damping = {} must be in [0, 1)",
-                e.cundall_damping
-            )
-        })?;
         check(e.gravity.iter().all(|g| g.is_finite()), || {
             "engine.gravity must be finite".into()
         })?;
@@ -293,11 +292,14 @@ impl Model<'_> {
     /// How link strengths are drawn.
     pub fn strength_model(&self) -> Result<StrengthModel, String> {
         let s = self.nominal_strength()?;
-        match self.links.weibull_modulus {
-            None => Ok(StrengthModel::Uniform(s)),
-            Some(m) => {
+        match (self.links.weibull_modulus, self.links.seed) {
+            (None, None) => Ok(StrengthModel::Uniform(s)),
+            (None, Some(_)) => Err(
+                "links.seed applies only with links.weibull_modulus: remove it or set both".into(),
+            ),
+            (Some(m), seed) => {
                 positive("links.weibull_modulus", m, "Weibull shape")?;
-                Ok(StrengthModel::weibull(s, m, self.links.seed))
+                Ok(StrengthModel::weibull(s, m, seed.unwrap_or(1)))
             }
         }
     }

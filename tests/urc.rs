@@ -107,7 +107,8 @@ fn primary_breakage_starts_in_the_inner_links_under_the_plates() {
 #[test]
 fn peak_does_not_depend_on_dt() {
     let auto = urc(|_| {});
-    let half = urc(|c| c.engine.dt_safety /= 2.0);
+    let half =
+        urc(|c| c.engine.dt_safety = Some(shellcrush::engine::params::DEFAULT_DT_SAFETY / 2.0));
     assert!(rel(half.dt_s, auto.dt_s / 2.0) < 1e-12);
     assert!(
         rel(auto.peak_force_n, half.peak_force_n) < 0.01,

@@ -190,7 +190,8 @@ impl Engine {
         engine.refresh_glued_pairs();
         engine.refresh_world_vertices();
         engine.update_neighbours();
-        engine.compute_forces();
+        // Initial forces with a zero tangential increment: no time has passed yet.
+        engine.compute_forces(0.0);
         Ok(engine)
     }
 
@@ -204,7 +205,7 @@ impl Engine {
         self.kick_and_drift();
         self.refresh_world_vertices();
         self.update_neighbours();
-        self.compute_forces();
+        self.compute_forces(self.dt);
         self.final_kick();
         self.break_yielded_interfaces();
         self.time += self.dt;
@@ -331,9 +332,9 @@ impl Engine {
         self.counters.rebuild += t0.elapsed();
     }
 
-    /// Evaluates every interaction and sums the resultants on bodies and walls.
-    fn compute_forces(&mut self) {
-        let dt = self.dt;
+    /// Evaluates every interaction, with tangential increments over `dt`, and sums the resultants on
+    /// bodies and walls.
+    fn compute_forces(&mut self, dt: f64) {
         let t0 = Instant::now();
         {
             let k = Kinematics::of(

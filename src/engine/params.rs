@@ -4,6 +4,10 @@ use super::contact_law::{ContactLaw, NormalDamping};
 use super::link_law::LinkLaw;
 use crate::math::DVec3;
 
+/// Fraction of the critical step used by the automatic time step unless told otherwise. At this value
+/// a collision of two sectors spans about 20 steps and an undamped one keeps its energy to 1e-3.
+pub const DEFAULT_DT_SAFETY: f64 = 0.35;
+
 /// How the time step is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TimeStep {
@@ -42,7 +46,9 @@ impl Default for EngineParams {
     /// Cundall damping).
     fn default() -> Self {
         Self {
-            time_step: TimeStep::Auto { safety: 0.35 },
+            time_step: TimeStep::Auto {
+                safety: DEFAULT_DT_SAFETY,
+            },
             skin: 5e-5,
             cundall_damping: 0.0,
             gravity: DVec3::ZERO,

@@ -11,7 +11,8 @@
 //! deforming past 1200 N without shearing); a cage that fits the shell has to hold it.
 
 use super::single_shell::{
-    LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene,
+    LoadFrame, RunError, TestControl, TestSummary, require_even_sectors, run_test,
+    single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;
@@ -98,7 +99,11 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         contact: &cfg.contact,
         engine: &cfg.engine,
     };
-    model.tube.validate("tube.").map_err(RunError::Config)?;
+    let params = model.engine_params().map_err(RunError::Config)?;
+    require_even_sectors(
+        cfg.tube.n_circ,
+        "the shear test needs an interface at 0 and at 180 degrees",
+    )?;
     let (scene, _, _) = single_tube_scene(&model, 0.0)?;
     let p = &cfg.shear;
     let (upper, lower): (Vec<usize>, Vec<usize>) =
@@ -125,7 +130,7 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
     };
     run_test(
         "shear",
-        &model,
+        params,
         scene,
         Vec::new(),
         &grips,

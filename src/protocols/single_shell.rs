@@ -2,6 +2,7 @@
 //! driven at constant velocity, a load-displacement series, the primary-breakage peak and the fragments.
 
 use crate::config::Model;
+use crate::engine::EngineParams;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineError};
 use crate::geometry::ShapeError;
@@ -181,7 +182,7 @@ pub fn single_tube_scene(
 #[allow(clippy::too_many_arguments)]
 pub fn run_test(
     name: &str,
-    model: &Model,
+    params: EngineParams,
     scene: Scene,
     walls: Vec<Wall>,
     grips: &[(usize, DVec3)],
@@ -191,8 +192,7 @@ pub fn run_test(
     out: Option<&Path>,
     progress: bool,
 ) -> Result<TestSummary, RunError> {
-    positive_control(control)?;
-    let params = model.engine_params().map_err(RunError::Config)?;
+    control.validate(name)?;
     let link_k = params.link_law.k_normal;
     let kinds: Vec<InterfaceKind> = scene.interfaces.iter().map(|i| i.kind).collect();
     let mut scene = scene;
@@ -319,13 +319,50 @@ pub fn run_test(
     Ok(summary)
 }
 
-fn positive_control(c: &TestControl) -> Result<(), RunError> {
-    use crate::config::positive;
-    positive("velocity", c.velocity, "m/s").map_err(RunError::Config)?;
-    positive("max_displacement", c.max_displacement, "m").map_err(RunError::Config)?;
-    positive("collapse_window", c.collapse_window, "m").map_err(RunError::Config)?;
-    if c.output_every == 0 {
-        return Err(RunError::Config("output_every must be >= 1 (steps)".into()));
+impl TestControl {
+    /// Checks the stopping and output settings of section `[section]`.
+    fn validate(&self, section: &str) -> Result<(), RunError> {
+        use crate::config::positive;
+        let name = |k: &str| format!("{section}.{k}");
+        let velocity_key = if section == "urc" {
+            "plate_velocity"
+        } else {
+            "velocity"
+        };
+        positive(&name(velocity_key), self.velocity, "m/s").map_err(RunError::Config)?;
+        positive(&name("max_displacement"), self.max_displacement, "m")
+            .map_err(RunError::Config)?;
+        positive(&name("collapse_window"), self.collapse_window, "m").map_err(RunError::Config)?;
+        let f = self.collapse_force_fraction;
+        if !(f.is_finite() && (0.0..1.0).contains(&f)) {
+            return Err(RunError::Config(format!(
+                "{} = {f} must be in [0, 1)",
+                name("collapse_force_fraction")
+            )));
+        }
+        if self.stop_fragments == 1 {
+            return Err(RunError::Config(format!(
+                "{} = 1 would stop at once (an intact shell is one fragment): use 0 (never) or >= 2",
+                name("stop_fragments")
+            )));
+        }
+        if self.output_every == 0 {
+            return Err(RunError::Config(format!(
+                "{} must be >= 1 (steps)",
+                name("output_every")
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Requires an even number of sectors, so that two interfaces (or two sector centres) face each other
+/// across the tube, as the test's loading needs.
+pub fn require_even_sectors(n_circ: usize, why: &str) -> Result<(), RunError> {
+    if n_circ % 2 == 1 {
+        return Err(RunError::Config(format!(
+            "tube.n_circ = {n_circ} is odd: {why} (use an even n_circ)"
+        )));
     }
     Ok(())
 }

@@ -3,7 +3,8 @@
 //! Tube axis z, plate normal y; the bottom plate is fixed, the top plate moves down at constant velocity.
 
 use super::single_shell::{
-    LoadFrame, RunError, TestControl, TestSummary, run_test, single_tube_scene,
+    LoadFrame, RunError, TestControl, TestSummary, require_even_sectors, run_test,
+    single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;
@@ -98,7 +99,11 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
         contact: &cfg.contact,
         engine: &cfg.engine,
     };
-    model.tube.validate("tube.").map_err(RunError::Config)?;
+    let params = model.engine_params().map_err(RunError::Config)?;
+    require_even_sectors(
+        cfg.tube.n_circ,
+        "the URC needs the same feature (interface or sector) under both plates",
+    )?;
     let first = match cfg.urc.orientation {
         Orientation::Interface => FRAC_PI_2,
         Orientation::Sector => FRAC_PI_2 - cfg.tube.sector_angle() / 2.0,
@@ -124,7 +129,7 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
     let strength = model.nominal_strength().map_err(RunError::Config)?.normal;
     run_test(
         "urc",
-        &model,
+        params,
         scene,
         walls,
         &[],
