@@ -95,8 +95,27 @@ mod tests {
 
     #[test]
     fn jacobi_handles_equal_eigenvalues() {
-        let (vals, vecs) = symmetric_eigen(DMat3::from_diagonal(DVec3::splat(2.0)));
-        assert!((vals - DVec3::splat(2.0)).length() < 1e-15);
+        // A double eigenvalue in a rotated frame (the case of a sphero-cube or an axisymmetric body).
+        let r = DMat3::from_quat(DQuat::from_axis_angle(
+            DVec3::new(0.3, -1.0, 0.7).normalize(),
+            1.1,
+        ));
+        let m = r * DMat3::from_diagonal(DVec3::new(2.0, 2.0, 5.0)) * r.transpose();
+        let (vals, vecs) = symmetric_eigen(m);
+        assert!((vals - DVec3::new(2.0, 2.0, 5.0)).length() < 1e-12);
+        let back = vecs * DMat3::from_diagonal(vals) * vecs.transpose();
+        for (a, b) in [
+            (back.x_axis, m.x_axis),
+            (back.y_axis, m.y_axis),
+            (back.z_axis, m.z_axis),
+        ] {
+            assert!((a - b).length() < 1e-12);
+        }
+        let ortho = vecs.transpose() * vecs;
+        assert!(
+            (ortho.x_axis - DVec3::X).length() < 1e-12
+                && (ortho.y_axis - DVec3::Y).length() < 1e-12
+        );
         assert!((vecs.determinant() - 1.0).abs() < 1e-12);
     }
 }

@@ -32,8 +32,6 @@ pub struct SceneBody {
     pub angular_velocity: DVec3,
     /// Cluster (tube) index.
     pub cluster: u32,
-    /// Position of the sector in its tube: (circumferential index, axial index).
-    pub sector: (usize, usize),
 }
 
 /// Where an interface lies in its tube.
@@ -182,7 +180,6 @@ impl Scene {
                 velocity: DVec3::ZERO,
                 angular_velocity: DVec3::ZERO,
                 cluster,
-                sector: (p.circ, p.axial),
             });
         }
         let index = |circ: usize, axial: usize| first + axial * geom.n_circ + circ;

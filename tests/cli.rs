@@ -1,5 +1,6 @@
 //! The command line: the default run and its outputs, and one-line errors for bad inputs.
 
+use shellcrush::config::Model;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -82,6 +83,26 @@ fn time_step_above_critical_is_rejected_with_both_numbers() {
 }
 
 #[test]
+fn contradicting_or_useless_settings_are_rejected() {
+    let out = run_with_config("dtsafety", "urc", "[engine]\ndt = 1e-7\ndt_safety = 0.5\n");
+    assert_one_line_error(&out, &["engine.dt_safety"]);
+    let out = run_with_config("seed", "urc", "[links]\nseed = 3\n");
+    assert_one_line_error(&out, &["links.seed", "weibull_modulus"]);
+    let out = run_with_config("frag1", "urc", "[urc]\nstop_fragments = 1\n");
+    assert_one_line_error(&out, &["urc.stop_fragments"]);
+    let out = run_with_config(
+        "collapse",
+        "shear",
+        "[shear]\ncollapse_force_fraction = nan\n",
+    );
+    assert_one_line_error(&out, &["shear.collapse_force_fraction"]);
+    let out = run_with_config("odd", "shear", "[tube]\nn_circ = 13\n");
+    assert_one_line_error(&out, &["tube.n_circ", "odd"]);
+    let out = run_with_config("oddurc", "urc", "[tube]\nn_circ = 11\n");
+    assert_one_line_error(&out, &["tube.n_circ", "odd"]);
+}
+
+#[test]
 fn missing_config_file_is_reported() {
     let out = bin()
         .args(["urc", "/nonexistent/urc.toml"])
@@ -90,8 +111,14 @@ fn missing_config_file_is_reported() {
     assert_one_line_error(&out, &["cannot read config", "/nonexistent/urc.toml"]);
 }
 
+/// The model of a shipped config passes validation.
+fn check_model(file: &str, m: Model) {
+    m.engine_params().unwrap_or_else(|e| panic!("{file}: {e}"));
+    m.strength_model().unwrap_or_else(|e| panic!("{file}: {e}"));
+}
+
 #[test]
-fn shipped_calibration_configs_parse() {
+fn shipped_configs_parse_and_validate() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for f in [
         "calibration/urc.toml",
@@ -99,13 +126,31 @@ fn shipped_calibration_configs_parse() {
         "calibration/urc-24.toml",
     ] {
         let text = std::fs::read_to_string(root.join(f)).unwrap();
-        let _: shellcrush::protocols::urc::UrcConfig =
+        let c: shellcrush::protocols::urc::UrcConfig =
             toml::from_str(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
+        check_model(
+            f,
+            Model {
+                tube: &c.tube,
+                links: &c.links,
+                contact: &c.contact,
+                engine: &c.engine,
+            },
+        );
     }
     for f in ["calibration/shear.toml", "calibration/shear-mode2.toml"] {
         let text = std::fs::read_to_string(root.join(f)).unwrap();
-        let _: shellcrush::protocols::shear::ShearConfig =
+        let c: shellcrush::protocols::shear::ShearConfig =
             toml::from_str(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
+        check_model(
+            f,
+            Model {
+                tube: &c.tube,
+                links: &c.links,
+                contact: &c.contact,
+                engine: &c.engine,
+            },
+        );
     }
 }
 

@@ -157,18 +157,18 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
         let wv = world_vertices(&b, &shape);
         let k = Kinematics::of(&b, &shapes, &starts, &wv);
         for c in &candidates {
-            if let Some((d, _, _)) = c.geometry(&k) {
-                if 2.0 * shape.radius - d > 0.0 {
-                    active_seen += 1;
-                    assert!(
-                        keys.contains(&c.key()),
-                        "trial {trial}: active {:?} {}-{} overlap {:e} m was not listed",
-                        c.kind,
-                        c.fa,
-                        c.fb,
-                        2.0 * shape.radius - d
-                    );
-                }
+            if let Some((d, _, _)) = c.geometry(&k)
+                && 2.0 * shape.radius - d > 0.0
+            {
+                active_seen += 1;
+                assert!(
+                    keys.contains(&c.key()),
+                    "trial {trial}: active {:?} {}-{} overlap {:e} m was not listed",
+                    c.kind,
+                    c.fa,
+                    c.fb,
+                    2.0 * shape.radius - d
+                );
             }
         }
         checked += 1;

@@ -22,7 +22,6 @@ fn sector_scene(bodies: &[(DVec3, DQuat, DVec3, DVec3)]) -> Scene {
             velocity,
             angular_velocity,
             cluster: k as u32,
-            sector: (0, 0),
         });
     }
     scene
@@ -51,6 +50,51 @@ fn free_sector_spinning_about_a_non_principal_axis_conserves_energy_and_momentum
     assert!((l - l0).length() / l0.length() < 1e-6);
     // The body really tumbles: its angular velocity is no longer the initial one.
     assert!((e.bodies().angular_velocity[0] - w0).length() > 1.0);
+}
+
+/// Euler's equations in the body frame and dq/dt = q (0, w)/2, by classical RK4 at a tiny step.
+fn reference_tumble(q0: DQuat, w0_world: DVec3, inertia: DVec3, t_end: f64) -> DQuat {
+    let deriv = |q: DQuat, w: DVec3| {
+        let dw = DVec3::new(
+            (inertia.y - inertia.z) * w.y * w.z / inertia.x,
+            (inertia.z - inertia.x) * w.z * w.x / inertia.y,
+            (inertia.x - inertia.y) * w.x * w.y / inertia.z,
+        );
+        let dq = q * DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * 0.5;
+        (dq, dw)
+    };
+    let (mut q, mut w) = (q0, q0.inverse() * w0_world);
+    let n = 200_000;
+    let h = t_end / n as f64;
+    for _ in 0..n {
+        let (k1q, k1w) = deriv(q, w);
+        let (k2q, k2w) = deriv(q + k1q * (h / 2.0), w + k1w * (h / 2.0));
+        let (k3q, k3w) = deriv(q + k2q * (h / 2.0), w + k2w * (h / 2.0));
+        let (k4q, k4w) = deriv(q + k3q * h, w + k3w * h);
+        q = (q + (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0)).normalize();
+        w += (k1w + k2w * 2.0 + k3w * 2.0 + k4w) * (h / 6.0);
+    }
+    q
+}
+
+#[test]
+fn tumbling_sector_follows_eulers_equations() {
+    // Spin close to the intermediate axis (unstable): the orientation after many turns is sensitive to
+    // the sense and the accuracy of the rotation update.
+    let q0 = DQuat::from_rotation_y(0.3);
+    let w0 = DVec3::new(40.0, -25.0, 90.0);
+    let scene = sector_scene(&[(DVec3::ZERO, q0, DVec3::ZERO, w0)]);
+    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    for _ in 0..20_000 {
+        e.step();
+    }
+    let reference = reference_tumble(q0, w0, e.bodies().principal_inertia[0], e.time());
+    let d = e.bodies().orientation[0].inverse() * reference;
+    let angle = 2.0 * DVec3::new(d.x, d.y, d.z).length().asin();
+    assert!(
+        angle < 1e-6,
+        "orientation differs from Euler's equations by {angle:e} rad"
+    );
 }
 
 #[test]
@@ -169,8 +213,9 @@ fn results_do_not_depend_on_the_thread_count() {
                 7,
             );
             let pitch = 0.0201;
-            for i in 0..6 {
-                for j in 0..6 {
+            // 12 x 15 tubes: 2160 bodies, above every parallel threshold (integration: 2048 bodies).
+            for i in 0..12 {
+                for j in 0..15 {
                     let at = DVec3::new(i as f64 * pitch, j as f64 * pitch, 0.0);
                     let rot = DQuat::from_rotation_z(0.1 * (i + j) as f64);
                     let range = scene
@@ -185,7 +230,8 @@ fn results_do_not_depend_on_the_thread_count() {
             }
             let mut e = Engine::new(scene, EngineParams::default()).unwrap();
             let mut touched = false;
-            for _ in 0..1500 {
+            assert!(e.bodies().len() >= 2048);
+            for _ in 0..700 {
                 e.step();
                 touched |= e.contacts().iter().any(|c| c.overlap > 0.0);
             }
@@ -197,9 +243,9 @@ fn results_do_not_depend_on_the_thread_count() {
             )
         })
     };
-    let (a, b) = (run(1), run(2));
+    let (a, b, c) = (run(1), run(2), run(3));
     assert!(
-        a.0 == b.0 && a.1 == b.1 && a.2 == b.2,
+        a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.0 == c.0 && a.1 == c.1,
         "results differ between 1 and 2 threads"
     );
 }

@@ -77,8 +77,10 @@ fn primary_breakage_starts_in_the_inner_links_under_the_plates() {
     let mut e = Engine::new(scene, EngineParams::default()).unwrap();
     // Body-frame vertices 0, 3, 4, 7 are the inner ones (radius R_in + r).
     let inner = |v: u16| matches!(v, 0 | 3 | 4 | 7);
+    // Primary breakage comes at 0.2235 mm of plate travel; give up (and fail) at 0.3 mm.
     loop {
         e.step();
+        assert!(e.time() * 0.01 < 3e-4, "no link came close to yielding");
         let worst = e
             .links()
             .iter()
@@ -94,10 +96,11 @@ fn primary_breakage_starts_in_the_inner_links_under_the_plates() {
                 "it must be in tension, f_I = {}",
                 worst.normal_force
             );
-            let y = e.bodies().position[worst.a as usize].y;
+            // The interfaces under the plates lie in the plane x = 0.
+            let p = worst.point;
             assert!(
-                y.abs() > 0.007,
-                "it must lie under a plate, sector at y = {y}"
+                p.x.abs() < 1e-4 && p.y.abs() > 0.007,
+                "it must lie under a plate, at {p}"
             );
             break;
         }
@@ -155,22 +158,27 @@ fn sector_orientation_breaks_symmetrically_beside_the_loaded_sectors() {
         c.urc.orientation = Orientation::Sector;
         c.urc.max_displacement = 3.5e-4;
     });
-    let angles = s.broken_angles_deg();
     // The loaded sectors are centred on 90 and 270 degrees; their sides are at 75, 105, 255 and 285.
+    // All four break together: primary breakage beside the loaded sectors, symmetric about the load axis.
+    let first: Vec<f64> = {
+        let mut f: Vec<f64> = s
+            .broken_interfaces
+            .iter()
+            .take(4)
+            .filter_map(|b| b.angle_deg)
+            .collect();
+        f.sort_by(f64::total_cmp);
+        f
+    };
+    let expected = [75.0, 105.0, 255.0, 285.0];
     assert!(
-        angles.len() >= 2
-            && !angles
+        first.len() == 4
+            && first
                 .iter()
-                .any(|a| (a - 90.0).abs() < 1.0 || (a - 270.0).abs() < 1.0),
-        "{angles:?}"
+                .zip(expected)
+                .all(|(a, b)| (a - b).abs() < 1e-6),
+        "{first:?}"
     );
-    for a in &angles {
-        let mirror = (180.0 - a as &f64).rem_euclid(360.0);
-        assert!(
-            angles.iter().any(|b| (b - mirror).abs() < 1e-6),
-            "{angles:?} not symmetric about the load axis"
-        );
-    }
     assert!(
         s.peak_force_n > urc(|_| {}).peak_force_n,
         "a sector under the plate is the stronger orientation"

@@ -23,7 +23,6 @@ fn one_sector(gravity: DVec3) -> (Scene, EngineParams, f64) {
         velocity: DVec3::ZERO,
         angular_velocity: DVec3::ZERO,
         cluster: 0,
-        sector: (0, 0),
     });
     let params = EngineParams {
         gravity,
@@ -100,10 +99,20 @@ fn skin_changes_rebuild_count_but_not_the_result() {
     let run_with = |skin: f64| {
         let mut cfg = UrcConfig::default();
         cfg.engine.skin = skin;
-        cfg.urc.max_displacement = 2.6e-4;
         run(&cfg, None, false).unwrap()
     };
     let (a, b) = (run_with(2.5e-5), run_with(1e-4));
+    // Secondary breakage happens with the half-rings in sector-sector contact: the lists must hold
+    // every contact whatever the skin.
+    let (sa, sb) = (
+        a.broken_interfaces[2].displacement_m,
+        b.broken_interfaces[2].displacement_m,
+    );
+    assert!(
+        (sa / sb - 1.0).abs() < 1e-3,
+        "secondary breakage at {sa} vs {sb} m"
+    );
+    assert_eq!((a.fragments, b.fragments), (4, 4));
     assert!(
         (a.peak_force_n / b.peak_force_n - 1.0).abs() < 1e-6,
         "{} vs {}",

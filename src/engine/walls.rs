@@ -31,7 +31,7 @@ pub enum WallShape {
 /// A rigid wall with a drive per axis and the force it receives.
 #[derive(Clone, Debug)]
 pub struct Wall {
-    /// Name used in outputs.
+    /// Label used in error messages and outputs.
     pub name: String,
     /// Plane or cylinder.
     pub shape: WallShape,

@@ -198,7 +198,11 @@ impl SpheroPolyhedron {
                     .iter()
                     .filter(|f| f.vertices.contains(&a) && f.vertices.contains(&b))
                     .collect();
-                debug_assert_eq!(owners.len(), 2, "edge must border exactly two faces");
+                assert_eq!(
+                    owners.len(),
+                    2,
+                    "edge {a}-{b} must border exactly two faces"
+                );
                 owners[0]
                     .normal
                     .dot(owners[1].normal)
@@ -252,7 +256,9 @@ impl SpheroPolyhedron {
 
     /// The shape as a parry round convex polyhedron, with lengths divided by `length_unit` (metres per
     /// internal unit): parry's tolerances are tuned for unit-sized objects, so pass e.g. 1e-3 to build it
-    /// in millimetres. Used for Rapier compound colliders; the DEM loop uses its own feature kernels.
+    /// in millimetres. Meant for Rapier compound colliders (the rigid-tube deposit); the DEM loop uses its
+    /// own feature kernels. Parry's mass properties of the result are those of the core alone (the
+    /// rounding is ignored), so give colliders the sector's own [`MassProperties`](super::MassProperties).
     pub fn to_parry(&self, length_unit: f64) -> Option<parry3d_f64::shape::SharedShape> {
         let pts: Vec<_> = self.vertices.iter().map(|v| *v / length_unit).collect();
         parry3d_f64::shape::SharedShape::round_convex_hull(&pts, self.radius / length_unit)

@@ -133,10 +133,10 @@ impl TubeGeometry {
         }
         if 2.0 * self.sphere_radius >= self.sector_length() {
             return Err(format!(
-                "{} = {} m must be below half the sector length H/N_axial = {} m",
+                "{} = {} m must be below half the sector length, H/(2 N_axial) = {} m",
                 f("sphere_radius"),
                 self.sphere_radius,
-                self.sector_length()
+                self.sector_length() / 2.0
             ));
         }
         // The inner vertices sit at distance r from both radial planes: the sector must be wide enough.
