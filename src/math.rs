@@ -72,37 +72,8 @@ pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
 mod tests {
     use super::*;
 
-    #[test]
-    fn jacobi_recovers_a_rotated_diagonal_matrix() {
-        let r = DMat3::from_quat(DQuat::from_axis_angle(
-            DVec3::new(1.0, 2.0, 3.0).normalize(),
-            0.7,
-        ));
-        let d = DMat3::from_diagonal(DVec3::new(3.0, 1.0, 2.0));
-        let m = r * d * r.transpose();
-        let (vals, vecs) = symmetric_eigen(m);
-        assert!((vals - DVec3::new(1.0, 2.0, 3.0)).abs().max_element() < 1e-12);
-        let back = vecs * DMat3::from_diagonal(vals) * vecs.transpose();
-        for (a, b) in [
-            (back.x_axis, m.x_axis),
-            (back.y_axis, m.y_axis),
-            (back.z_axis, m.z_axis),
-        ] {
-            assert!((a - b).length() < 1e-12);
-        }
-        assert!((vecs.determinant() - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn jacobi_handles_equal_eigenvalues() {
-        // A double eigenvalue in a rotated frame (the case of a sphero-cube or an axisymmetric body).
-        let r = DMat3::from_quat(DQuat::from_axis_angle(
-            DVec3::new(0.3, -1.0, 0.7).normalize(),
-            1.1,
-        ));
-        let m = r * DMat3::from_diagonal(DVec3::new(2.0, 2.0, 5.0)) * r.transpose();
-        let (vals, vecs) = symmetric_eigen(m);
-        assert!((vals - DVec3::new(2.0, 2.0, 5.0)).length() < 1e-12);
+    /// The decomposition rebuilds `m` and its frame is a rotation.
+    fn assert_decomposes(m: DMat3, vals: DVec3, vecs: DMat3) {
         let back = vecs * DMat3::from_diagonal(vals) * vecs.transpose();
         for (a, b) in [
             (back.x_axis, m.x_axis),
@@ -117,5 +88,31 @@ mod tests {
                 && (ortho.y_axis - DVec3::Y).length() < 1e-12
         );
         assert!((vecs.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn jacobi_recovers_a_rotated_diagonal_matrix() {
+        let r = DMat3::from_quat(DQuat::from_axis_angle(
+            DVec3::new(1.0, 2.0, 3.0).normalize(),
+            0.7,
+        ));
+        let d = DMat3::from_diagonal(DVec3::new(3.0, 1.0, 2.0));
+        let m = r * d * r.transpose();
+        let (vals, vecs) = symmetric_eigen(m);
+        assert!((vals - DVec3::new(1.0, 2.0, 3.0)).abs().max_element() < 1e-12);
+        assert_decomposes(m, vals, vecs);
+    }
+
+    #[test]
+    fn jacobi_handles_equal_eigenvalues() {
+        // A double eigenvalue in a rotated frame (the case of a sphero-cube or an axisymmetric body).
+        let r = DMat3::from_quat(DQuat::from_axis_angle(
+            DVec3::new(0.3, -1.0, 0.7).normalize(),
+            1.1,
+        ));
+        let m = r * DMat3::from_diagonal(DVec3::new(2.0, 2.0, 5.0)) * r.transpose();
+        let (vals, vecs) = symmetric_eigen(m);
+        assert!((vals - DVec3::new(2.0, 2.0, 5.0)).length() < 1e-12);
+        assert_decomposes(m, vals, vecs);
     }
 }
