@@ -128,29 +128,13 @@ fn shipped_configs_parse_and_validate() {
         let text = std::fs::read_to_string(root.join(f)).unwrap();
         let c: shellcrush::protocols::urc::UrcConfig =
             toml::from_str(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
-        check_model(
-            f,
-            Model {
-                tube: &c.tube,
-                links: &c.links,
-                contact: &c.contact,
-                engine: &c.engine,
-            },
-        );
+        check_model(f, c.model());
     }
     for f in ["calibration/shear.toml", "calibration/shear-mode2.toml"] {
         let text = std::fs::read_to_string(root.join(f)).unwrap();
         let c: shellcrush::protocols::shear::ShearConfig =
             toml::from_str(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
-        check_model(
-            f,
-            Model {
-                tube: &c.tube,
-                links: &c.links,
-                contact: &c.contact,
-                engine: &c.engine,
-            },
-        );
+        check_model(f, c.model());
     }
 }
 

@@ -1,6 +1,5 @@
 //! URC reference case against the native code, and its independence of dt, rate and partition.
 
-use shellcrush::config::Model;
 use shellcrush::engine::walls::Wall;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::math::DVec3;
@@ -62,12 +61,7 @@ fn reference_case_matches_the_native_code() {
 #[test]
 fn primary_breakage_starts_in_the_inner_links_under_the_plates() {
     let cfg = UrcConfig::default();
-    let model = Model {
-        tube: &cfg.tube,
-        links: &cfg.links,
-        contact: &cfg.contact,
-        engine: &cfg.engine,
-    };
+    let model = cfg.model();
     let (mut scene, lo, hi) = single_tube_scene(&model, std::f64::consts::FRAC_PI_2).unwrap();
     scene.walls = vec![
         Wall::plane("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),

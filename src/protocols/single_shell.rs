@@ -235,6 +235,9 @@ pub fn run_test(
         Ok(())
     };
     row(&engine, 0.0, 0, &mut series)?;
+    // Fragments change only when an interface breaks: count them then, not every step.
+    let mut fragments = engine.fragments();
+    let mut last_row_step = 0u64;
     let stop_reason = loop {
         engine.step();
         let d = frame.displacement(&engine);
@@ -265,8 +268,12 @@ pub fn run_test(
             });
         }
         let step = engine.counters().steps;
+        if !engine.broken_last_step().is_empty() {
+            fragments = engine.fragments();
+        }
         if step % control.output_every as u64 == 0 || !engine.broken_last_step().is_empty() {
             row(&engine, d, broken.len(), &mut series)?;
+            last_row_step = step;
         }
         if step % 1000 == 0 {
             bar.set_position(step);
@@ -274,7 +281,6 @@ pub fn run_test(
         if d >= control.max_displacement {
             break "max_displacement".to_string();
         }
-        let fragments = engine.fragments();
         if control.stop_fragments > 0 && fragments >= control.stop_fragments {
             break format!("fragments >= {}", control.stop_fragments);
         }
@@ -292,7 +298,9 @@ pub fn run_test(
     bar.finish_and_clear();
     let wall_time = started.elapsed().as_secs_f64();
     let d_final = frame.displacement(&engine);
-    row(&engine, d_final, broken.len(), &mut series)?;
+    if last_row_step != engine.counters().steps {
+        row(&engine, d_final, broken.len(), &mut series)?;
+    }
     let summary = TestSummary {
         test: name.to_string(),
         peak_force_n: peak,
@@ -301,7 +309,7 @@ pub fn run_test(
         alpha: peak / reference_strength,
         reference_strength_n: reference_strength,
         broken_interfaces: broken,
-        fragments: engine.fragments(),
+        fragments,
         stop_reason,
         final_displacement_m: d_final,
         link_k_normal_n_per_m: link_k,

@@ -91,14 +91,21 @@ impl LoadFrame for Plates {
     }
 }
 
+impl UrcConfig {
+    /// The model part of the config (everything but the `[urc]` section).
+    pub fn model(&self) -> Model<'_> {
+        Model {
+            tube: &self.tube,
+            links: &self.links,
+            contact: &self.contact,
+            engine: &self.engine,
+        }
+    }
+}
+
 /// Runs the URC; writes DIR/urc.csv and DIR/summary.json when `out` is given.
 pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
-    let model = Model {
-        tube: &cfg.tube,
-        links: &cfg.links,
-        contact: &cfg.contact,
-        engine: &cfg.engine,
-    };
+    let model = cfg.model();
     let params = model.engine_params().map_err(RunError::Config)?;
     require_even_sectors(
         cfg.tube.n_circ,
