@@ -2,7 +2,8 @@
 
 use crate::config::load;
 use crate::protocols::single_shell::TestSummary;
-use crate::protocols::{shear, urc};
+use crate::protocols::{deposit, oedometer, shear, urc};
+use crate::io::Sample;
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -36,6 +37,53 @@ enum Command {
         #[arg(long, default_value = "out/shear")]
         out: PathBuf,
     },
+    /// Sample preparation: tubes fall under gravity into a cylindrical cell and settle.
+    Deposit {
+        /// TOML config; built-in defaults (2,000 tubes in the paper's 35 cm cell) when omitted.
+        config: Option<PathBuf>,
+        /// Output directory for sample.json and summary.json.
+        #[arg(long, default_value = "out/deposit")]
+        out: PathBuf,
+    },
+    /// Oedometric compression of a sample, with unload-reload and the paper's state variables.
+    Oedometer {
+        /// TOML config; built-in defaults (the paper's Table 3) when omitted.
+        config: Option<PathBuf>,
+        /// Sample file written by `deposit`.
+        #[arg(long)]
+        sample: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "out/oedometer")]
+        out: PathBuf,
+        /// Continue from OUT/checkpoint.json (same config and sample).
+        #[arg(long)]
+        resume: bool,
+        /// Stop after this many steps in total, writing a checkpoint (to split a run; resume later).
+        #[arg(long)]
+        stop_after_steps: Option<u64>,
+    },
+    /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
+    Predict {
+        /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
+        /// the slope of b fitted in phase II unless --slope is given; writes prediction.csv there.
+        #[arg(long)]
+        run: Option<PathBuf>,
+        /// Initial void ratio e0 (without --run).
+        #[arg(long)]
+        e0: Option<f64>,
+        /// Tube-scale void ratio E0 (without --run; default: the paper's 17 mm shell, nominal).
+        #[arg(long)]
+        tube_void_ratio: Option<f64>,
+        /// Slope of b vs strain (default: fitted with --run, else the paper's 2).
+        #[arg(long)]
+        slope: Option<f64>,
+        /// Largest strain (without --run).
+        #[arg(long, default_value_t = 0.7)]
+        max_strain: f64,
+        /// Output CSV (without --run; default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Runs the CLI; returns the one-line error to print on failure.
@@ -58,6 +106,56 @@ pub fn run() -> Result<(), String> {
             let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
             let s = shear::run(&cfg, Some(&out), progress).map_err(|e| e.to_string())?;
             print_summary(&s, &out, "f_II*");
+        }
+        Command::Deposit { config, out } => {
+            let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+            let (_, s) = deposit::run(&cfg, Some(&out), progress).map_err(|e| e.to_string())?;
+            println!(
+                "deposit ({:?}): {} tubes, height {:.4} m, n = {:.0} /m3, e = {:.4}, e* = {:.4}, coordination {:.2}, mean |cos alpha| {:.3}",
+                s.engine,
+                s.n_tubes,
+                s.height_m,
+                s.number_density_per_m3,
+                s.packing.void_ratio,
+                s.packing.modified_void_ratio,
+                s.packing.coordination,
+                s.orientation.mean_abs_cos
+            );
+            println!(
+                "  DEM {:.4} s in {} steps (dt {:.3e} s), KE ratio {:.2e}, unbalanced force ratio {:.2e}, {:.1} s wall",
+                s.dem_time_s, s.dem_steps, s.dt_s, s.kinetic_energy_ratio, s.unbalanced_force_ratio, s.wall_time_s
+            );
+            println!("  outputs: {}", out.display());
+        }
+        Command::Oedometer { config, sample, out, resume, stop_after_steps } => {
+            let cfg: oedometer::OedometerConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+            let sample = Sample::read(&sample)?;
+            let opts = oedometer::RunOptions { resume, stop_after_steps, progress };
+            let s = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| e.to_string())?;
+            println!(
+                "oedometer: {} tubes, e0 = {:.4}, strain {:.4}, max stress {:.4e} Pa, b = {:.3}, {} steps (dt {:.3e} s), {:.1} s wall{}",
+                s.n_tubes,
+                s.initial_void_ratio,
+                s.final_strain,
+                s.max_stress_pa,
+                s.final_breakage_ratio,
+                s.steps,
+                s.dt_s,
+                s.wall_time_s,
+                if s.interrupted { " (stopped on request; --resume continues)" } else { "" }
+            );
+            if let Some((slope, _)) = s.breakage_slope {
+                println!("  slope of b vs strain in phase II: {slope:.3}");
+            }
+            println!(
+                "  max e* = {:.4} at strain {:.4}; outputs: {}",
+                s.max_modified_void_ratio.1,
+                s.max_modified_void_ratio.0,
+                out.display()
+            );
+        }
+        Command::Predict { run, e0, tube_void_ratio, slope, max_strain, out } => {
+            crate::protocols::predict::run(run.as_deref(), e0, tube_void_ratio, slope, max_strain, out.as_deref())?;
         }
     }
     Ok(())

@@ -9,7 +9,10 @@ use crate::engine::params::DEFAULT_DT_SAFETY;
 use crate::engine::{EngineParams, TimeStep};
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
-use crate::scene::StrengthModel;
+use crate::scene::{StrengthModel, StrengthScatter, TangentialStrength};
+
+/// f_II* when neither `strength_tangential` nor `strength_ratio` is given: the paper's URC calibration, N.
+pub const DEFAULT_STRENGTH_TANGENTIAL: f64 = 250.0;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::Path;
@@ -25,8 +28,11 @@ pub struct LinkConfig {
     pub k_tangential: f64,
     /// f_I* at the reference partition, N (the Weibull scale x0 when `weibull_modulus` is set).
     pub strength_normal: f64,
-    /// f_II*, N.
-    pub strength_tangential: f64,
+    /// f_II*, N (default 250 N, the paper's URC calibration); exclusive with `strength_ratio`.
+    pub strength_tangential: Option<f64>,
+    /// Ratio f_I*/f_II*: each link's f_II* follows its own f_I* (Table 3: 0.34); exclusive with
+    /// `strength_tangential`.
+    pub strength_ratio: Option<f64>,
     /// Exponent q of the yield function.
     pub q: f64,
     /// N_circ for which the stiffnesses are given.
@@ -37,6 +43,8 @@ pub struct LinkConfig {
     pub weibull_modulus: Option<f64>,
     /// Seed of the Weibull draw (default 1); only with `weibull_modulus`.
     pub seed: Option<u64>,
+    /// Which links share one Weibull draw: "link", "interface" or "cluster" (only with `weibull_modulus`).
+    pub strength_scatter: Option<StrengthScatter>,
 }
 
 impl Default for LinkConfig {
@@ -45,12 +53,14 @@ impl Default for LinkConfig {
             k_normal: 5.5e6,
             k_tangential: 5.5e6,
             strength_normal: 85.0,
-            strength_tangential: 250.0,
+            strength_tangential: None,
+            strength_ratio: None,
             q: 2.0,
             reference_n_circ: 12,
             reference_n_axial: 1,
             weibull_modulus: None,
             seed: None,
+            strength_scatter: None,
         }
     }
 }
@@ -275,37 +285,58 @@ impl Model<'_> {
     pub fn nominal_strength(&self) -> Result<LinkStrength, String> {
         let l = self.links;
         positive("links.strength_normal", l.strength_normal, "N")?;
-        positive("links.strength_tangential", l.strength_tangential, "N")?;
         check(l.reference_n_axial > 0, || {
             "links.reference_n_axial must be >= 1".into()
         })?;
-        Ok(LinkStrength {
-            normal: scaled_tensile_strength(
-                l.strength_normal,
-                l.reference_n_axial,
-                self.tube.n_axial,
-            ),
-            tangential: l.strength_tangential,
-        })
+        let normal =
+            scaled_tensile_strength(l.strength_normal, l.reference_n_axial, self.tube.n_axial);
+        let tangential = match self.tangential_strength()? {
+            TangentialStrength::Fixed(t) => t,
+            TangentialStrength::Ratio(r) => normal / r,
+        };
+        Ok(LinkStrength { normal, tangential })
     }
 
-    /// How link strengths are drawn.
+    fn tangential_strength(&self) -> Result<TangentialStrength, String> {
+        match (self.links.strength_tangential, self.links.strength_ratio) {
+            (Some(_), Some(_)) => Err(
+                "links: give strength_tangential or strength_ratio, not both".into(),
+            ),
+            (None, Some(r)) => {
+                positive("links.strength_ratio", r, "f_I*/f_II*")?;
+                Ok(TangentialStrength::Ratio(r))
+            }
+            (t, None) => {
+                let t = t.unwrap_or(DEFAULT_STRENGTH_TANGENTIAL);
+                positive("links.strength_tangential", t, "N")?;
+                Ok(TangentialStrength::Fixed(t))
+            }
+        }
+    }
+
     pub fn strength_model(&self) -> Result<StrengthModel, String> {
         let s = self.nominal_strength()?;
-        match (self.links.weibull_modulus, self.links.seed) {
-            (None, None) => Ok(StrengthModel::Uniform(s)),
-            (None, Some(_)) => Err(
-                "links.seed applies only with links.weibull_modulus: remove it or set both".into(),
+        let l = self.links;
+        match (l.weibull_modulus, l.seed, l.strength_scatter) {
+            (None, None, None) => Ok(StrengthModel::Uniform(s)),
+            (None, _, _) => Err(
+                "links.seed and links.strength_scatter apply only with links.weibull_modulus: remove them or set it"
+                    .into(),
             ),
-            (Some(m), seed) => {
+            (Some(m), seed, scatter) => {
                 positive("links.weibull_modulus", m, "Weibull shape")?;
-                Ok(StrengthModel::weibull(s, m, seed.unwrap_or(1)))
+                Ok(StrengthModel::weibull(
+                    s.normal,
+                    m,
+                    self.tangential_strength()?,
+                    scatter.unwrap_or(StrengthScatter::Link),
+                    seed.unwrap_or(1),
+                ))
             }
         }
     }
 }
 
-/// Error reading a config file: one line naming the file, the line and the problem.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct ConfigError(pub String);

@@ -12,6 +12,7 @@ use crate::math::{DQuat, DVec3};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Weibull};
+use serde::{Deserialize, Serialize};
 
 /// One rigid body of the scene.
 #[derive(Clone, Debug)]
@@ -92,18 +93,45 @@ pub struct Scene {
     pub walls: Vec<Wall>,
 }
 
+/// Which links share one Weibull draw of f_I*.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StrengthScatter {
+    /// Every link draws its own threshold.
+    Link,
+    /// The four links of an interface share one draw (the interface breaks as a whole).
+    Interface,
+    /// All links of a tube share one draw: tubes differ, as the measured shells do.
+    Cluster,
+}
+
+/// How f_II* follows from f_I*.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TangentialStrength {
+    /// The same f_II* for every link, N.
+    Fixed(f64),
+    /// f_II* = f_I* / ratio (the paper's Table 3: ratio f_I*/f_II* = 0.34).
+    Ratio(f64),
+}
+
 /// How link strengths are drawn.
 #[derive(Clone, Debug)]
 pub enum StrengthModel {
     /// Every link gets the same thresholds.
     Uniform(LinkStrength),
-    /// f_I* of each link is drawn from a Weibull law of scale `scale.normal` and shape `modulus`
-    /// (survival P_s = exp(-(x/x0)^m), the paper's Figure 9); f_II* stays `scale.tangential`.
+    /// f_I* is drawn from a Weibull law of scale `scale` and shape `modulus` (survival
+    /// P_s = exp(-(x/x0)^m), the paper's Figure 9), once per link, interface or tube (`scatter`).
     Weibull {
-        /// Scale x0 (normal) and the fixed shear threshold.
-        scale: LinkStrength,
+        /// Scale x0 of f_I*, N.
+        scale: f64,
         /// Weibull modulus m.
         modulus: f64,
+        /// f_II* of a link, fixed or from its f_I*.
+        tangential: TangentialStrength,
+        /// Which links share a draw.
+        scatter: StrengthScatter,
+        /// The draw shared by the current interface or tube.
+        shared: Option<LinkStrength>,
         /// Random generator, seeded by the config.
         rng: Box<StdRng>,
     },
@@ -111,11 +139,38 @@ pub enum StrengthModel {
 
 impl StrengthModel {
     /// A Weibull model with an explicit seed.
-    pub fn weibull(scale: LinkStrength, modulus: f64, seed: u64) -> Self {
+    pub fn weibull(
+        scale: f64,
+        modulus: f64,
+        tangential: TangentialStrength,
+        scatter: StrengthScatter,
+        seed: u64,
+    ) -> Self {
         StrengthModel::Weibull {
             scale,
             modulus,
+            tangential,
+            scatter,
+            shared: None,
             rng: Box::new(StdRng::seed_from_u64(seed)),
+        }
+    }
+
+    /// Starts a new tube: a per-tube draw is renewed.
+    pub fn begin_tube(&mut self) {
+        if let StrengthModel::Weibull { shared, .. } = self {
+            *shared = None;
+        }
+    }
+
+    /// Starts a new interface: a per-interface draw is renewed.
+    pub fn begin_interface(&mut self) {
+        if let StrengthModel::Weibull {
+            shared, scatter, ..
+        } = self
+            && *scatter == StrengthScatter::Interface
+        {
+            *shared = None;
         }
     }
 
@@ -126,13 +181,27 @@ impl StrengthModel {
             StrengthModel::Weibull {
                 scale,
                 modulus,
+                tangential,
+                scatter,
+                shared,
                 rng,
             } => {
-                let w = Weibull::new(scale.normal, *modulus).expect("validated Weibull parameters");
-                LinkStrength {
-                    normal: w.sample(rng.as_mut()),
-                    tangential: scale.tangential,
+                if let Some(s) = shared {
+                    return *s;
                 }
+                let w = Weibull::new(*scale, *modulus).expect("validated Weibull parameters");
+                let normal = w.sample(rng.as_mut());
+                let s = LinkStrength {
+                    normal,
+                    tangential: match *tangential {
+                        TangentialStrength::Fixed(t) => t,
+                        TangentialStrength::Ratio(r) => normal / r,
+                    },
+                };
+                if *scatter != StrengthScatter::Link {
+                    *shared = Some(s);
+                }
+                s
             }
         }
     }
@@ -168,7 +237,8 @@ impl Scene {
         first_interface_angle: f64,
         strengths: &mut StrengthModel,
     ) -> Result<std::ops::Range<usize>, GlueError> {
-        let cluster = self.bodies.iter().map(|b| b.cluster + 1).max().unwrap_or(0);
+        let cluster = self.bodies.last().map_or(0, |b| b.cluster + 1);
+        strengths.begin_tube();
         let first = self.bodies.len();
         for p in geom.placements(sector, first_interface_angle) {
             self.bodies.push(SceneBody {
@@ -232,6 +302,7 @@ impl Scene {
     ) -> Result<(), GlueError> {
         let na = self.shapes[self.bodies[a].shape as usize].vertices.len();
         let nb = self.shapes[self.bodies[b].shape as usize].vertices.len();
+        strengths.begin_interface();
         let mut links = Vec::new();
         for va in 0..na {
             for vb in 0..nb {
@@ -269,12 +340,9 @@ mod tests {
 
     #[test]
     fn weibull_strengths_are_reproducible_and_follow_the_law() {
-        let scale = LinkStrength {
-            normal: 85.0,
-            tangential: 250.0,
-        };
         let draw = |seed| {
-            let mut m = StrengthModel::weibull(scale, 5.0, seed);
+            let t = TangentialStrength::Fixed(250.0);
+            let mut m = StrengthModel::weibull(85.0, 5.0, t, StrengthScatter::Link, seed);
             (0..20_000).map(|_| m.draw()).collect::<Vec<_>>()
         };
         let (a, b, c) = (draw(3), draw(3), draw(4));

@@ -19,7 +19,7 @@ use crate::math::DVec3;
 
 /// Which features of the two bodies meet. The first feature (of body `a`) is always a vertex, except for
 /// edge-edge.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 pub enum FeatureKind {
     /// Vertex of a, vertex of b.
     VertexVertex,
@@ -32,7 +32,7 @@ pub enum FeatureKind {
 }
 
 /// One persistent feature pair between two bodies.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SubContact {
     /// Body owning the first feature.
     pub a: u32,

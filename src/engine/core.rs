@@ -8,6 +8,7 @@ use super::kinematics::Kinematics;
 use super::links::{Interface, Link};
 use super::neighbours::NeighbourList;
 use super::params::{EngineParams, TimeStep};
+use super::state::{BodyState, EngineState, LinkState, WallState};
 use super::timestep::critical_time_step;
 use super::wall_contacts::WallContact;
 use super::walls::Wall;
@@ -568,8 +569,159 @@ impl Engine {
         links + contacts + walls
     }
 
-    /// Number of fragments: connected groups of bodies joined by interfaces that hold.
-    pub fn fragments(&self) -> usize {
+    /// Snapshot of everything that evolves (see [`EngineState`]).
+    pub fn state(&self) -> EngineState {
+        let b = &self.bodies;
+        EngineState {
+            time: self.time,
+            steps: self.counters.steps,
+            bodies: (0..b.len())
+                .map(|i| BodyState {
+                    position: b.position[i],
+                    orientation: b.orientation[i],
+                    velocity: b.velocity[i],
+                    angular_momentum: b.angular_momentum[i],
+                    force: b.force[i],
+                    torque: b.torque[i],
+                })
+                .collect(),
+            broken_at: self.interfaces.iter().map(|i| i.broken_at).collect(),
+            links: self
+                .links
+                .iter()
+                .map(|l| LinkState {
+                    tangential: l.tangential,
+                    normal_force: l.normal_force,
+                    force: l.force,
+                    point: l.point,
+                    yield_value: l.yield_value,
+                })
+                .collect(),
+            contacts: self.contacts.clone(),
+            walls: self
+                .walls
+                .iter()
+                .map(|w| WallState {
+                    position: w.position,
+                    velocity: w.velocity,
+                    force: w.force,
+                })
+                .collect(),
+            wall_contacts: self.wall_contacts.clone(),
+        }
+    }
+
+    /// Puts the engine in `state`, taken from an engine built from the same scene (same bodies and
+    /// interfaces; walls too unless `state.walls` is empty). The neighbour list is rebuilt at the next step.
+    pub fn restore(&mut self, state: &EngineState) -> Result<(), EngineError> {
+        let mismatch = |what: &str, found: usize, expected: usize| {
+            Err(EngineError::Invalid(format!(
+                "state has {found} {what}, the scene has {expected}: the state belongs to another scene"
+            )))
+        };
+        if state.bodies.len() != self.bodies.len() {
+            return mismatch("bodies", state.bodies.len(), self.bodies.len());
+        }
+        if state.broken_at.len() != self.interfaces.len() {
+            return mismatch("interfaces", state.broken_at.len(), self.interfaces.len());
+        }
+        if !state.walls.is_empty() && state.walls.len() != self.walls.len() {
+            return mismatch("walls", state.walls.len(), self.walls.len());
+        }
+        let n = self.bodies.len() as u32;
+        if state.contacts.iter().any(|c| c.a >= n || c.b >= n)
+            || state.wall_contacts.iter().any(|c| c.body >= n)
+        {
+            return Err(EngineError::Invalid(
+                "state has a contact with a body index out of range".into(),
+            ));
+        }
+        for (i, s) in state.bodies.iter().enumerate() {
+            let b = &mut self.bodies;
+            b.position[i] = s.position;
+            b.orientation[i] = s.orientation;
+            b.velocity[i] = s.velocity;
+            b.angular_momentum[i] = s.angular_momentum;
+            b.force[i] = s.force;
+            b.torque[i] = s.torque;
+        }
+        integrator::refresh_angular_velocity(&mut self.bodies);
+        for (i, &t) in self.interfaces.iter_mut().zip(&state.broken_at) {
+            i.broken_at = t;
+        }
+        let interfaces = &self.interfaces;
+        self.links.retain(|l| interfaces[l.interface as usize].holds());
+        if state.links.len() != self.links.len() {
+            return mismatch("links of holding interfaces", state.links.len(), self.links.len());
+        }
+        for (l, s) in self.links.iter_mut().zip(&state.links) {
+            l.tangential = s.tangential;
+            l.normal_force = s.normal_force;
+            l.force = s.force;
+            l.point = s.point;
+            l.yield_value = s.yield_value;
+        }
+        self.contacts = state.contacts.clone();
+        if !state.walls.is_empty() {
+            for (w, s) in self.walls.iter_mut().zip(&state.walls) {
+                w.position = s.position;
+                w.velocity = s.velocity;
+                w.force = s.force;
+            }
+            self.wall_contacts = state.wall_contacts.clone();
+        } else {
+            self.wall_contacts.clear();
+        }
+        self.time = state.time;
+        self.counters.steps = state.steps;
+        self.refresh_glued_pairs();
+        self.refresh_world_vertices();
+        self.rebuild_requested = true;
+        Ok(())
+    }
+
+    /// Rebuilds the neighbour list at the next step even if motion does not require it. A run that
+    /// writes a checkpoint calls this at the checkpoint, so that its resumed copy (which always rebuilds
+    /// after [`Engine::restore`]) takes the same steps bit for bit.
+    pub fn request_neighbour_rebuild(&mut self) {
+        self.rebuild_requested = true;
+    }
+
+    /// Unbalanced force ratio: mean over free bodies of |resultant of gravity, links and contacts| over
+    /// the mean magnitude of the interaction forces carried (links and active contacts). Before Cundall
+    /// damping; 0 when nothing is carried and nothing moves. A static packing tends to 0.
+    pub fn unbalanced_force_ratio(&self) -> f64 {
+        let b = &self.bodies;
+        let mut net: Vec<DVec3> = b.mass.iter().map(|&m| self.params.gravity * m).collect();
+        let (mut sum, mut count) = (0.0, 0usize);
+        let mut carry = |a: Option<u32>, bb: u32, f: DVec3| {
+            net[bb as usize] += f;
+            if let Some(a) = a {
+                net[a as usize] -= f;
+            }
+            sum += f.length();
+            count += 1;
+        };
+        for l in &self.links {
+            carry(Some(l.a), l.b, l.force);
+        }
+        for c in self.contacts.iter().filter(|c| c.overlap > 0.0) {
+            carry(Some(c.a), c.b, c.force);
+        }
+        for c in self.wall_contacts.iter().filter(|c| c.overlap > 0.0) {
+            carry(None, c.body, c.force);
+        }
+        let free: Vec<usize> = (0..b.len()).filter(|&i| !b.driven[i]).collect();
+        if free.is_empty() || count == 0 {
+            return if free.is_empty() { 0.0 } else { f64::INFINITY };
+        }
+        let mean_net = free.iter().map(|&i| net[i].length()).sum::<f64>() / free.len() as f64;
+        mean_net / (sum / count as f64)
+    }
+
+    /// Fragment label of every body: bodies joined by holding interfaces share a label (the smallest
+    /// body index of their fragment).
+    pub fn fragment_labels(&self) -> Vec<u32> {
         let mut parent: Vec<usize> = (0..self.bodies.len()).collect();
         fn root(p: &mut [usize], mut i: usize) -> usize {
             while p[i] != i {
@@ -583,11 +735,18 @@ impl Engine {
                 root(&mut parent, i.a as usize),
                 root(&mut parent, i.b as usize),
             );
-            parent[ra] = rb;
+            // Keep the smaller index as the root, so labels do not depend on the interface order.
+            parent[ra.max(rb)] = ra.min(rb);
         }
         (0..self.bodies.len())
-            .filter(|&i| root(&mut parent, i) == i)
-            .count()
+            .map(|i| root(&mut parent, i) as u32)
+            .collect()
+    }
+
+    /// Number of fragments: connected groups of bodies joined by interfaces that hold.
+    pub fn fragments(&self) -> usize {
+        let labels = self.fragment_labels();
+        labels.iter().enumerate().filter(|&(i, &l)| i as u32 == l).count()
     }
 }
 

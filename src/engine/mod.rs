@@ -15,9 +15,11 @@ pub mod link_law;
 pub mod links;
 pub mod neighbours;
 pub mod params;
+pub mod state;
 pub mod timestep;
 pub mod wall_contacts;
 pub mod walls;
 
 pub use self::core::{Engine, EngineError};
 pub use params::{EngineParams, TimeStep};
+pub use state::EngineState;

@@ -6,7 +6,7 @@ use super::walls::Wall;
 use crate::math::DVec3;
 
 /// One vertex sphere of a body near one wall.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallContact {
     /// Wall index.
     pub wall: u32,

@@ -68,3 +68,34 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), Out
     f.sync_all().map_err(wrap(&tmp))?;
     std::fs::rename(&tmp, path).map_err(wrap(path))
 }
+
+pub mod sample;
+pub use sample::{CellGeometry, Sample};
+
+impl CsvSeries {
+    /// Reopens an existing series to continue it: the file is cut to `bytes` (its length when the
+    /// checkpoint was written) and rows are appended after it.
+    pub fn resume(path: &Path, bytes: u64) -> Result<Self, OutputError> {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(wrap(path))?;
+        file.set_len(bytes).map_err(wrap(path))?;
+        let mut file = file;
+        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0)).map_err(wrap(path))?;
+        let writer = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(BufWriter::new(file));
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer,
+        })
+    }
+
+    /// Bytes written so far (every row is flushed).
+    pub fn bytes(&self) -> Result<u64, OutputError> {
+        std::fs::metadata(&self.path)
+            .map(|m| m.len())
+            .map_err(wrap(&self.path))
+    }
+}

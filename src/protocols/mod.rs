@@ -3,6 +3,10 @@
 //! Protocols use only the engine's public interface (wall drives, read-only state); they never reach into
 //! its internals.
 
+pub mod deposit;
+pub mod oedometer;
+pub mod packing;
+pub mod predict;
 pub mod shear;
 pub mod single_shell;
 pub mod urc;

@@ -1,0 +1,458 @@
+//! Sample preparation: tubes on a cylindrical grid fall under gravity into a cylindrical cell with
+//! unbreakable links, then settle to static equilibrium under the DEM engine that will compress them.
+//!
+//! Two engines (`deposit.engine`): `rapier` settles rigid tubes (one body, compound collider) with
+//! Rapier's solver at a large step, then relaxes the result with the DEM engine; `dem` runs the whole
+//! fall in the DEM engine (the paper's way). Both end with the same criterion, checked every
+//! `check_every` seconds of simulated time: kinetic energy ratio KE / (N m_tube g D) below
+//! `kinetic_energy_ratio` and unbalanced force ratio (see [`Engine::unbalanced_force_ratio`]) below
+//! `unbalanced_force_ratio`.
+
+pub mod placement;
+pub mod rapier_settle;
+
+use self::placement::{OrientationMode, cylindrical_grid, draw_orientation};
+use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
+use super::packing::{PackingScene, tube_scene};
+use super::single_shell::RunError;
+use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
+use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
+use crate::config::{ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::engine::link_law::LinkStrength;
+use crate::engine::walls::Wall;
+use crate::engine::{Engine, EngineParams};
+use crate::geometry::TubeGeometry;
+use crate::io::{CellGeometry, Sample, ensure_dir, write_json_atomic};
+use crate::math::{DQuat, DVec3};
+use crate::scene::StrengthModel;
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+/// The shell of the paper's own oedometer run (../shared/rockable: 17 mm x 17 mm, wall 2.4 mm, r 0.5 mm).
+pub fn oedometer_shell() -> TubeGeometry {
+    TubeGeometry {
+        outer_diameter: 0.017,
+        length: 0.017,
+        wall_thickness: 0.0024,
+        ..TubeGeometry::default()
+    }
+}
+
+/// The cell (`[cell]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CellConfig {
+    /// Inner diameter D_cell, m (the paper's 35 cm).
+    pub diameter: f64,
+    /// Whether a flat lid closes the cell just above the grid (the paper's deposit has one).
+    pub lid: bool,
+    /// Clearance between grid spheres and between them and the walls, m.
+    pub gap: f64,
+}
+
+impl Default for CellConfig {
+    fn default() -> Self {
+        Self {
+            diameter: 0.35,
+            lid: true,
+            gap: 1e-3,
+        }
+    }
+}
+
+/// The initial grid (`[packing]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PackingConfig {
+    /// Number of tubes.
+    pub tubes: usize,
+    /// Axis orientation mode: random, vertical, horizontal, mostly-vertical, mostly-horizontal.
+    pub orientation: OrientationMode,
+    /// Angular tolerance of the vertical and horizontal modes, degrees.
+    pub tolerance_deg: f64,
+    /// Fraction of tubes drawn vertical (horizontal) in the mostly-* modes.
+    pub fraction: f64,
+    /// Seed of the orientations and of the shaking.
+    pub seed: u64,
+    /// Shaking: every tube starts with a velocity of this magnitude in a random direction (the paper's
+    /// off-grid motion, which avoids local cavities), m/s. 0: none.
+    pub shaking_speed: f64,
+}
+
+impl Default for PackingConfig {
+    fn default() -> Self {
+        Self {
+            tubes: 2000,
+            orientation: OrientationMode::Random,
+            tolerance_deg: 5.0,
+            fraction: 0.8,
+            seed: 1,
+            shaking_speed: 0.0,
+        }
+    }
+}
+
+/// Which engine makes the fall.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DepositEngine {
+    /// Rigid tubes in Rapier, then DEM relaxation.
+    Rapier,
+    /// The DEM engine throughout.
+    Dem,
+}
+
+/// Settling (`[deposit]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DepositParams {
+    /// `rapier` or `dem`.
+    pub engine: DepositEngine,
+    /// Give up after this much simulated time in the DEM engine, s.
+    pub max_time: f64,
+    /// Equilibrium: KE / (N m_tube g D_out) below this.
+    pub kinetic_energy_ratio: f64,
+    /// Equilibrium: unbalanced force ratio below this.
+    pub unbalanced_force_ratio: f64,
+    /// Check the criterion every this much simulated time, s.
+    pub check_every: f64,
+    /// Rapier step, s.
+    pub rapier_dt: f64,
+    /// Rapier: give up after this much simulated time, s.
+    pub rapier_max_time: f64,
+    /// Rapier: settled when every tube is slower than this, m/s...
+    pub rapier_rest_speed: f64,
+    /// ...for this long, s.
+    pub rapier_rest_time: f64,
+}
+
+impl Default for DepositParams {
+    fn default() -> Self {
+        Self {
+            engine: DepositEngine::Rapier,
+            max_time: 5.0,
+            kinetic_energy_ratio: 1e-6,
+            unbalanced_force_ratio: 0.01,
+            check_every: 2e-3,
+            rapier_dt: 5e-4,
+            rapier_max_time: 10.0,
+            rapier_rest_speed: 2e-3,
+            rapier_rest_time: 0.05,
+        }
+    }
+}
+
+/// A deposit run (`shellcrush deposit`). `contact.sector.mu` is the deposit friction mu_shell (the paper
+/// tunes density with it: 0.08 for its dense sample), `contact.wall.mu` the wall friction (0).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DepositConfig {
+    /// Tube geometry (default: the paper's oedometer shell, 17 x 17 mm).
+    pub tube: TubeGeometry,
+    /// The cell.
+    pub cell: CellConfig,
+    /// The initial grid.
+    pub packing: PackingConfig,
+    /// Settling.
+    pub deposit: DepositParams,
+    /// Link stiffnesses (links cannot break during a deposit; strengths are ignored).
+    pub links: LinkConfig,
+    /// Contact laws; `mu` are the deposit frictions.
+    pub contact: ContactsConfig,
+    /// Engine settings (default: gravity -9.81 m/s^2 along z, Cundall damping 0.2).
+    pub engine: EngineConfig,
+}
+
+impl Default for DepositConfig {
+    fn default() -> Self {
+        let contact = |mu| ContactConfig {
+            mu,
+            ..ContactsConfig::default().sector
+        };
+        Self {
+            tube: oedometer_shell(),
+            cell: CellConfig::default(),
+            packing: PackingConfig::default(),
+            deposit: DepositParams::default(),
+            links: LinkConfig::default(),
+            contact: ContactsConfig {
+                sector: contact(0.08),
+                wall: contact(0.0),
+            },
+            engine: EngineConfig {
+                gravity: [0.0, 0.0, -9.81],
+                cundall_damping: 0.2,
+                ..EngineConfig::default()
+            },
+        }
+    }
+}
+
+impl DepositConfig {
+    fn model(&self) -> Model<'_> {
+        Model {
+            tube: &self.tube,
+            links: &self.links,
+            contact: &self.contact,
+            engine: &self.engine,
+        }
+    }
+
+    /// Checks every value; one line naming the key.
+    pub fn validate(&self) -> Result<EngineParams, String> {
+        let params = self.model().engine_params()?;
+        positive("cell.diameter", self.cell.diameter, "m")?;
+        non_negative("cell.gap", self.cell.gap, "m")?;
+        if self.packing.tubes == 0 {
+            return Err("packing.tubes must be >= 1".into());
+        }
+        let p = &self.packing;
+        if !(p.tolerance_deg >= 0.0 && p.tolerance_deg <= 90.0) {
+            return Err(format!(
+                "packing.tolerance_deg = {} must be in [0, 90]",
+                p.tolerance_deg
+            ));
+        }
+        if !(0.0..=1.0).contains(&p.fraction) {
+            return Err(format!("packing.fraction = {} must be in [0, 1]", p.fraction));
+        }
+        non_negative("packing.shaking_speed", p.shaking_speed, "m/s")?;
+        let d = &self.deposit;
+        positive("deposit.max_time", d.max_time, "s")?;
+        positive("deposit.kinetic_energy_ratio", d.kinetic_energy_ratio, "-")?;
+        positive("deposit.unbalanced_force_ratio", d.unbalanced_force_ratio, "-")?;
+        positive("deposit.check_every", d.check_every, "s")?;
+        positive("deposit.rapier_dt", d.rapier_dt, "s")?;
+        positive("deposit.rapier_max_time", d.rapier_max_time, "s")?;
+        positive("deposit.rapier_rest_speed", d.rapier_rest_speed, "m/s")?;
+        non_negative("deposit.rapier_rest_time", d.rapier_rest_time, "s")?;
+        if !(params.gravity.length() > 0.0) {
+            return Err("engine.gravity must not be zero for a deposit".into());
+        }
+        Ok(params)
+    }
+}
+
+/// What a deposit produced (summary.json).
+#[derive(Clone, Debug, Serialize)]
+pub struct DepositSummary {
+    /// Engine of the fall.
+    pub engine: DepositEngine,
+    /// Number of tubes.
+    pub n_tubes: usize,
+    /// Cell inner radius, m.
+    pub cell_radius_m: f64,
+    /// Height of the packing (highest sector point above the bottom), m.
+    pub height_m: f64,
+    /// Number density n, tubes per m^3 of the cylinder up to the packing height.
+    pub number_density_per_m3: f64,
+    /// Void ratio e, modified void ratio e*, coordination.
+    pub packing: PackingState,
+    /// Tube-scale void ratio E0 of the model.
+    pub tube_void_ratio: f64,
+    /// Orientation statistics of the tube axes.
+    pub orientation: OrientationStats,
+    /// Density of |cos alpha| in 10 bins: (bin centre, density).
+    pub abs_cos_pdf: Vec<(f64, f64)>,
+    /// Rapier settle: simulated time s, steps, whether it came to rest.
+    pub rapier: Option<(f64, usize, bool)>,
+    /// DEM: simulated time, s.
+    pub dem_time_s: f64,
+    /// DEM steps.
+    pub dem_steps: u64,
+    /// DEM step, s.
+    pub dt_s: f64,
+    /// Criterion values at the end.
+    pub kinetic_energy_ratio: f64,
+    /// Unbalanced force ratio at the end.
+    pub unbalanced_force_ratio: f64,
+    /// Wall-clock time, s.
+    pub wall_time_s: f64,
+}
+
+/// Grid nodes and orientations of the initial state, and the bounding radius of a tube.
+pub fn initial_poses(cfg: &DepositConfig) -> Result<(Vec<(DQuat, DVec3)>, f64), RunError> {
+    let sector = cfg.tube.sector_body()?;
+    let reach = cfg
+        .tube
+        .placements(&sector, 0.0)
+        .iter()
+        .flat_map(|p| {
+            sector
+                .shape
+                .vertices
+                .iter()
+                .map(move |v| (p.position + p.orientation * *v).length())
+        })
+        .fold(0.0, f64::max)
+        + cfg.tube.sphere_radius;
+    let radius = cfg.cell.diameter / 2.0;
+    let gap = cfg.cell.gap;
+    let nodes = cylindrical_grid(cfg.packing.tubes, radius, 0.0, reach, 2.0 * reach + gap, gap)
+        .ok_or_else(|| {
+            RunError::Config(format!(
+                "cell.diameter = {} m is too small for a tube of bounding diameter {:.4} m plus 2 x cell.gap",
+                cfg.cell.diameter,
+                2.0 * reach
+            ))
+        })?;
+    let mut rng = StdRng::seed_from_u64(cfg.packing.seed);
+    let p = &cfg.packing;
+    let poses = nodes
+        .into_iter()
+        .map(|n| {
+            let q = draw_orientation(p.orientation, p.tolerance_deg.to_radians(), p.fraction, &mut rng);
+            (q, n)
+        })
+        .collect();
+    Ok((poses, reach))
+}
+
+/// Runs a deposit; writes sample.json and summary.json into `out` when given.
+pub fn run(cfg: &DepositConfig, out: Option<&Path>, progress: bool) -> Result<(Sample, DepositSummary), RunError> {
+    let params = cfg.validate().map_err(RunError::Config)?;
+    let started = Instant::now();
+    let (mut poses, reach) = initial_poses(cfg)?;
+    let radius = cfg.cell.diameter / 2.0;
+    let top_node = poses.iter().map(|p| p.1.z).fold(0.0, f64::max);
+    let lid = cfg.cell.lid.then_some(top_node + reach + cfg.cell.gap);
+    let mut rng = StdRng::seed_from_u64(cfg.packing.seed ^ 0x5348_414b_45);
+    let shake: Vec<DVec3> = (0..poses.len())
+        .map(|_| {
+            let z: f64 = rand::Rng::random_range(&mut rng, -1.0..=1.0);
+            let a: f64 = rand::Rng::random_range(&mut rng, 0.0..std::f64::consts::TAU);
+            let s = (1.0 - z * z).sqrt();
+            DVec3::new(s * a.cos(), s * a.sin(), z) * cfg.packing.shaking_speed
+        })
+        .collect();
+    let bar = if progress { ProgressBar::new_spinner() } else { ProgressBar::hidden() };
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("template"));
+    let mut rapier = None;
+    let mut initial_velocity = shake.clone();
+    if cfg.deposit.engine == DepositEngine::Rapier {
+        let model = RigidTubeModel::new(&cfg.tube, 0.0).map_err(RunError::Config)?;
+        let initial: Vec<TubePose> = poses
+            .iter()
+            .zip(&shake)
+            .map(|(&(q, x), &v)| TubePose {
+                position: x,
+                orientation: q,
+                velocity: v,
+                angular_velocity: DVec3::ZERO,
+            })
+            .collect();
+        let d = &cfg.deposit;
+        let rp = RapierSettleParams {
+            friction: cfg.contact.sector.mu,
+            wall_friction: cfg.contact.wall.mu,
+            dt: d.rapier_dt,
+            gravity: params.gravity,
+            max_time: d.rapier_max_time,
+            rest_speed: d.rapier_rest_speed,
+            rest_time: d.rapier_rest_time,
+            ..RapierSettleParams::default()
+        };
+        let cell = Cell { radius, bottom: 0.0, lid };
+        let report = rapier_settle::settle(&model, &cell, &initial, &rp, &mut |t, ke| {
+            bar.set_message(format!("rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J"));
+            bar.tick();
+        })
+        .map_err(RunError::Config)?;
+        poses = report.poses.iter().map(|p| (p.orientation, p.position)).collect();
+        initial_velocity = vec![DVec3::ZERO; poses.len()];
+        rapier = Some((report.time, report.steps, report.settled));
+    }
+    // Links hold during the deposit.
+    let mut unbreakable = StrengthModel::Uniform(LinkStrength {
+        normal: f64::INFINITY,
+        tangential: f64::INFINITY,
+    });
+    let PackingScene { mut scene, layout } = tube_scene(&cfg.tube, &poses, &mut unbreakable)?;
+    let n = layout.sectors_per_tube();
+    for (i, b) in scene.bodies.iter_mut().enumerate() {
+        b.velocity = initial_velocity[i / n];
+    }
+    scene.walls.push(Wall::plane("bottom", DVec3::ZERO, DVec3::Z));
+    scene.walls.push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius));
+    if let Some(z) = lid {
+        scene.walls.push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
+    }
+    let mut engine = Engine::new(scene, params.clone())?;
+    let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
+    let energy_scale = layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
+    let check_steps = ((cfg.deposit.check_every / engine.dt()).ceil() as u64).max(1);
+    let (ke_ratio, ufr) = loop {
+        for _ in 0..check_steps {
+            engine.step();
+        }
+        let ke = engine.kinetic_energy() / energy_scale;
+        let ufr = engine.unbalanced_force_ratio();
+        bar.set_message(format!(
+            "DEM deposit: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
+            engine.time()
+        ));
+        bar.tick();
+        if ke < cfg.deposit.kinetic_energy_ratio && ufr < cfg.deposit.unbalanced_force_ratio {
+            break (ke, ufr);
+        }
+        if engine.time() >= cfg.deposit.max_time {
+            bar.finish_and_clear();
+            return Err(RunError::Config(format!(
+                "deposit did not reach equilibrium within deposit.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise deposit.max_time or engine.cundall_damping",
+                cfg.deposit.max_time
+            )));
+        }
+    };
+    bar.finish_and_clear();
+    let b = engine.bodies();
+    let r = cfg.tube.sphere_radius;
+    let mut top = 0.0f64;
+    for i in 0..b.len() {
+        for v in &engine.shapes()[b.shape[i] as usize].vertices {
+            top = top.max((b.position[i] + b.orientation[i] * *v).z + r);
+        }
+    }
+    let cell = CellGeometry { radius, bottom: 0.0, top };
+    let mut state = engine.state();
+    state.walls.clear();
+    state.wall_contacts.clear();
+    let sample = Sample {
+        format: crate::io::sample::SAMPLE_FORMAT.into(),
+        version: crate::io::sample::SAMPLE_VERSION,
+        tube: cfg.tube.clone(),
+        cell,
+        n_tubes: layout.n_tubes,
+        provenance: serde_json::json!({ "command": "deposit", "config": cfg, "program_version": env!("CARGO_PKG_VERSION") }),
+        state,
+    };
+    let axes = intact_tube_axes(&engine, &layout);
+    let volume = cell.volume_to(top);
+    let summary = DepositSummary {
+        engine: cfg.deposit.engine,
+        n_tubes: layout.n_tubes,
+        cell_radius_m: radius,
+        height_m: top,
+        number_density_per_m3: layout.n_tubes as f64 / volume,
+        packing: measure(&engine, &layout, volume),
+        tube_void_ratio: layout.tube_void_ratio(),
+        orientation: orientation_stats(&axes, DVec3::Z),
+        abs_cos_pdf: abs_cos_pdf(&axes, DVec3::Z, 10),
+        rapier,
+        dem_time_s: engine.time(),
+        dem_steps: engine.counters().steps,
+        dt_s: engine.dt(),
+        kinetic_energy_ratio: ke_ratio,
+        unbalanced_force_ratio: ufr,
+        wall_time_s: started.elapsed().as_secs_f64(),
+    };
+    if let Some(dir) = out {
+        ensure_dir(dir)?;
+        sample.write(&dir.join("sample.json"))?;
+        write_json_atomic(&dir.join("summary.json"), &summary)?;
+    }
+    Ok((sample, summary))
+}

@@ -1,0 +1,700 @@
+//! Oedometric compression of a sample: the cell's analytic cylindrical wall (friction `contact.wall.mu`),
+//! a fixed bottom plate and a top plate driven down at a controlled velocity, in phases (load, unload,
+//! hold at a stress by a servo), with the paper's state variables written at every output step and the
+//! grading and orientation distributions at given stress levels. Checkpoints allow an exact resume.
+//!
+//! Rate control (`oedometer.control`): `constant` moves the plate at `plate_velocity` (the paper's way:
+//! 0.05 m/s in its driving-system file, with the inertial number I = strain rate x d x sqrt(rho/sigma)
+//! kept below 1e-3). `inertial` sets the plate speed at every output step to what keeps I at
+//! `inertial_target` for the current top stress (smoothed), within [min, max]_plate_velocity: the allowed
+//! speed grows like sqrt(sigma), so a run spends its steps where the stress is low and races where it is
+//! high, which saves most of the steps of a constant-rate run at the same quasi-static bound.
+//!
+//! Servo (`hold` phases): the plate velocity is v_z = -servo_gain (sigma_target - sigma_top), clamped to
+//! the velocity bounds; the gain is in (m/s)/Pa. A packing of oedometric modulus E and height H follows
+//! with time constant H / (E gain): the default 5e-7 (m/s)/Pa gives ~10 ms for E = 10 MPa, H = 0.07 m,
+//! thousands of steps, hence stable.
+
+use super::packing::scene_from_state;
+use super::single_shell::RunError;
+use crate::analysis::orientation::abs_cos_pdf;
+use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes, measure};
+use crate::analysis::prediction::fit_breakage_slope;
+use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
+use crate::config::{ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::engine::state::EngineState;
+use crate::engine::walls::{AxisDrive, Wall};
+use crate::engine::Engine;
+use crate::io::{CsvSeries, Sample, ensure_dir, write_json_atomic};
+use crate::math::DVec3;
+use crate::scene::StrengthScatter;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+/// Columns of oedometer.csv.
+pub const COLUMNS: [&str; 15] = [
+    "time_s",
+    "strain_axial",
+    "stress_top_pa",
+    "stress_bottom_pa",
+    "breakage_ratio",
+    "void_ratio",
+    "modified_void_ratio",
+    "broken_interfaces",
+    "bonded_fraction",
+    "coordination",
+    "inertial_number",
+    "kinetic_energy_j",
+    "plate_velocity_m_s",
+    "phase",
+    "step",
+];
+
+/// One phase of the loading programme.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "action", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Phase {
+    /// Move the plate down until a strain or a stress (the first reached).
+    Load {
+        /// Natural strain ln(H0/H) to reach.
+        until_strain: Option<f64>,
+        /// Top stress to reach, Pa.
+        until_stress: Option<f64>,
+    },
+    /// Move the plate up until the top stress falls to a value, a fraction of the stress at the start of
+    /// the phase, or a strain.
+    Unload {
+        /// Stress to fall to, Pa.
+        until_stress: Option<f64>,
+        /// Fraction of the phase's initial stress to fall to.
+        until_stress_fraction: Option<f64>,
+        /// Strain to fall to.
+        until_strain: Option<f64>,
+    },
+    /// Hold the top stress at `stress` (Pa) for `duration` (s) with the servo.
+    Hold {
+        /// Target top stress, Pa.
+        stress: f64,
+        /// Duration, s.
+        duration: f64,
+    },
+}
+
+/// Plate velocity control.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RateControl {
+    /// Constant `plate_velocity`.
+    Constant,
+    /// Keep the inertial number at `inertial_target`.
+    Inertial,
+}
+
+/// The test (`[oedometer]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OedometerParams {
+    /// Plate speed of `constant` control, m/s (the paper's 0.05).
+    pub plate_velocity: f64,
+    /// `constant` or `inertial`.
+    pub control: RateControl,
+    /// Inertial number kept by `inertial` control.
+    pub inertial_target: f64,
+    /// Lower bound of the plate speed, m/s.
+    pub min_plate_velocity: f64,
+    /// Upper bound of the plate speed, m/s.
+    pub max_plate_velocity: f64,
+    /// Servo gain of `hold` phases, (m/s)/Pa.
+    pub servo_gain: f64,
+    /// The loading programme.
+    pub phases: Vec<Phase>,
+    /// A phase aiming at a stress fails if the strain passes this first.
+    pub max_strain: f64,
+    /// Write a row every this many steps.
+    pub output_every: u64,
+    /// Write a checkpoint every this many steps (0: only at the end).
+    pub checkpoint_every: u64,
+    /// Top stresses at which the grading and orientation distributions are written, Pa.
+    pub stress_levels: Vec<f64>,
+}
+
+impl Default for OedometerParams {
+    fn default() -> Self {
+        Self {
+            plate_velocity: 0.05,
+            control: RateControl::Constant,
+            inertial_target: 1e-3,
+            min_plate_velocity: 1e-3,
+            max_plate_velocity: 0.5,
+            servo_gain: 5e-7,
+            phases: vec![Phase::Load {
+                until_strain: Some(0.7),
+                until_stress: None,
+            }],
+            max_strain: 0.9,
+            output_every: 1000,
+            checkpoint_every: 500_000,
+            stress_levels: vec![0.14e6, 0.42e6, 2.8e6, 6.8e6],
+        }
+    }
+}
+
+/// An oedometer run (`shellcrush oedometer`). Defaults are the paper's final parameters (Table 3).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OedometerConfig {
+    /// Links: k_I = k_II = 5.5e6 N/m, f_I* Weibull (m = 7.2, x0 = 190 N, one draw per tube),
+    /// f_II* = f_I*/0.34, q = 2.
+    pub links: LinkConfig,
+    /// Contacts: kn = kt = 5.5e6 N/m, mu_shell = 0.30, mu_wall = 0.15.
+    pub contact: ContactsConfig,
+    /// Engine: gravity -9.81 m/s^2 along z.
+    pub engine: EngineConfig,
+    /// The test.
+    pub oedometer: OedometerParams,
+}
+
+impl Default for OedometerConfig {
+    fn default() -> Self {
+        let contact = |mu| ContactConfig {
+            mu,
+            ..ContactsConfig::default().sector
+        };
+        Self {
+            links: LinkConfig {
+                strength_normal: 190.0,
+                weibull_modulus: Some(7.2),
+                strength_ratio: Some(0.34),
+                strength_scatter: Some(StrengthScatter::Cluster),
+                seed: Some(1),
+                ..LinkConfig::default()
+            },
+            contact: ContactsConfig {
+                sector: contact(0.30),
+                wall: contact(0.15),
+            },
+            engine: EngineConfig {
+                gravity: [0.0, 0.0, -9.81],
+                ..EngineConfig::default()
+            },
+            oedometer: OedometerParams::default(),
+        }
+    }
+}
+
+/// Protocol state carried by checkpoints.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+struct Progress {
+    phase: usize,
+    phase_start_stress: f64,
+    phase_start_time: f64,
+    speed: f64,
+    smoothed_stress: f64,
+    levels_done: Vec<bool>,
+    csv_bytes: u64,
+    max_stress: f64,
+    unload_records: Vec<UnloadRecord>,
+}
+
+/// Checkpoint file: config, protocol state and engine state.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct Checkpoint {
+    format: String,
+    version: u32,
+    config: OedometerConfig,
+    n_tubes: usize,
+    progress: Progress,
+    state: EngineState,
+}
+
+const CHECKPOINT_FORMAT: &str = "shellcrush-oedometer-checkpoint";
+const CHECKPOINT_VERSION: u32 = 1;
+
+/// An unload phase: stress and strain at its start and end, and its secant modulus.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct UnloadRecord {
+    /// Strain at the reversal.
+    pub strain_start: f64,
+    /// Stress at the reversal, Pa.
+    pub stress_start: f64,
+    /// Strain at the end of the unload.
+    pub strain_end: f64,
+    /// Stress at the end, Pa.
+    pub stress_end: f64,
+    /// Virgin tangent modulus just before the reversal (over the last 0.01 of strain), Pa.
+    pub virgin_modulus_pa: f64,
+}
+
+/// What an oedometer run produced (summary.json).
+#[derive(Clone, Debug, Serialize)]
+pub struct OedometerSummary {
+    /// Tubes.
+    pub n_tubes: usize,
+    /// Initial height, m.
+    pub initial_height_m: f64,
+    /// Initial void ratio e0 and E0 of the model.
+    pub initial_void_ratio: f64,
+    /// E0 = V_v^i / V_s^i.
+    pub tube_void_ratio: f64,
+    /// Final strain.
+    pub final_strain: f64,
+    /// Largest top stress, Pa.
+    pub max_stress_pa: f64,
+    /// Final breakage ratio.
+    pub final_breakage_ratio: f64,
+    /// Slope and intercept of b vs strain in phase II (0.05 <= b <= 0.8), if enough points.
+    pub breakage_slope: Option<(f64, f64)>,
+    /// Strain at the maximum of e* and that maximum.
+    pub max_modified_void_ratio: (f64, f64),
+    /// Unload phases with their moduli (unload secant vs virgin tangent).
+    pub unloads: Vec<UnloadRecord>,
+    /// Stress levels reached (grading and orientation files written), Pa.
+    pub stress_levels_reached: Vec<f64>,
+    /// Stress levels never reached, Pa.
+    pub stress_levels_not_reached: Vec<f64>,
+    /// Step, s; steps; simulated time, s.
+    pub dt_s: f64,
+    /// Steps taken in total.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Wall time of this invocation, s.
+    pub wall_time_s: f64,
+    /// Milliseconds per engine stage.
+    pub stage_ms: std::collections::BTreeMap<String, f64>,
+    /// Neighbour-list rebuilds.
+    pub neighbour_rebuilds: u64,
+    /// Whether the run stopped early on request (`--stop-after-steps`).
+    pub interrupted: bool,
+}
+
+/// Options of one invocation.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Continue from DIR/checkpoint.json.
+    pub resume: bool,
+    /// Stop (after writing a checkpoint) once this many steps have been taken in total, as if killed.
+    pub stop_after_steps: Option<u64>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+fn level_name(stress: f64) -> String {
+    format!("{}MPa", stress / 1e6)
+}
+
+impl OedometerConfig {
+    fn model<'a>(&'a self, sample: &'a Sample) -> Model<'a> {
+        Model {
+            tube: &sample.tube,
+            links: &self.links,
+            contact: &self.contact,
+            engine: &self.engine,
+        }
+    }
+
+    /// Checks the test against the sample (e0 bounds the reachable strain).
+    fn validate(&self, e0: f64) -> Result<(), String> {
+        let o = &self.oedometer;
+        positive("oedometer.plate_velocity", o.plate_velocity, "m/s")?;
+        positive("oedometer.inertial_target", o.inertial_target, "-")?;
+        positive("oedometer.min_plate_velocity", o.min_plate_velocity, "m/s")?;
+        positive("oedometer.max_plate_velocity", o.max_plate_velocity, "m/s")?;
+        if o.min_plate_velocity > o.max_plate_velocity {
+            return Err("oedometer.min_plate_velocity must not exceed max_plate_velocity".into());
+        }
+        positive("oedometer.servo_gain", o.servo_gain, "(m/s)/Pa")?;
+        if o.output_every == 0 {
+            return Err("oedometer.output_every must be >= 1".into());
+        }
+        if o.phases.is_empty() {
+            return Err("oedometer.phases is empty: give at least one phase".into());
+        }
+        let limit = (1.0 + e0).ln();
+        let within = |name: String, s: f64| -> Result<(), String> {
+            if !(s.is_finite() && s < limit) {
+                return Err(format!(
+                    "{name} = {s} is beyond what the sample allows: strain ln(1 + e0) = {limit:.3} leaves no void (e0 = {e0:.3})"
+                ));
+            }
+            Ok(())
+        };
+        within("oedometer.max_strain".into(), o.max_strain)?;
+        for &s in &o.stress_levels {
+            positive("oedometer.stress_levels", s, "Pa")?;
+        }
+        for (k, p) in o.phases.iter().enumerate() {
+            let name = |key: &str| format!("oedometer.phases[{k}].{key}");
+            match p {
+                Phase::Load { until_strain, until_stress } => {
+                    if until_strain.is_none() && until_stress.is_none() {
+                        return Err(format!("oedometer.phases[{k}]: a load needs until_strain or until_stress"));
+                    }
+                    if let Some(s) = until_strain {
+                        within(name("until_strain"), *s)?;
+                    }
+                    if let Some(s) = until_stress {
+                        positive(&name("until_stress"), *s, "Pa")?;
+                    }
+                }
+                Phase::Unload { until_stress, until_stress_fraction, until_strain } => {
+                    let given = [until_stress.is_some(), until_stress_fraction.is_some(), until_strain.is_some()];
+                    if given.iter().filter(|&&g| g).count() != 1 {
+                        return Err(format!(
+                            "oedometer.phases[{k}]: an unload needs exactly one of until_stress, until_stress_fraction, until_strain"
+                        ));
+                    }
+                    if let Some(s) = until_stress {
+                        non_negative(&name("until_stress"), *s, "Pa")?;
+                    }
+                    if let Some(f) = until_stress_fraction
+                        && !(0.0..1.0).contains(f)
+                    {
+                        return Err(format!("{} = {f} must be in [0, 1)", name("until_stress_fraction")));
+                    }
+                    if let Some(s) = until_strain {
+                        non_negative(&name("until_strain"), *s, "-")?;
+                    }
+                }
+                Phase::Hold { stress, duration } => {
+                    positive(&name("stress"), *stress, "Pa")?;
+                    positive(&name("duration"), *duration, "s")?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs an oedometer test on `sample`, writing into `out`.
+pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions) -> Result<OedometerSummary, RunError> {
+    let model = cfg.model(sample);
+    let params = model.engine_params().map_err(RunError::Config)?;
+    let mut strengths = model.strength_model().map_err(RunError::Config)?;
+    let cell = sample.cell;
+    let packing = scene_from_state(&sample.tube, sample.n_tubes, &sample.state, &mut strengths)?;
+    let layout: TubeLayout = packing.layout;
+    let mut scene = packing.scene;
+    let area = std::f64::consts::PI * cell.radius.powi(2);
+    let h0 = cell.top - cell.bottom;
+    let solid = layout.solid_per_tube * layout.n_tubes as f64;
+    let e0 = cell.volume_to(cell.top) / solid - 1.0;
+    cfg.validate(e0).map_err(RunError::Config)?;
+    let o = &cfg.oedometer;
+    const BOTTOM: usize = 0;
+    const TOP: usize = 2;
+    scene.walls.push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
+    scene.walls.push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, cell.radius));
+    scene.walls.push(Wall::plane("top", DVec3::Z * cell.top, -DVec3::Z));
+    let mut engine = Engine::new(scene, params)?;
+    ensure_dir(out)?;
+    let checkpoint_path = out.join("checkpoint.json");
+    let csv_path = out.join("oedometer.csv");
+    let (mut progress, mut csv) = if opts.resume {
+        let cp = read_checkpoint(&checkpoint_path)?;
+        if cp.config != *cfg {
+            return Err(RunError::Config(format!(
+                "{}: the config differs from the one the checkpoint was written with; resume with the same config",
+                checkpoint_path.display()
+            )));
+        }
+        if cp.n_tubes != sample.n_tubes {
+            return Err(RunError::Config(format!(
+                "{}: written for {} tubes, the sample has {}",
+                checkpoint_path.display(),
+                cp.n_tubes,
+                sample.n_tubes
+            )));
+        }
+        engine.restore(&cp.state)?;
+        let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
+        (cp.progress, csv)
+    } else {
+        let progress = Progress {
+            phase: 0,
+            phase_start_stress: 0.0,
+            phase_start_time: 0.0,
+            speed: o.plate_velocity.clamp(o.min_plate_velocity, o.max_plate_velocity),
+            smoothed_stress: 0.0,
+            levels_done: vec![false; o.stress_levels.len()],
+            csv_bytes: 0,
+            max_stress: 0.0,
+            unload_records: Vec::new(),
+        };
+        (progress, CsvSeries::create(&csv_path, &COLUMNS)?)
+    };
+    let started = Instant::now();
+    let bar = if opts.progress {
+        ProgressBar::new(1000)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("oedometer [{bar:40}] {msg} eta {eta}").expect("template"),
+    );
+    let target_strain = o
+        .phases
+        .iter()
+        .filter_map(|p| match p {
+            Phase::Load { until_strain, .. } => *until_strain,
+            _ => None,
+        })
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let rho = sample.tube.density;
+    let d = sample.tube.outer_diameter;
+    // (strain, stress, b, e*) of the rows written, for the virgin modulus before an unload.
+    let mut history: Vec<(f64, f64, f64, f64)> = if opts.resume { read_series(&csv_path)? } else { Vec::new() };
+    // A resumed run has already written the outputs and the checkpoint of its first step.
+    let resumed_at = opts.resume.then(|| engine.counters().steps);
+    let mut interrupted = false;
+    let checkpoint = |engine: &mut Engine, progress: &mut Progress, csv: &CsvSeries| -> Result<(), RunError> {
+        progress.csv_bytes = csv.bytes()?;
+        let cp = Checkpoint {
+            format: CHECKPOINT_FORMAT.into(),
+            version: CHECKPOINT_VERSION,
+            config: cfg.clone(),
+            n_tubes: sample.n_tubes,
+            progress: progress.clone(),
+            state: engine.state(),
+        };
+        write_json_atomic(&checkpoint_path, &cp)?;
+        engine.request_neighbour_rebuild();
+        Ok(())
+    };
+    loop {
+        let height = engine.walls()[TOP].position.z - cell.bottom;
+        let strain = (h0 / height).ln();
+        let stress_top = engine.walls()[TOP].force.z / area;
+        let stress_bottom = -engine.walls()[BOTTOM].force.z / area;
+        progress.max_stress = progress.max_stress.max(stress_top);
+        let step = engine.counters().steps;
+        // Phase logic: decide the plate velocity, or move to the next phase.
+        let phase = &o.phases[progress.phase];
+        let done = match phase {
+            Phase::Load { until_strain, until_stress } => {
+                if until_stress.is_some_and(|s| stress_top >= s) || until_strain.is_some_and(|s| strain >= s) {
+                    true
+                } else if strain >= o.max_strain {
+                    return Err(RunError::Config(format!(
+                        "oedometer.phases[{}].until_stress = {:e} Pa was not reached by oedometer.max_strain = {} (top stress {stress_top:.3e} Pa); outputs so far are in {}",
+                        progress.phase,
+                        until_stress.unwrap_or(f64::NAN),
+                        o.max_strain,
+                        out.display()
+                    )));
+                } else {
+                    false
+                }
+            }
+            Phase::Unload { until_stress, until_stress_fraction, until_strain } => {
+                let floor = until_stress.or(until_stress_fraction.map(|f| f * progress.phase_start_stress));
+                if floor.is_some_and(|s| stress_top <= s) || until_strain.is_some_and(|s| strain <= s) {
+                    if let Some(r) = progress.unload_records.last_mut() {
+                        r.strain_end = strain;
+                        r.stress_end = stress_top;
+                    }
+                    true
+                } else if strain <= 0.0 {
+                    return Err(RunError::Config(format!(
+                        "oedometer.phases[{}]: the plate left the sample before the unload target was reached",
+                        progress.phase
+                    )));
+                } else {
+                    false
+                }
+            }
+            Phase::Hold { duration, .. } => engine.time() - progress.phase_start_time >= *duration,
+        };
+        if done {
+            progress.phase += 1;
+            if progress.phase == o.phases.len() {
+                break;
+            }
+            progress.phase_start_stress = stress_top;
+            progress.phase_start_time = engine.time();
+            if let Phase::Unload { .. } = o.phases[progress.phase] {
+                let virgin = history
+                    .iter()
+                    .rev()
+                    .find(|h| h.0 <= strain - 0.01)
+                    .map(|h| (stress_top - h.1) / (strain - h.0))
+                    .unwrap_or(f64::NAN);
+                progress.unload_records.push(UnloadRecord {
+                    strain_start: strain,
+                    stress_start: stress_top,
+                    strain_end: f64::NAN,
+                    stress_end: f64::NAN,
+                    virgin_modulus_pa: virgin,
+                });
+            }
+            continue;
+        }
+        let vz = match &o.phases[progress.phase] {
+            Phase::Load { .. } => -progress.speed,
+            Phase::Unload { .. } => progress.speed,
+            Phase::Hold { stress, .. } => (-o.servo_gain * (stress - stress_top))
+                .clamp(-o.max_plate_velocity, o.max_plate_velocity),
+        };
+        engine.wall_mut(TOP).drive = [AxisDrive::Velocity(0.0), AxisDrive::Velocity(0.0), AxisDrive::Velocity(vz)];
+        if resumed_at == Some(step) {
+            engine.step();
+            continue;
+        }
+        if step % o.output_every == 0 {
+            let state = measure(&engine, &layout, cell.volume_to(engine.walls()[TOP].position.z));
+            let sigma = stress_top.max(0.0);
+            let inertial = vz.abs() / height * d * (rho / sigma).sqrt();
+            progress.smoothed_stress = if step == 0 { sigma } else { 0.8 * progress.smoothed_stress + 0.2 * sigma };
+            csv.row(&[
+                engine.time(),
+                strain,
+                stress_top,
+                stress_bottom,
+                state.breakage_ratio,
+                state.void_ratio,
+                state.modified_void_ratio,
+                state.broken_interfaces as f64,
+                state.bonded_fraction,
+                state.coordination,
+                inertial,
+                engine.kinetic_energy(),
+                vz,
+                progress.phase as f64,
+                step as f64,
+            ])?;
+            history.push((strain, stress_top, state.breakage_ratio, state.modified_void_ratio));
+            if o.control == RateControl::Inertial {
+                // Speed that gives I = target at the smoothed stress; at most 5 % change per output step.
+                let want = o.inertial_target * height * (progress.smoothed_stress / rho).sqrt() / d;
+                let limited = want.clamp(progress.speed * 0.95, progress.speed * 1.05);
+                progress.speed = limited.clamp(o.min_plate_velocity, o.max_plate_velocity);
+            }
+            for (k, &level) in o.stress_levels.iter().enumerate() {
+                if !progress.levels_done[k] && stress_top >= level {
+                    progress.levels_done[k] = true;
+                    write_distributions(&engine, &layout, out, level)?;
+                }
+            }
+            bar.set_position(((strain / target_strain).clamp(0.0, 1.0) * 1000.0) as u64);
+            bar.set_message(format!(
+                "strain {strain:.4}/{target_strain}, stress {:.3e} Pa, b {:.3}, {:.0} steps/s",
+                stress_top,
+                state.breakage_ratio,
+                (step as f64) / started.elapsed().as_secs_f64().max(1e-9)
+            ));
+        }
+        if o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0 {
+            checkpoint(&mut engine, &mut progress, &csv)?;
+        }
+        if opts.stop_after_steps.is_some_and(|n| step >= n) {
+            if o.checkpoint_every == 0 || step % o.checkpoint_every != 0 {
+                checkpoint(&mut engine, &mut progress, &csv)?;
+            }
+            interrupted = true;
+            break;
+        }
+        engine.step();
+    }
+    bar.finish_and_clear();
+    if !interrupted {
+        checkpoint(&mut engine, &mut progress, &csv)?;
+    }
+    let rows = read_series(&csv_path)?;
+    let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    let bs: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    let max_estar = rows
+        .iter()
+        .map(|r| (r.0, r.3))
+        .fold((f64::NAN, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+    let final_height = engine.walls()[TOP].position.z - cell.bottom;
+    let final_state = measure(&engine, &layout, cell.volume_to(engine.walls()[TOP].position.z));
+    let summary = OedometerSummary {
+        n_tubes: sample.n_tubes,
+        initial_height_m: h0,
+        initial_void_ratio: e0,
+        tube_void_ratio: layout.tube_void_ratio(),
+        final_strain: (h0 / final_height).ln(),
+        max_stress_pa: progress.max_stress,
+        final_breakage_ratio: final_state.breakage_ratio,
+        breakage_slope: fit_breakage_slope(&strains, &bs, 0.05, 0.8),
+        max_modified_void_ratio: max_estar,
+        unloads: progress.unload_records.clone(),
+        stress_levels_reached: o.stress_levels.iter().zip(&progress.levels_done).filter(|x| *x.1).map(|x| *x.0).collect(),
+        stress_levels_not_reached: o.stress_levels.iter().zip(&progress.levels_done).filter(|x| !*x.1).map(|x| *x.0).collect(),
+        dt_s: engine.dt(),
+        steps: engine.counters().steps,
+        time_s: engine.time(),
+        wall_time_s: started.elapsed().as_secs_f64(),
+        stage_ms: engine.counters().stage_ms(),
+        neighbour_rebuilds: engine.counters().rebuilds,
+        interrupted,
+    };
+    write_json_atomic(&out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+fn read_checkpoint(path: &Path) -> Result<Checkpoint, RunError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RunError::Config(format!("cannot read checkpoint {}: {e}", path.display())))?;
+    let cp: Checkpoint = serde_json::from_str(&text)
+        .map_err(|e| RunError::Config(format!("checkpoint {}: {e}", path.display())))?;
+    if cp.format != CHECKPOINT_FORMAT || cp.version != CHECKPOINT_VERSION {
+        return Err(RunError::Config(format!(
+            "checkpoint {}: format {} version {} is not this program's ({CHECKPOINT_FORMAT} {CHECKPOINT_VERSION})",
+            path.display(),
+            cp.format,
+            cp.version
+        )));
+    }
+    Ok(cp)
+}
+
+/// (strain, stress_top, b, e*) of every row of an oedometer.csv.
+pub fn read_series(path: &Path) -> Result<Vec<(f64, f64, f64, f64)>, RunError> {
+    let bad = |e: String| RunError::Config(format!("{}: {e}", path.display()));
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let headers = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| bad(format!("no column {name}")))
+    };
+    let (cs, cst, cb, ce) = (col("strain_axial")?, col("stress_top_pa")?, col("breakage_ratio")?, col("modified_void_ratio")?);
+    let mut rows = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| bad(e.to_string()))?;
+        let num = |c: usize| -> Result<f64, RunError> {
+            rec.get(c)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| bad(format!("row {}: column {c} is not a number", k + 2)))
+        };
+        rows.push((num(cs)?, num(cst)?, num(cb)?, num(ce)?));
+    }
+    Ok(rows)
+}
+
+fn write_distributions(engine: &Engine, layout: &TubeLayout, out: &Path, level: f64) -> Result<(), RunError> {
+    let name = level_name(level);
+    let gsd = grading(&fragment_sizes(engine, layout), &EXPERIMENTAL_SIEVES);
+    let mut csv = CsvSeries::create(
+        &out.join(format!("gsd_{name}.csv")),
+        &["sieve_m", "passing_min", "passing_max", "experimental_sieve"],
+    )?;
+    for p in gsd {
+        csv.row(&[p.sieve_m, p.passing_min, p.passing_max, p.experimental as u8 as f64])?;
+    }
+    let axes = intact_tube_axes(engine, layout);
+    let mut csv = CsvSeries::create(
+        &out.join(format!("orientation_{name}.csv")),
+        &["abs_cos_alpha", "density", "intact_tubes"],
+    )?;
+    for (c, p) in abs_cos_pdf(&axes, DVec3::Z, 10) {
+        csv.row(&[c, p, axes.len() as f64])?;
+    }
+    Ok(())
+}
