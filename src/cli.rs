@@ -1,9 +1,9 @@
 //! Command-line interface.
 
 use crate::config::load;
+use crate::io::Sample;
 use crate::protocols::single_shell::TestSummary;
 use crate::protocols::{deposit, oedometer, shear, urc};
-use crate::io::Sample;
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -49,9 +49,10 @@ enum Command {
     Oedometer {
         /// TOML config; built-in defaults (the paper's Table 3) when omitted.
         config: Option<PathBuf>,
-        /// Sample file written by `deposit`.
+        /// Sample file written by `deposit`. Without it the built-in deposit (2,000 tubes, the paper's cell)
+        /// is made first into OUT/deposit (reused by --resume).
         #[arg(long)]
-        sample: PathBuf,
+        sample: Option<PathBuf>,
         /// Output directory.
         #[arg(long, default_value = "out/oedometer")]
         out: PathBuf,
@@ -123,14 +124,43 @@ pub fn run() -> Result<(), String> {
             );
             println!(
                 "  DEM {:.4} s in {} steps (dt {:.3e} s), KE ratio {:.2e}, unbalanced force ratio {:.2e}, {:.1} s wall",
-                s.dem_time_s, s.dem_steps, s.dt_s, s.kinetic_energy_ratio, s.unbalanced_force_ratio, s.wall_time_s
+                s.dem_time_s,
+                s.dem_steps,
+                s.dt_s,
+                s.kinetic_energy_ratio,
+                s.unbalanced_force_ratio,
+                s.wall_time_s
             );
             println!("  outputs: {}", out.display());
         }
-        Command::Oedometer { config, sample, out, resume, stop_after_steps } => {
-            let cfg: oedometer::OedometerConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-            let sample = Sample::read(&sample)?;
-            let opts = oedometer::RunOptions { resume, stop_after_steps, progress };
+        Command::Oedometer {
+            config,
+            sample,
+            out,
+            resume,
+            stop_after_steps,
+        } => {
+            let cfg: oedometer::OedometerConfig =
+                load(config.as_deref()).map_err(|e| e.to_string())?;
+            let sample = match sample {
+                Some(path) => Sample::read(&path)?,
+                None if resume => Sample::read(&out.join("deposit").join("sample.json"))?,
+                None => {
+                    eprintln!(
+                        "no --sample: making the built-in deposit into {}",
+                        out.join("deposit").display()
+                    );
+                    let cfg = deposit::DepositConfig::default();
+                    deposit::run(&cfg, Some(&out.join("deposit")), progress)
+                        .map_err(|e| e.to_string())?
+                        .0
+                }
+            };
+            let opts = oedometer::RunOptions {
+                resume,
+                stop_after_steps,
+                progress,
+            };
             let s = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| e.to_string())?;
             println!(
                 "oedometer: {} tubes, e0 = {:.4}, strain {:.4}, max stress {:.4e} Pa, b = {:.3}, {} steps (dt {:.3e} s), {:.1} s wall{}",
@@ -142,7 +172,11 @@ pub fn run() -> Result<(), String> {
                 s.steps,
                 s.dt_s,
                 s.wall_time_s,
-                if s.interrupted { " (stopped on request; --resume continues)" } else { "" }
+                if s.interrupted {
+                    " (stopped on request; --resume continues)"
+                } else {
+                    ""
+                }
             );
             if let Some((slope, _)) = s.breakage_slope {
                 println!("  slope of b vs strain in phase II: {slope:.3}");
@@ -154,8 +188,22 @@ pub fn run() -> Result<(), String> {
                 out.display()
             );
         }
-        Command::Predict { run, e0, tube_void_ratio, slope, max_strain, out } => {
-            crate::protocols::predict::run(run.as_deref(), e0, tube_void_ratio, slope, max_strain, out.as_deref())?;
+        Command::Predict {
+            run,
+            e0,
+            tube_void_ratio,
+            slope,
+            max_strain,
+            out,
+        } => {
+            crate::protocols::predict::run(
+                run.as_deref(),
+                e0,
+                tube_void_ratio,
+                slope,
+                max_strain,
+                out.as_deref(),
+            )?;
         }
     }
     Ok(())

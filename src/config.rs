@@ -299,9 +299,9 @@ impl Model<'_> {
 
     fn tangential_strength(&self) -> Result<TangentialStrength, String> {
         match (self.links.strength_tangential, self.links.strength_ratio) {
-            (Some(_), Some(_)) => Err(
-                "links: give strength_tangential or strength_ratio, not both".into(),
-            ),
+            (Some(_), Some(_)) => {
+                Err("links: give strength_tangential or strength_ratio, not both".into())
+            }
             (None, Some(r)) => {
                 positive("links.strength_ratio", r, "f_I*/f_II*")?;
                 Ok(TangentialStrength::Ratio(r))

@@ -1,11 +1,10 @@
 //! Integration and interaction physics: free rotation, energy in collisions, thread-count independence.
 
 use shellcrush::engine::contact_law::NormalDamping;
-use shellcrush::engine::link_law::LinkStrength;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::geometry::TubeGeometry;
 use shellcrush::math::{DQuat, DVec3};
-use shellcrush::scene::{Scene, SceneBody, StrengthModel};
+use shellcrush::scene::{Scene, SceneBody, StrengthModel, StrengthScatter, TangentialStrength};
 
 fn sector_scene(bodies: &[(DVec3, DQuat, DVec3, DVec3)]) -> Scene {
     let tube = TubeGeometry::default();
@@ -205,11 +204,10 @@ fn results_do_not_depend_on_the_thread_count() {
             let mut scene = Scene::default();
             let shape = scene.add_shape(sector.shape.clone());
             let mut strengths = StrengthModel::weibull(
-                LinkStrength {
-                    normal: 85.0,
-                    tangential: 250.0,
-                },
+                85.0,
                 5.0,
+                TangentialStrength::Fixed(250.0),
+                StrengthScatter::Link,
                 7,
             );
             let pitch = 0.0201;

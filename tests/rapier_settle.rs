@@ -5,11 +5,11 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use shellcrush::geometry::TubeGeometry;
+use shellcrush::math::{DQuat, DVec3};
 use shellcrush::protocols::deposit::rapier_settle::{
     Cell, RapierSettleParams, RigidTubeModel, TubePose, settle,
 };
-use shellcrush::geometry::TubeGeometry;
-use shellcrush::math::{DQuat, DVec3};
 use std::time::Instant;
 
 /// The 17 mm shell with 2.4 mm walls, 12 x 1 sectors.

@@ -60,7 +60,10 @@ mod tests {
         let axes = [DVec3::Z, -DVec3::Z, DVec3::X, DVec3::new(1.0, 0.0, 1.0)];
         let pdf = abs_cos_pdf(&axes, DVec3::Z, 4);
         // |cos| = 1, 1, 0, 0.7071: bins [0,.25) 1, [.5,.75) 1, [.75,1] 2; density = count * 4 / 4.
-        assert_eq!(pdf, vec![(0.125, 1.0), (0.375, 0.0), (0.625, 1.0), (0.875, 2.0)]);
+        assert_eq!(
+            pdf,
+            vec![(0.125, 1.0), (0.375, 0.0), (0.625, 1.0), (0.875, 2.0)]
+        );
         let s = orientation_stats(&axes, DVec3::Z);
         assert!((s.mean_abs_cos - (2.0 + 0.5f64.sqrt()) / 4.0).abs() < 1e-12);
         assert!((s.order_parameter - (1.0 + 1.0 - 0.5 + 0.25) / 4.0).abs() < 1e-12);

@@ -30,7 +30,12 @@ pub struct TubeLayout {
 
 impl TubeLayout {
     /// Layout of `n_tubes` tubes of `geom`; `body_to_reference` is the sector's body-to-reference rotation.
-    pub fn new(geom: &TubeGeometry, n_tubes: usize, solid_per_tube: f64, body_to_reference: DQuat) -> Self {
+    pub fn new(
+        geom: &TubeGeometry,
+        n_tubes: usize,
+        solid_per_tube: f64,
+        body_to_reference: DQuat,
+    ) -> Self {
         Self {
             geom: geom.clone(),
             n_tubes,
@@ -82,7 +87,11 @@ pub fn measure(engine: &Engine, layout: &TubeLayout, total_volume: f64) -> Packi
             l.iter().any(|&x| x != l[0])
         })
         .count();
-    let fragments = labels.iter().enumerate().filter(|&(i, &l)| i as u32 == l).count();
+    let fragments = labels
+        .iter()
+        .enumerate()
+        .filter(|&(i, &l)| i as u32 == l)
+        .count();
     let b = breakage_ratio(primarily_broken, layout.n_tubes);
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
     let vstar = enclosed_void(b, layout.n_tubes, layout.void_per_tube);
@@ -120,7 +129,11 @@ pub fn intact_tube_axes(engine: &Engine, layout: &TubeLayout) -> Vec<DVec3> {
     let n = layout.sectors_per_tube();
     let q = &engine.bodies().orientation;
     (0..layout.n_tubes)
-        .filter(|t| labels[t * n..(t + 1) * n].iter().all(|&l| l == labels[t * n]))
+        .filter(|t| {
+            labels[t * n..(t + 1) * n]
+                .iter()
+                .all(|&l| l == labels[t * n])
+        })
         .map(|t| {
             (t * n..(t + 1) * n)
                 .map(|i| q[i] * layout.axis_in_body)
@@ -135,16 +148,15 @@ pub fn fragment_sizes(engine: &Engine, layout: &TubeLayout) -> Vec<(f64, f64)> {
     let labels = engine.fragment_labels();
     let n = layout.sectors_per_tube();
     let mass = &engine.bodies().mass;
-    let mut members: Vec<(u32, usize)> = labels
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| (l, i))
-        .collect();
+    let mut members: Vec<(u32, usize)> = labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
     members.sort_unstable();
     members
         .chunk_by(|a, b| a.0 == b.0)
         .map(|group| {
-            let circ: Vec<usize> = group.iter().map(|&(_, i)| (i % n) % layout.geom.n_circ).collect();
+            let circ: Vec<usize> = group
+                .iter()
+                .map(|&(_, i)| (i % n) % layout.geom.n_circ)
+                .collect();
             let k = arc_sectors(&circ, layout.geom.n_circ);
             let m: f64 = group.iter().map(|&(_, i)| mass[i]).sum();
             (sieve_size(&layout.geom, k), m)

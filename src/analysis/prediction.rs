@@ -85,7 +85,13 @@ mod tests {
         let strain: Vec<f64> = (0..100).map(|i| i as f64 * 0.006).collect();
         let b: Vec<f64> = strain
             .iter()
-            .map(|&x: &f64| if x < 0.05 { 0.01 } else { (2.093 * (x - 0.03)).min(1.0) })
+            .map(|&x: &f64| {
+                if x < 0.05 {
+                    0.01
+                } else {
+                    (2.093 * (x - 0.03)).min(1.0)
+                }
+            })
             .collect();
         let (slope, intercept) = fit_breakage_slope(&strain, &b, 0.05, 0.8).unwrap();
         assert!((slope - 2.093).abs() < 1e-9, "{slope}");

@@ -75,8 +75,18 @@ pub fn grading(fragments: &[(f64, f64)], experimental: &[f64]) -> Vec<GradingPoi
         .into_iter()
         .map(|(s, exp)| GradingPoint {
             sieve_m: s,
-            passing_min: fragments.iter().filter(|f| f.0 < s).map(|f| f.1).sum::<f64>() / total,
-            passing_max: fragments.iter().filter(|f| f.0 <= s).map(|f| f.1).sum::<f64>() / total,
+            passing_min: fragments
+                .iter()
+                .filter(|f| f.0 < s)
+                .map(|f| f.1)
+                .sum::<f64>()
+                / total,
+            passing_max: fragments
+                .iter()
+                .filter(|f| f.0 <= s)
+                .map(|f| f.1)
+                .sum::<f64>()
+                / total,
             experimental: exp || experimental.contains(&s),
         })
         .collect()
@@ -125,8 +135,14 @@ mod tests {
         let f = [(4e-3, 1.0), (10e-3, 2.0), (17e-3, 3.0)];
         let g = grading(&f, &[5e-3]);
         let at = |s: f64| *g.iter().find(|p| p.sieve_m == s).unwrap();
-        assert_eq!((at(4e-3).passing_min, at(4e-3).passing_max), (0.0, 1.0 / 6.0));
-        assert_eq!((at(5e-3).passing_min, at(5e-3).passing_max), (1.0 / 6.0, 1.0 / 6.0));
+        assert_eq!(
+            (at(4e-3).passing_min, at(4e-3).passing_max),
+            (0.0, 1.0 / 6.0)
+        );
+        assert_eq!(
+            (at(5e-3).passing_min, at(5e-3).passing_max),
+            (1.0 / 6.0, 1.0 / 6.0)
+        );
         assert!(at(5e-3).experimental && !at(10e-3).experimental);
         assert_eq!((at(17e-3).passing_min, at(17e-3).passing_max), (0.5, 1.0));
         assert_eq!(g.len(), 4);

@@ -19,7 +19,9 @@ use crate::math::DVec3;
 
 /// Which features of the two bodies meet. The first feature (of body `a`) is always a vertex, except for
 /// edge-edge.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub enum FeatureKind {
     /// Vertex of a, vertex of b.
     VertexVertex,

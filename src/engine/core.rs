@@ -646,13 +646,25 @@ impl Engine {
             b.torque[i] = s.torque;
         }
         integrator::refresh_angular_velocity(&mut self.bodies);
+        if let Some(k) = (0..self.interfaces.len())
+            .find(|&k| !self.interfaces[k].holds() && state.broken_at[k].is_none())
+        {
+            return Err(EngineError::Invalid(format!(
+                "interface {k} is broken in this engine but holds in the state: restore into an engine freshly built from the scene"
+            )));
+        }
         for (i, &t) in self.interfaces.iter_mut().zip(&state.broken_at) {
             i.broken_at = t;
         }
         let interfaces = &self.interfaces;
-        self.links.retain(|l| interfaces[l.interface as usize].holds());
+        self.links
+            .retain(|l| interfaces[l.interface as usize].holds());
         if state.links.len() != self.links.len() {
-            return mismatch("links of holding interfaces", state.links.len(), self.links.len());
+            return mismatch(
+                "links of holding interfaces",
+                state.links.len(),
+                self.links.len(),
+            );
         }
         for (l, s) in self.links.iter_mut().zip(&state.links) {
             l.tangential = s.tangential;
@@ -746,7 +758,11 @@ impl Engine {
     /// Number of fragments: connected groups of bodies joined by interfaces that hold.
     pub fn fragments(&self) -> usize {
         let labels = self.fragment_labels();
-        labels.iter().enumerate().filter(|&(i, &l)| i as u32 == l).count()
+        labels
+            .iter()
+            .enumerate()
+            .filter(|&(i, &l)| i as u32 == l)
+            .count()
     }
 }
 

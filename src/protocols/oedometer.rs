@@ -21,10 +21,12 @@ use crate::analysis::orientation::abs_cos_pdf;
 use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes, measure};
 use crate::analysis::prediction::fit_breakage_slope;
 use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
-use crate::config::{ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::config::{
+    ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive,
+};
+use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
-use crate::engine::Engine;
 use crate::io::{CsvSeries, Sample, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::scene::StrengthScatter;
@@ -329,9 +331,14 @@ impl OedometerConfig {
         for (k, p) in o.phases.iter().enumerate() {
             let name = |key: &str| format!("oedometer.phases[{k}].{key}");
             match p {
-                Phase::Load { until_strain, until_stress } => {
+                Phase::Load {
+                    until_strain,
+                    until_stress,
+                } => {
                     if until_strain.is_none() && until_stress.is_none() {
-                        return Err(format!("oedometer.phases[{k}]: a load needs until_strain or until_stress"));
+                        return Err(format!(
+                            "oedometer.phases[{k}]: a load needs until_strain or until_stress"
+                        ));
                     }
                     if let Some(s) = until_strain {
                         within(name("until_strain"), *s)?;
@@ -340,8 +347,16 @@ impl OedometerConfig {
                         positive(&name("until_stress"), *s, "Pa")?;
                     }
                 }
-                Phase::Unload { until_stress, until_stress_fraction, until_strain } => {
-                    let given = [until_stress.is_some(), until_stress_fraction.is_some(), until_strain.is_some()];
+                Phase::Unload {
+                    until_stress,
+                    until_stress_fraction,
+                    until_strain,
+                } => {
+                    let given = [
+                        until_stress.is_some(),
+                        until_stress_fraction.is_some(),
+                        until_strain.is_some(),
+                    ];
                     if given.iter().filter(|&&g| g).count() != 1 {
                         return Err(format!(
                             "oedometer.phases[{k}]: an unload needs exactly one of until_stress, until_stress_fraction, until_strain"
@@ -353,7 +368,10 @@ impl OedometerConfig {
                     if let Some(f) = until_stress_fraction
                         && !(0.0..1.0).contains(f)
                     {
-                        return Err(format!("{} = {f} must be in [0, 1)", name("until_stress_fraction")));
+                        return Err(format!(
+                            "{} = {f} must be in [0, 1)",
+                            name("until_stress_fraction")
+                        ));
                     }
                     if let Some(s) = until_strain {
                         non_negative(&name("until_strain"), *s, "-")?;
@@ -370,7 +388,12 @@ impl OedometerConfig {
 }
 
 /// Runs an oedometer test on `sample`, writing into `out`.
-pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions) -> Result<OedometerSummary, RunError> {
+pub fn run(
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<OedometerSummary, RunError> {
     let model = cfg.model(sample);
     let params = model.engine_params().map_err(RunError::Config)?;
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
@@ -386,9 +409,18 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
     let o = &cfg.oedometer;
     const BOTTOM: usize = 0;
     const TOP: usize = 2;
-    scene.walls.push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
-    scene.walls.push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, cell.radius));
-    scene.walls.push(Wall::plane("top", DVec3::Z * cell.top, -DVec3::Z));
+    scene
+        .walls
+        .push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
+    scene.walls.push(Wall::cylinder_inside(
+        "cell",
+        DVec3::ZERO,
+        DVec3::Z,
+        cell.radius,
+    ));
+    scene
+        .walls
+        .push(Wall::plane("top", DVec3::Z * cell.top, -DVec3::Z));
     let mut engine = Engine::new(scene, params)?;
     ensure_dir(out)?;
     let checkpoint_path = out.join("checkpoint.json");
@@ -417,7 +449,9 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
             phase: 0,
             phase_start_stress: 0.0,
             phase_start_time: 0.0,
-            speed: o.plate_velocity.clamp(o.min_plate_velocity, o.max_plate_velocity),
+            speed: o
+                .plate_velocity
+                .clamp(o.min_plate_velocity, o.max_plate_velocity),
             smoothed_stress: 0.0,
             levels_done: vec![false; o.stress_levels.len()],
             csv_bytes: 0,
@@ -447,24 +481,29 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
     let rho = sample.tube.density;
     let d = sample.tube.outer_diameter;
     // (strain, stress, b, e*) of the rows written, for the virgin modulus before an unload.
-    let mut history: Vec<(f64, f64, f64, f64)> = if opts.resume { read_series(&csv_path)? } else { Vec::new() };
+    let mut history: Vec<(f64, f64, f64, f64)> = if opts.resume {
+        read_series(&csv_path)?
+    } else {
+        Vec::new()
+    };
     // A resumed run has already written the outputs and the checkpoint of its first step.
     let resumed_at = opts.resume.then(|| engine.counters().steps);
     let mut interrupted = false;
-    let checkpoint = |engine: &mut Engine, progress: &mut Progress, csv: &CsvSeries| -> Result<(), RunError> {
-        progress.csv_bytes = csv.bytes()?;
-        let cp = Checkpoint {
-            format: CHECKPOINT_FORMAT.into(),
-            version: CHECKPOINT_VERSION,
-            config: cfg.clone(),
-            n_tubes: sample.n_tubes,
-            progress: progress.clone(),
-            state: engine.state(),
+    let checkpoint =
+        |engine: &mut Engine, progress: &mut Progress, csv: &CsvSeries| -> Result<(), RunError> {
+            progress.csv_bytes = csv.bytes()?;
+            let cp = Checkpoint {
+                format: CHECKPOINT_FORMAT.into(),
+                version: CHECKPOINT_VERSION,
+                config: cfg.clone(),
+                n_tubes: sample.n_tubes,
+                progress: progress.clone(),
+                state: engine.state(),
+            };
+            write_json_atomic(&checkpoint_path, &cp)?;
+            engine.request_neighbour_rebuild();
+            Ok(())
         };
-        write_json_atomic(&checkpoint_path, &cp)?;
-        engine.request_neighbour_rebuild();
-        Ok(())
-    };
     loop {
         let height = engine.walls()[TOP].position.z - cell.bottom;
         let strain = (h0 / height).ln();
@@ -475,8 +514,13 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
         // Phase logic: decide the plate velocity, or move to the next phase.
         let phase = &o.phases[progress.phase];
         let done = match phase {
-            Phase::Load { until_strain, until_stress } => {
-                if until_stress.is_some_and(|s| stress_top >= s) || until_strain.is_some_and(|s| strain >= s) {
+            Phase::Load {
+                until_strain,
+                until_stress,
+            } => {
+                if until_stress.is_some_and(|s| stress_top >= s)
+                    || until_strain.is_some_and(|s| strain >= s)
+                {
                     true
                 } else if strain >= o.max_strain {
                     return Err(RunError::Config(format!(
@@ -490,9 +534,16 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
                     false
                 }
             }
-            Phase::Unload { until_stress, until_stress_fraction, until_strain } => {
-                let floor = until_stress.or(until_stress_fraction.map(|f| f * progress.phase_start_stress));
-                if floor.is_some_and(|s| stress_top <= s) || until_strain.is_some_and(|s| strain <= s) {
+            Phase::Unload {
+                until_stress,
+                until_stress_fraction,
+                until_strain,
+            } => {
+                let floor =
+                    until_stress.or(until_stress_fraction.map(|f| f * progress.phase_start_stress));
+                if floor.is_some_and(|s| stress_top <= s)
+                    || until_strain.is_some_and(|s| strain <= s)
+                {
                     if let Some(r) = progress.unload_records.last_mut() {
                         r.strain_end = strain;
                         r.stress_end = stress_top;
@@ -539,16 +590,28 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
             Phase::Hold { stress, .. } => (-o.servo_gain * (stress - stress_top))
                 .clamp(-o.max_plate_velocity, o.max_plate_velocity),
         };
-        engine.wall_mut(TOP).drive = [AxisDrive::Velocity(0.0), AxisDrive::Velocity(0.0), AxisDrive::Velocity(vz)];
+        engine.wall_mut(TOP).drive = [
+            AxisDrive::Velocity(0.0),
+            AxisDrive::Velocity(0.0),
+            AxisDrive::Velocity(vz),
+        ];
         if resumed_at == Some(step) {
             engine.step();
             continue;
         }
         if step % o.output_every == 0 {
-            let state = measure(&engine, &layout, cell.volume_to(engine.walls()[TOP].position.z));
+            let state = measure(
+                &engine,
+                &layout,
+                cell.volume_to(engine.walls()[TOP].position.z),
+            );
             let sigma = stress_top.max(0.0);
             let inertial = vz.abs() / height * d * (rho / sigma).sqrt();
-            progress.smoothed_stress = if step == 0 { sigma } else { 0.8 * progress.smoothed_stress + 0.2 * sigma };
+            progress.smoothed_stress = if step == 0 {
+                sigma
+            } else {
+                0.8 * progress.smoothed_stress + 0.2 * sigma
+            };
             csv.row(&[
                 engine.time(),
                 strain,
@@ -566,7 +629,12 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
                 progress.phase as f64,
                 step as f64,
             ])?;
-            history.push((strain, stress_top, state.breakage_ratio, state.modified_void_ratio));
+            history.push((
+                strain,
+                stress_top,
+                state.breakage_ratio,
+                state.modified_void_ratio,
+            ));
             if o.control == RateControl::Inertial {
                 // Speed that gives I = target at the smoothed stress; at most 5 % change per output step.
                 let want = o.inertial_target * height * (progress.smoothed_stress / rho).sqrt() / d;
@@ -609,9 +677,16 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
     let max_estar = rows
         .iter()
         .map(|r| (r.0, r.3))
-        .fold((f64::NAN, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+        .fold(
+            (f64::NAN, f64::NEG_INFINITY),
+            |a, b| if b.1 > a.1 { b } else { a },
+        );
     let final_height = engine.walls()[TOP].position.z - cell.bottom;
-    let final_state = measure(&engine, &layout, cell.volume_to(engine.walls()[TOP].position.z));
+    let final_state = measure(
+        &engine,
+        &layout,
+        cell.volume_to(engine.walls()[TOP].position.z),
+    );
     let summary = OedometerSummary {
         n_tubes: sample.n_tubes,
         initial_height_m: h0,
@@ -623,8 +698,20 @@ pub fn run(cfg: &OedometerConfig, sample: &Sample, out: &Path, opts: &RunOptions
         breakage_slope: fit_breakage_slope(&strains, &bs, 0.05, 0.8),
         max_modified_void_ratio: max_estar,
         unloads: progress.unload_records.clone(),
-        stress_levels_reached: o.stress_levels.iter().zip(&progress.levels_done).filter(|x| *x.1).map(|x| *x.0).collect(),
-        stress_levels_not_reached: o.stress_levels.iter().zip(&progress.levels_done).filter(|x| !*x.1).map(|x| *x.0).collect(),
+        stress_levels_reached: o
+            .stress_levels
+            .iter()
+            .zip(&progress.levels_done)
+            .filter(|x| *x.1)
+            .map(|x| *x.0)
+            .collect(),
+        stress_levels_not_reached: o
+            .stress_levels
+            .iter()
+            .zip(&progress.levels_done)
+            .filter(|x| !*x.1)
+            .map(|x| *x.0)
+            .collect(),
         dt_s: engine.dt(),
         steps: engine.counters().steps,
         time_s: engine.time(),
@@ -664,7 +751,12 @@ pub fn read_series(path: &Path) -> Result<Vec<(f64, f64, f64, f64)>, RunError> {
             .position(|h| h == name)
             .ok_or_else(|| bad(format!("no column {name}")))
     };
-    let (cs, cst, cb, ce) = (col("strain_axial")?, col("stress_top_pa")?, col("breakage_ratio")?, col("modified_void_ratio")?);
+    let (cs, cst, cb, ce) = (
+        col("strain_axial")?,
+        col("stress_top_pa")?,
+        col("breakage_ratio")?,
+        col("modified_void_ratio")?,
+    );
     let mut rows = Vec::new();
     for (k, rec) in reader.records().enumerate() {
         let rec = rec.map_err(|e| bad(e.to_string()))?;
@@ -678,15 +770,30 @@ pub fn read_series(path: &Path) -> Result<Vec<(f64, f64, f64, f64)>, RunError> {
     Ok(rows)
 }
 
-fn write_distributions(engine: &Engine, layout: &TubeLayout, out: &Path, level: f64) -> Result<(), RunError> {
+fn write_distributions(
+    engine: &Engine,
+    layout: &TubeLayout,
+    out: &Path,
+    level: f64,
+) -> Result<(), RunError> {
     let name = level_name(level);
     let gsd = grading(&fragment_sizes(engine, layout), &EXPERIMENTAL_SIEVES);
     let mut csv = CsvSeries::create(
         &out.join(format!("gsd_{name}.csv")),
-        &["sieve_m", "passing_min", "passing_max", "experimental_sieve"],
+        &[
+            "sieve_m",
+            "passing_min",
+            "passing_max",
+            "experimental_sieve",
+        ],
     )?;
     for p in gsd {
-        csv.row(&[p.sieve_m, p.passing_min, p.passing_max, p.experimental as u8 as f64])?;
+        csv.row(&[
+            p.sieve_m,
+            p.passing_min,
+            p.passing_max,
+            p.experimental as u8 as f64,
+        ])?;
     }
     let axes = intact_tube_axes(engine, layout);
     let mut csv = CsvSeries::create(

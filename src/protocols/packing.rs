@@ -41,7 +41,11 @@ pub fn scene_from_state(
     state: &EngineState,
     strengths: &mut StrengthModel,
 ) -> Result<PackingScene, RunError> {
-    let mut p = tube_scene(geom, &vec![(DQuat::IDENTITY, DVec3::ZERO); n_tubes], strengths)?;
+    let mut p = tube_scene(
+        geom,
+        &vec![(DQuat::IDENTITY, DVec3::ZERO); n_tubes],
+        strengths,
+    )?;
     if p.scene.bodies.len() != state.bodies.len() {
         return Err(RunError::Config(format!(
             "state has {} sectors, {n_tubes} tubes have {}",

@@ -17,7 +17,9 @@ use super::packing::{PackingScene, tube_scene};
 use super::single_shell::RunError;
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
-use crate::config::{ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::config::{
+    ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive,
+};
 use crate::engine::link_law::LinkStrength;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams};
@@ -218,13 +220,20 @@ impl DepositConfig {
             ));
         }
         if !(0.0..=1.0).contains(&p.fraction) {
-            return Err(format!("packing.fraction = {} must be in [0, 1]", p.fraction));
+            return Err(format!(
+                "packing.fraction = {} must be in [0, 1]",
+                p.fraction
+            ));
         }
         non_negative("packing.shaking_speed", p.shaking_speed, "m/s")?;
         let d = &self.deposit;
         positive("deposit.max_time", d.max_time, "s")?;
         positive("deposit.kinetic_energy_ratio", d.kinetic_energy_ratio, "-")?;
-        positive("deposit.unbalanced_force_ratio", d.unbalanced_force_ratio, "-")?;
+        positive(
+            "deposit.unbalanced_force_ratio",
+            d.unbalanced_force_ratio,
+            "-",
+        )?;
         positive("deposit.check_every", d.check_every, "s")?;
         positive("deposit.rapier_dt", d.rapier_dt, "s")?;
         positive("deposit.rapier_max_time", d.rapier_max_time, "s")?;
@@ -305,7 +314,12 @@ pub fn initial_poses(cfg: &DepositConfig) -> Result<(Vec<(DQuat, DVec3)>, f64), 
     let poses = nodes
         .into_iter()
         .map(|n| {
-            let q = draw_orientation(p.orientation, p.tolerance_deg.to_radians(), p.fraction, &mut rng);
+            let q = draw_orientation(
+                p.orientation,
+                p.tolerance_deg.to_radians(),
+                p.fraction,
+                &mut rng,
+            );
             (q, n)
         })
         .collect();
@@ -313,14 +327,18 @@ pub fn initial_poses(cfg: &DepositConfig) -> Result<(Vec<(DQuat, DVec3)>, f64), 
 }
 
 /// Runs a deposit; writes sample.json and summary.json into `out` when given.
-pub fn run(cfg: &DepositConfig, out: Option<&Path>, progress: bool) -> Result<(Sample, DepositSummary), RunError> {
+pub fn run(
+    cfg: &DepositConfig,
+    out: Option<&Path>,
+    progress: bool,
+) -> Result<(Sample, DepositSummary), RunError> {
     let params = cfg.validate().map_err(RunError::Config)?;
     let started = Instant::now();
     let (mut poses, reach) = initial_poses(cfg)?;
     let radius = cfg.cell.diameter / 2.0;
     let top_node = poses.iter().map(|p| p.1.z).fold(0.0, f64::max);
     let lid = cfg.cell.lid.then_some(top_node + reach + cfg.cell.gap);
-    let mut rng = StdRng::seed_from_u64(cfg.packing.seed ^ 0x5348_414b_45);
+    let mut rng = StdRng::seed_from_u64(cfg.packing.seed ^ 0x0053_4841_4b45);
     let shake: Vec<DVec3> = (0..poses.len())
         .map(|_| {
             let z: f64 = rand::Rng::random_range(&mut rng, -1.0..=1.0);
@@ -329,7 +347,11 @@ pub fn run(cfg: &DepositConfig, out: Option<&Path>, progress: bool) -> Result<(S
             DVec3::new(s * a.cos(), s * a.sin(), z) * cfg.packing.shaking_speed
         })
         .collect();
-    let bar = if progress { ProgressBar::new_spinner() } else { ProgressBar::hidden() };
+    let bar = if progress {
+        ProgressBar::new_spinner()
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("template"));
     let mut rapier = None;
     let mut initial_velocity = shake.clone();
@@ -356,13 +378,23 @@ pub fn run(cfg: &DepositConfig, out: Option<&Path>, progress: bool) -> Result<(S
             rest_time: d.rapier_rest_time,
             ..RapierSettleParams::default()
         };
-        let cell = Cell { radius, bottom: 0.0, lid };
+        let cell = Cell {
+            radius,
+            bottom: 0.0,
+            lid,
+        };
         let report = rapier_settle::settle(&model, &cell, &initial, &rp, &mut |t, ke| {
-            bar.set_message(format!("rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J"));
+            bar.set_message(format!(
+                "rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J"
+            ));
             bar.tick();
         })
         .map_err(RunError::Config)?;
-        poses = report.poses.iter().map(|p| (p.orientation, p.position)).collect();
+        poses = report
+            .poses
+            .iter()
+            .map(|p| (p.orientation, p.position))
+            .collect();
         initial_velocity = vec![DVec3::ZERO; poses.len()];
         rapier = Some((report.time, report.steps, report.settled));
     }
@@ -376,14 +408,21 @@ pub fn run(cfg: &DepositConfig, out: Option<&Path>, progress: bool) -> Result<(S
     for (i, b) in scene.bodies.iter_mut().enumerate() {
         b.velocity = initial_velocity[i / n];
     }
-    scene.walls.push(Wall::plane("bottom", DVec3::ZERO, DVec3::Z));
-    scene.walls.push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius));
+    scene
+        .walls
+        .push(Wall::plane("bottom", DVec3::ZERO, DVec3::Z));
+    scene
+        .walls
+        .push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius));
     if let Some(z) = lid {
-        scene.walls.push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
+        scene
+            .walls
+            .push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
     }
     let mut engine = Engine::new(scene, params.clone())?;
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
-    let energy_scale = layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
+    let energy_scale =
+        layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
     let check_steps = ((cfg.deposit.check_every / engine.dt()).ceil() as u64).max(1);
     let (ke_ratio, ufr) = loop {
         for _ in 0..check_steps {
@@ -416,7 +455,11 @@ pub fn run(cfg: &DepositConfig, out: Option<&Path>, progress: bool) -> Result<(S
             top = top.max((b.position[i] + b.orientation[i] * *v).z + r);
         }
     }
-    let cell = CellGeometry { radius, bottom: 0.0, top };
+    let cell = CellGeometry {
+        radius,
+        bottom: 0.0,
+        top,
+    };
     let mut state = engine.state();
     state.walls.clear();
     state.wall_contacts.clear();

@@ -48,7 +48,12 @@ pub fn draw_orientation(
         OrientationMode::MostlyHorizontal if pick < fraction => horizontal(),
         OrientationMode::MostlyVertical | OrientationMode::MostlyHorizontal => random(),
     };
-    if flip && matches!(mode, OrientationMode::Vertical | OrientationMode::MostlyVertical) {
+    if flip
+        && matches!(
+            mode,
+            OrientationMode::Vertical | OrientationMode::MostlyVertical
+        )
+    {
         cos = -cos;
     }
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
@@ -118,11 +123,17 @@ mod tests {
         let stats = |mode, fraction| {
             let mut rng = StdRng::seed_from_u64(7);
             let c: Vec<f64> = (0..20_000)
-                .map(|_| (draw_orientation(mode, tol, fraction, &mut rng) * DVec3::Z).z.abs())
+                .map(|_| {
+                    (draw_orientation(mode, tol, fraction, &mut rng) * DVec3::Z)
+                        .z
+                        .abs()
+                })
                 .collect();
             let mean = c.iter().sum::<f64>() / c.len() as f64;
-            let near_v = c.iter().filter(|&&x| x >= tol.cos() - 1e-12).count() as f64 / c.len() as f64;
-            let near_h = c.iter().filter(|&&x| x <= tol.sin() + 1e-12).count() as f64 / c.len() as f64;
+            let near_v =
+                c.iter().filter(|&&x| x >= tol.cos() - 1e-12).count() as f64 / c.len() as f64;
+            let near_h =
+                c.iter().filter(|&&x| x <= tol.sin() + 1e-12).count() as f64 / c.len() as f64;
             (mean, near_v, near_h)
         };
         let (mean, _, _) = stats(OrientationMode::Random, 0.0);
@@ -137,6 +148,9 @@ mod tests {
         assert!((v - expect).abs() < 0.01, "mostly vertical {v} vs {expect}");
         let (_, _, h) = stats(OrientationMode::MostlyHorizontal, 0.8);
         let expect = 0.8 + 0.2 * tol.sin();
-        assert!((h - expect).abs() < 0.01, "mostly horizontal {h} vs {expect}");
+        assert!(
+            (h - expect).abs() < 0.01,
+            "mostly horizontal {h} vs {expect}"
+        );
     }
 }

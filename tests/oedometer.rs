@@ -1,0 +1,363 @@
+//! Samples and the oedometer: grid placement, deposit equilibrium and friction, state variables by hand,
+//! exact sample round trip, checkpoint/resume equality, and one-line errors for bad inputs.
+
+use shellcrush::analysis::packing::measure;
+use shellcrush::engine::{Engine, EngineState};
+use shellcrush::io::Sample;
+use shellcrush::protocols::deposit::{self, DepositConfig, DepositEngine};
+use shellcrush::protocols::oedometer::{self, OedometerConfig, Phase, RateControl, RunOptions};
+use shellcrush::protocols::packing::{scene_from_state, tube_scene};
+use shellcrush::scene::StrengthModel;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shellcrush-oedo-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn small_deposit(tubes: usize, mu: f64, seed: u64) -> DepositConfig {
+    let mut cfg = DepositConfig::default();
+    cfg.cell.diameter = 0.08;
+    cfg.packing.tubes = tubes;
+    cfg.packing.seed = seed;
+    cfg.contact.sector.mu = mu;
+    cfg
+}
+
+/// The 20-tube sample shared by the tests of this file (made once).
+fn sample20() -> &'static (Sample, deposit::DepositSummary) {
+    static S: OnceLock<(Sample, deposit::DepositSummary)> = OnceLock::new();
+    S.get_or_init(|| deposit::run(&small_deposit(20, 0.08, 3), None, false).unwrap())
+}
+
+fn uniform() -> StrengthModel {
+    StrengthModel::Uniform(shellcrush::engine::link_law::LinkStrength {
+        normal: f64::INFINITY,
+        tangential: f64::INFINITY,
+    })
+}
+
+#[test]
+fn grid_placement_has_no_contacts() {
+    let mut cfg = small_deposit(60, 0.08, 9);
+    cfg.cell.diameter = 0.12;
+    let (poses, reach) = deposit::initial_poses(&cfg).unwrap();
+    assert!(reach > 0.0117 && reach < 0.0125, "bounding radius {reach}");
+    let p = tube_scene(&cfg.tube, &poses, &mut uniform()).unwrap();
+    let engine = Engine::new(p.scene, cfg.validate().unwrap()).unwrap();
+    assert!(engine.neighbour_pairs() > 0, "close enough to be listed");
+    assert!(
+        engine.contacts().iter().all(|c| c.overlap <= 0.0),
+        "no two tubes touch"
+    );
+}
+
+#[test]
+fn deposit_reaches_static_equilibrium_by_the_criterion() {
+    let (sample, s) = sample20();
+    let cfg = small_deposit(20, 0.08, 3);
+    assert!(s.kinetic_energy_ratio < cfg.deposit.kinetic_energy_ratio);
+    assert!(s.unbalanced_force_ratio < cfg.deposit.unbalanced_force_ratio);
+    assert_eq!(s.packing.primarily_broken, 0);
+    assert!(s.packing.coordination > 1.0, "tubes rest on each other");
+    // Every sector inside the cell, above the bottom, below the recorded top.
+    let r = cfg.tube.sphere_radius;
+    let (engine, _) = restored(sample);
+    let b = engine.bodies();
+    for i in 0..b.len() {
+        for v in &engine.shapes()[0].vertices {
+            let p = b.position[i] + b.orientation[i] * *v;
+            assert!(p.truncate().length() + r <= sample.cell.radius + 1e-5);
+            assert!(p.z - r >= -1e-5 && p.z + r <= sample.cell.top + 1e-12);
+        }
+    }
+    // A static packing: a further 2000 steps in the DEM engine hardly move it.
+    let (mut engine, _) = restored(sample);
+    let before = engine.bodies().position.clone();
+    for _ in 0..2000 {
+        engine.step();
+    }
+    let moved = engine
+        .bodies()
+        .position
+        .iter()
+        .zip(&before)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(moved < 2e-6, "largest sector motion {moved} m");
+}
+
+fn restored(sample: &Sample) -> (Engine, shellcrush::analysis::packing::TubeLayout) {
+    let cfg = small_deposit(sample.n_tubes, 0.08, 3);
+    let p = scene_from_state(&sample.tube, sample.n_tubes, &sample.state, &mut uniform()).unwrap();
+    let mut scene = p.scene;
+    use shellcrush::engine::walls::Wall;
+    use shellcrush::math::DVec3;
+    scene
+        .walls
+        .push(Wall::plane("bottom", DVec3::ZERO, DVec3::Z));
+    scene.walls.push(Wall::cylinder_inside(
+        "cell",
+        DVec3::ZERO,
+        DVec3::Z,
+        sample.cell.radius,
+    ));
+    let mut engine = Engine::new(scene, cfg.validate().unwrap()).unwrap();
+    engine.restore(&sample.state).unwrap();
+    (engine, p.layout)
+}
+
+#[test]
+fn more_deposit_friction_gives_a_looser_packing() {
+    let density = |mu: f64| {
+        let mut cfg = small_deposit(30, mu, 5);
+        cfg.deposit.kinetic_energy_ratio = 1e-5;
+        cfg.deposit.unbalanced_force_ratio = 0.05;
+        deposit::run(&cfg, None, false).unwrap().1
+    };
+    let (smooth, rough) = (density(0.0), density(0.8));
+    assert!(
+        rough.packing.void_ratio > smooth.packing.void_ratio * 1.05,
+        "e = {} at mu 0, {} at mu 0.8",
+        smooth.packing.void_ratio,
+        rough.packing.void_ratio
+    );
+}
+
+#[test]
+fn sample_round_trips_exactly_and_restores_bit_identically() {
+    let (sample, _) = sample20();
+    let dir = scratch("roundtrip");
+    let path = dir.join("sample.json");
+    sample.write(&path).unwrap();
+    let back = Sample::read(&path).unwrap();
+    assert_eq!(&back, sample, "every number back bit for bit");
+    let (engine, _) = restored(&back);
+    let s: EngineState = engine.state();
+    assert_eq!(s.bodies, sample.state.bodies);
+    assert_eq!(s.links, sample.state.links);
+    assert_eq!(s.contacts, sample.state.contacts);
+}
+
+#[test]
+fn state_variables_by_hand() {
+    let (sample, _) = sample20();
+    let (mut engine, layout) = restored(sample);
+    let v_s = layout.solid_per_tube * 20.0;
+    let v_v = layout.void_per_tube;
+    let total = 3.0 * v_s;
+    let m = measure(&engine, &layout, total);
+    assert_eq!(
+        (m.breakage_ratio, m.broken_interfaces, m.fragments),
+        (0.0, 0, 20)
+    );
+    assert!((m.void_ratio - 2.0).abs() < 1e-12);
+    let expect = (total - v_s - 20.0 * v_v) / (v_s + 20.0 * v_v);
+    assert!((m.modified_void_ratio - expect).abs() < 1e-12);
+    // Break tubes 0 and 1 in two places (two fragments each) and tube 2 in one place (still one piece):
+    // b = 2/20, V* = 18 V_v.
+    let per_tube = 12;
+    engine
+        .restore(&with_broken(&engine, sample, &[0, 5, 12, 18, 24]))
+        .unwrap();
+    let m = measure(&engine, &layout, total);
+    assert_eq!(m.broken_interfaces, 5);
+    assert_eq!(m.primarily_broken, 2, "tube 2 has one crack only");
+    assert_eq!(m.fragments, 22);
+    assert!((m.breakage_ratio - 0.1).abs() < 1e-15);
+    let expect = (total - v_s - 18.0 * v_v) / (v_s + 18.0 * v_v);
+    assert!((m.modified_void_ratio - expect).abs() < 1e-12);
+    assert!((m.bonded_fraction - (1.0 - 5.0 / (20.0 * per_tube as f64))).abs() < 1e-15);
+    // Every tube broken: e* = e.
+    let all: Vec<usize> = (0..20)
+        .flat_map(|t| [t * per_tube, t * per_tube + 6])
+        .collect();
+    let state = with_broken(&engine, sample, &all);
+    assert!(
+        engine.restore(&state).is_err(),
+        "broken interfaces cannot heal"
+    );
+    let (mut engine, _) = restored(sample);
+    engine.restore(&state).unwrap();
+    let m = measure(&engine, &layout, total);
+    assert_eq!(m.breakage_ratio, 1.0);
+    assert_eq!(m.modified_void_ratio, m.void_ratio);
+}
+
+/// The engine's state with exactly the interfaces `broken` broken (the sample has all intact, so link
+/// i belongs to interface i / 4).
+fn with_broken(engine: &Engine, sample: &Sample, broken: &[usize]) -> EngineState {
+    let mut state = engine.state();
+    state.broken_at = (0..state.broken_at.len())
+        .map(|k| broken.contains(&k).then_some(0.0))
+        .collect();
+    state.links = sample
+        .state
+        .links
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !broken.contains(&(i / 4)))
+        .map(|(_, l)| *l)
+        .collect();
+    state
+}
+
+fn quick_oedometer() -> OedometerConfig {
+    let mut cfg = OedometerConfig::default();
+    let o = &mut cfg.oedometer;
+    o.control = RateControl::Constant;
+    o.plate_velocity = 0.5;
+    o.max_plate_velocity = 0.5;
+    o.output_every = 100;
+    o.checkpoint_every = 1500;
+    o.phases = vec![
+        Phase::Load {
+            until_strain: Some(0.01),
+            until_stress: None,
+        },
+        Phase::Unload {
+            until_stress: None,
+            until_stress_fraction: None,
+            until_strain: Some(0.005),
+        },
+        Phase::Load {
+            until_strain: Some(0.02),
+            until_stress: None,
+        },
+    ];
+    cfg
+}
+
+#[test]
+fn resumed_run_equals_uninterrupted_run_bit_for_bit() {
+    let (sample, _) = sample20();
+    let cfg = quick_oedometer();
+    let (a, b) = (scratch("straight"), scratch("resumed"));
+    let opts = RunOptions::default();
+    let sa = oedometer::run(&cfg, sample, &a, &opts).unwrap();
+    assert!(!sa.interrupted && sa.steps > 3000, "{} steps", sa.steps);
+    let stop = RunOptions {
+        stop_after_steps: Some(3000),
+        ..RunOptions::default()
+    };
+    let sb = oedometer::run(&cfg, sample, &b, &stop).unwrap();
+    assert!(sb.interrupted && sb.steps == 3000);
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    let sb = oedometer::run(&cfg, sample, &b, &resume).unwrap();
+    assert_eq!(sb.steps, sa.steps);
+    let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
+    assert_eq!(
+        read(&a, "oedometer.csv"),
+        read(&b, "oedometer.csv"),
+        "same rows, bit for bit"
+    );
+    assert_eq!(
+        read(&a, "checkpoint.json"),
+        read(&b, "checkpoint.json"),
+        "same final state"
+    );
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shellcrush"))
+}
+
+fn assert_one_line_error(out: &Output, needles: &[&str]) {
+    assert!(!out.status.success(), "expected failure");
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line, got: {err}");
+    for n in needles {
+        assert!(lines[0].contains(n), "'{}' lacks '{n}'", lines[0]);
+    }
+}
+
+fn oedometer_cli(name: &str, sample: &Path, toml: &str) -> Output {
+    let dir = scratch(name);
+    let cfg = dir.join("oedometer.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    bin()
+        .args([
+            "oedometer",
+            cfg.to_str().unwrap(),
+            "--sample",
+            sample.to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn bad_samples_and_tests_give_one_line_errors() {
+    let (sample, _) = sample20();
+    let dir = scratch("bad");
+    let good = dir.join("sample.json");
+    sample.write(&good).unwrap();
+    let text = std::fs::read_to_string(&good).unwrap();
+    let truncated = dir.join("truncated.json");
+    std::fs::write(&truncated, &text[..text.len() / 2]).unwrap();
+    let out = oedometer_cli("truncated", &truncated, "");
+    assert_one_line_error(&out, &["truncated.json", "truncated"]);
+    let other = dir.join("other.json");
+    std::fs::write(
+        &other,
+        text.replacen("\"version\": 1", "\"version\": 99", 1),
+    )
+    .unwrap();
+    assert_one_line_error(&oedometer_cli("version", &other, ""), &["version", "99"]);
+    // Strain beyond what the geometry allows.
+    let out = oedometer_cli(
+        "strain",
+        &good,
+        "[oedometer]\nphases = [{ action = \"load\", until_strain = 5.0 }]\n",
+    );
+    assert_one_line_error(&out, &["phases[0].until_strain", "ln(1 + e0)"]);
+    // A stress never reached before max_strain.
+    let toml = "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\nmax_strain = 0.004\noutput_every = 100\nphases = [{ action = \"load\", until_stress = 1e9 }]\n";
+    let out = oedometer_cli("stress", &good, toml);
+    assert_one_line_error(&out, &["until_stress", "not reached", "max_strain"]);
+    let rows = std::fs::read_to_string(dir.parent().unwrap().join(format!(
+        "shellcrush-oedo-{}-stress/out/oedometer.csv",
+        std::process::id()
+    )))
+    .unwrap();
+    assert!(
+        rows.lines().count() > 2,
+        "rows written before the error are kept"
+    );
+    // A cell too small for the tubes.
+    let cfg = dir.join("deposit.toml");
+    std::fs::write(&cfg, "[cell]\ndiameter = 0.02\n").unwrap();
+    let out = bin()
+        .args(["deposit", cfg.to_str().unwrap(), "--out"])
+        .arg(dir.join("d"))
+        .output()
+        .unwrap();
+    assert_one_line_error(&out, &["cell.diameter", "too small"]);
+    // Unknown key.
+    let out = oedometer_cli("key", &good, "[oedometer]\nplate_speed = 1.0\n");
+    assert_one_line_error(&out, &["plate_speed"]);
+}
+
+#[test]
+fn shipped_configs_validate() {
+    for name in ["deposit-200.toml", "deposit-20.toml"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("configs")
+            .join(name);
+        let cfg: DepositConfig = shellcrush::config::load(Some(&path)).unwrap();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.deposit.engine, DepositEngine::Rapier);
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/oedometer-200.toml");
+    let _: OedometerConfig = shellcrush::config::load(Some(&path)).unwrap();
+}
