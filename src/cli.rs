@@ -131,6 +131,16 @@ pub fn run() -> Result<(), String> {
                 s.unbalanced_force_ratio,
                 s.wall_time_s
             );
+            if let Some((t, steps, settled)) = s.rapier {
+                println!(
+                    "  rapier: {t:.3} s in {steps} steps, {}",
+                    if settled {
+                        "came to rest"
+                    } else {
+                        "not at rest at deposit.rapier_max_time: the DEM relaxation went on from there"
+                    }
+                );
+            }
             println!("  outputs: {}", out.display());
         }
         Command::Oedometer {

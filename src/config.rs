@@ -110,6 +110,20 @@ impl Default for ContactsConfig {
     }
 }
 
+impl ContactsConfig {
+    /// The default laws with the given friction coefficients (sector-sector, sector-wall).
+    pub fn with_friction(sector: f64, wall: f64) -> Self {
+        let d = Self::default();
+        Self {
+            sector: ContactConfig {
+                mu: sector,
+                ..d.sector.clone()
+            },
+            wall: ContactConfig { mu: wall, ..d.wall },
+        }
+    }
+}
+
 /// Time step setting: `dt = "auto"` or a number of seconds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DtSetting {

@@ -113,18 +113,22 @@ fn restored(sample: &Sample) -> (Engine, shellcrush::analysis::packing::TubeLayo
 
 #[test]
 fn more_deposit_friction_gives_a_looser_packing() {
-    let density = |mu: f64| {
+    // A looser equilibrium bar than the default keeps this test short; the density differs by ~15 %.
+    let void_ratio = |mu: f64| {
         let mut cfg = small_deposit(30, mu, 5);
         cfg.deposit.kinetic_energy_ratio = 1e-5;
-        cfg.deposit.unbalanced_force_ratio = 0.05;
-        deposit::run(&cfg, None, false).unwrap().1
+        cfg.deposit.unbalanced_force_ratio = 0.1;
+        cfg.deposit.rapier_max_time = 2.0;
+        deposit::run(&cfg, None, false)
+            .unwrap()
+            .1
+            .packing
+            .void_ratio
     };
-    let (smooth, rough) = (density(0.0), density(0.8));
+    let (smooth, rough) = (void_ratio(0.0), void_ratio(0.8));
     assert!(
-        rough.packing.void_ratio > smooth.packing.void_ratio * 1.05,
-        "e = {} at mu 0, {} at mu 0.8",
-        smooth.packing.void_ratio,
-        rough.packing.void_ratio
+        rough > smooth * 1.08,
+        "e = {smooth} at mu 0, {rough} at mu 0.8"
     );
 }
 
@@ -360,4 +364,160 @@ fn shipped_configs_validate() {
     }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/oedometer-200.toml");
     let _: OedometerConfig = shellcrush::config::load(Some(&path)).unwrap();
+}
+
+#[test]
+fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
+    let (sample, _) = sample20();
+    let dir = scratch("kill");
+    let sample_path = dir.join("sample.json");
+    sample.write(&sample_path).unwrap();
+    let cfg = dir.join("oedometer.toml");
+    std::fs::write(
+        &cfg,
+        "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 400\nphases = [{ action = \"load\", until_strain = 0.03 }]\n",
+    )
+    .unwrap();
+    let args = |out: &str| {
+        let mut c = bin();
+        c.arg("oedometer")
+            .arg(&cfg)
+            .arg("--sample")
+            .arg(&sample_path)
+            .arg("--out")
+            .arg(dir.join(out));
+        c
+    };
+    assert!(args("straight").output().unwrap().status.success());
+    let mut child = args("killed").spawn().unwrap();
+    let checkpoint = dir.join("killed/checkpoint.json");
+    let t0 = std::time::Instant::now();
+    while !checkpoint.exists() {
+        assert!(t0.elapsed().as_secs() < 60, "no checkpoint within a minute");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "the run was killed before its end");
+    // Every row written is whole, and the checkpoint is readable JSON.
+    let rows = std::fs::read_to_string(dir.join("killed/oedometer.csv")).unwrap();
+    assert!(rows.ends_with('\n'));
+    for line in rows.lines().skip(1) {
+        assert_eq!(
+            line.split(',').filter(|v| v.parse::<f64>().is_ok()).count(),
+            15,
+            "{line}"
+        );
+    }
+    let _: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&checkpoint).unwrap()).unwrap();
+    let out = args("killed").arg("--resume").output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |d: &str, f: &str| std::fs::read(dir.join(d).join(f)).unwrap();
+    assert_eq!(
+        read("straight", "oedometer.csv"),
+        read("killed", "oedometer.csv")
+    );
+    assert_eq!(
+        read("straight", "checkpoint.json"),
+        read("killed", "checkpoint.json")
+    );
+}
+
+#[test]
+fn servo_holds_the_top_stress() {
+    let (sample, _) = sample20();
+    let mut cfg = OedometerConfig::default();
+    let o = &mut cfg.oedometer;
+    o.plate_velocity = 0.2;
+    o.output_every = 50;
+    o.servo_gain = 5e-6;
+    o.phases = vec![
+        Phase::Load {
+            until_strain: None,
+            until_stress: Some(2e4),
+        },
+        Phase::Hold {
+            stress: 2e4,
+            duration: 0.01,
+        },
+    ];
+    let dir = scratch("servo");
+    oedometer::run(&cfg, sample, &dir, &RunOptions::default()).unwrap();
+    let text = std::fs::read_to_string(dir.join("oedometer.csv")).unwrap();
+    let hold: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .filter(|r| r[13] == 1.0)
+        .map(|r| (r[0], r[2]))
+        .collect();
+    let t0 = hold[0].0;
+    let late: Vec<f64> = hold
+        .iter()
+        .filter(|h| h.0 > t0 + 0.005)
+        .map(|h| h.1)
+        .collect();
+    assert!(late.len() > 10);
+    for s in &late {
+        assert!(
+            (s / 2e4 - 1.0).abs() < 0.05,
+            "stress {s} Pa during the second half of the hold"
+        );
+    }
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    assert!((mean / 2e4 - 1.0).abs() < 0.01, "mean stress {mean} Pa");
+}
+
+#[test]
+fn predict_writes_the_analytic_curve() {
+    let dir = scratch("predict");
+    let path = dir.join("prediction.csv");
+    let out = bin()
+        .args([
+            "predict",
+            "--e0",
+            "2.0",
+            "--tube-void-ratio",
+            "1.062",
+            "--slope",
+            "2",
+            "--out",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 141);
+    assert!(
+        (rows[0][3] - 0.938 / 2.062).abs() < 1e-12,
+        "e*(0) = (e0 - E0)/(1 + E0)"
+    );
+    let last = rows.last().unwrap();
+    assert_eq!((last[0], last[1]), (0.7, 1.0));
+    assert_eq!(last[3], last[2], "e* = e once b = 1");
+    // The maximum of e* lies where b reaches 1 (strain 0.5 for a slope of 2).
+    let max = rows.iter().max_by(|a, b| a[3].total_cmp(&b[3])).unwrap();
+    assert!((max[0] - 0.5).abs() < 0.006, "max e* at strain {}", max[0]);
+    let missing = bin().args(["predict"]).output().unwrap();
+    assert_one_line_error(&missing, &["--e0"]);
 }

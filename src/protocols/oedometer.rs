@@ -21,9 +21,7 @@ use crate::analysis::orientation::abs_cos_pdf;
 use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes, measure};
 use crate::analysis::prediction::fit_breakage_slope;
 use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
-use crate::config::{
-    ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive,
-};
+use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
 use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
@@ -110,6 +108,8 @@ pub struct OedometerParams {
     pub max_plate_velocity: f64,
     /// Servo gain of `hold` phases, (m/s)/Pa.
     pub servo_gain: f64,
+    /// Time constant of the low-pass filter on the stress the servo reads, s.
+    pub servo_filter_time: f64,
     /// The loading programme.
     pub phases: Vec<Phase>,
     /// A phase aiming at a stress fails if the strain passes this first.
@@ -131,6 +131,7 @@ impl Default for OedometerParams {
             min_plate_velocity: 1e-3,
             max_plate_velocity: 0.5,
             servo_gain: 5e-7,
+            servo_filter_time: 1e-4,
             phases: vec![Phase::Load {
                 until_strain: Some(0.7),
                 until_stress: None,
@@ -160,10 +161,6 @@ pub struct OedometerConfig {
 
 impl Default for OedometerConfig {
     fn default() -> Self {
-        let contact = |mu| ContactConfig {
-            mu,
-            ..ContactsConfig::default().sector
-        };
         Self {
             links: LinkConfig {
                 strength_normal: 190.0,
@@ -173,10 +170,7 @@ impl Default for OedometerConfig {
                 seed: Some(1),
                 ..LinkConfig::default()
             },
-            contact: ContactsConfig {
-                sector: contact(0.30),
-                wall: contact(0.15),
-            },
+            contact: ContactsConfig::with_friction(0.30, 0.15),
             engine: EngineConfig {
                 gravity: [0.0, 0.0, -9.81],
                 ..EngineConfig::default()
@@ -194,6 +188,7 @@ struct Progress {
     phase_start_time: f64,
     speed: f64,
     smoothed_stress: f64,
+    servo_stress: f64,
     levels_done: Vec<bool>,
     csv_bytes: u64,
     max_stress: f64,
@@ -233,6 +228,8 @@ pub struct UnloadRecord {
 /// What an oedometer run produced (summary.json).
 #[derive(Clone, Debug, Serialize)]
 pub struct OedometerSummary {
+    /// The resolved config (with the Weibull seed and scatter of the strengths).
+    pub config: OedometerConfig,
     /// Tubes.
     pub n_tubes: usize,
     /// Initial height, m.
@@ -309,6 +306,7 @@ impl OedometerConfig {
             return Err("oedometer.min_plate_velocity must not exceed max_plate_velocity".into());
         }
         positive("oedometer.servo_gain", o.servo_gain, "(m/s)/Pa")?;
+        positive("oedometer.servo_filter_time", o.servo_filter_time, "s")?;
         if o.output_every == 0 {
             return Err("oedometer.output_every must be >= 1".into());
         }
@@ -441,6 +439,12 @@ pub fn run(
                 sample.n_tubes
             )));
         }
+        if cp.progress.phase >= o.phases.len() {
+            return Err(RunError::Config(format!(
+                "{}: this run has already finished; nothing to resume",
+                checkpoint_path.display()
+            )));
+        }
         engine.restore(&cp.state)?;
         let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
         (cp.progress, csv)
@@ -453,11 +457,13 @@ pub fn run(
                 .plate_velocity
                 .clamp(o.min_plate_velocity, o.max_plate_velocity),
             smoothed_stress: 0.0,
+            servo_stress: 0.0,
             levels_done: vec![false; o.stress_levels.len()],
             csv_bytes: 0,
             max_stress: 0.0,
             unload_records: Vec::new(),
         };
+        write_strengths(&engine, &layout, out)?;
         (progress, CsvSeries::create(&csv_path, &COLUMNS)?)
     };
     let started = Instant::now();
@@ -567,6 +573,7 @@ pub fn run(
             }
             progress.phase_start_stress = stress_top;
             progress.phase_start_time = engine.time();
+            progress.servo_stress = stress_top;
             if let Phase::Unload { .. } = o.phases[progress.phase] {
                 let virgin = history
                     .iter()
@@ -587,8 +594,15 @@ pub fn run(
         let vz = match &o.phases[progress.phase] {
             Phase::Load { .. } => -progress.speed,
             Phase::Unload { .. } => progress.speed,
-            Phase::Hold { stress, .. } => (-o.servo_gain * (stress - stress_top))
-                .clamp(-o.max_plate_velocity, o.max_plate_velocity),
+            Phase::Hold { stress, .. } => {
+                // The plate force answers its own velocity at once through the contacts' viscous
+                // term; reading it raw makes a stiff servo flip sign every step. A low-pass filter
+                // keeps the loop stable.
+                let a = (engine.dt() / o.servo_filter_time).min(1.0);
+                progress.servo_stress += a * (stress_top - progress.servo_stress);
+                (-o.servo_gain * (stress - progress.servo_stress))
+                    .clamp(-o.max_plate_velocity, o.max_plate_velocity)
+            }
         };
         engine.wall_mut(TOP).drive = [
             AxisDrive::Velocity(0.0),
@@ -688,6 +702,7 @@ pub fn run(
         cell.volume_to(engine.walls()[TOP].position.z),
     );
     let summary = OedometerSummary {
+        config: cfg.clone(),
         n_tubes: sample.n_tubes,
         initial_height_m: h0,
         initial_void_ratio: e0,
@@ -768,6 +783,29 @@ pub fn read_series(path: &Path) -> Result<Vec<(f64, f64, f64, f64)>, RunError> {
         rows.push((num(cs)?, num(cst)?, num(cb)?, num(ce)?));
     }
     Ok(rows)
+}
+
+/// link_strengths.csv: the thresholds drawn for every link (tube, interface, f_I*, f_II*).
+fn write_strengths(engine: &Engine, layout: &TubeLayout, out: &Path) -> Result<(), RunError> {
+    let mut csv = CsvSeries::create(
+        &out.join("link_strengths.csv"),
+        &[
+            "tube",
+            "interface",
+            "strength_normal_n",
+            "strength_tangential_n",
+        ],
+    )?;
+    let n = layout.sectors_per_tube() as u32;
+    for l in engine.links() {
+        csv.row(&[
+            (l.a / n) as f64,
+            l.interface as f64,
+            l.strength.normal,
+            l.strength.tangential,
+        ])?;
+    }
+    Ok(())
 }
 
 fn write_distributions(

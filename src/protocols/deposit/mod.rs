@@ -17,9 +17,7 @@ use super::packing::{PackingScene, tube_scene};
 use super::single_shell::RunError;
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
-use crate::config::{
-    ContactConfig, ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive,
-};
+use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
 use crate::engine::link_law::LinkStrength;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams};
@@ -171,20 +169,13 @@ pub struct DepositConfig {
 
 impl Default for DepositConfig {
     fn default() -> Self {
-        let contact = |mu| ContactConfig {
-            mu,
-            ..ContactsConfig::default().sector
-        };
         Self {
             tube: oedometer_shell(),
             cell: CellConfig::default(),
             packing: PackingConfig::default(),
             deposit: DepositParams::default(),
             links: LinkConfig::default(),
-            contact: ContactsConfig {
-                sector: contact(0.08),
-                wall: contact(0.0),
-            },
+            contact: ContactsConfig::with_friction(0.08, 0.0),
             engine: EngineConfig {
                 gravity: [0.0, 0.0, -9.81],
                 cundall_damping: 0.2,
