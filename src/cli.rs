@@ -131,10 +131,12 @@ pub fn run() -> Result<(), String> {
                 s.unbalanced_force_ratio,
                 s.wall_time_s
             );
-            if let Some((t, steps, settled)) = s.rapier {
+            if let Some(r) = s.rapier {
                 println!(
-                    "  rapier: {t:.3} s in {steps} steps, {}",
-                    if settled {
+                    "  rapier: {:.3} s in {} steps, {}",
+                    r.time_s,
+                    r.steps,
+                    if r.settled {
                         "came to rest"
                     } else {
                         "not at rest at deposit.rapier_max_time: the DEM relaxation went on from there"

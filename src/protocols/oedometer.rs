@@ -15,6 +15,7 @@
 //! with time constant H / (E gain): the default 5e-7 (m/s)/Pa gives ~10 ms for E = 10 MPa, H = 0.07 m,
 //! thousands of steps, hence stable.
 
+use super::deposit::LOG_EVERY_S;
 use super::packing::scene_from_state;
 use super::single_shell::RunError;
 use crate::analysis::orientation::abs_cos_pdf;
@@ -449,6 +450,15 @@ pub fn run(
         let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
         (cp.progress, csv)
     } else {
+        // The sample's own state (contact and link springs, velocities, resultants): the packing starts
+        // in the equilibrium the deposit left it in.
+        // The test's clock and step count start at zero.
+        let start = EngineState {
+            time: 0.0,
+            steps: 0,
+            ..sample.state.clone()
+        };
+        engine.restore(&start)?;
         let progress = Progress {
             phase: 0,
             phase_start_stress: 0.0,
@@ -467,6 +477,8 @@ pub fn run(
         (progress, CsvSeries::create(&csv_path, &COLUMNS)?)
     };
     let started = Instant::now();
+    let first_step = engine.counters().steps;
+    let mut last_log = Instant::now();
     let bar = if opts.progress {
         ProgressBar::new(1000)
     } else {
@@ -661,13 +673,19 @@ pub fn run(
                     write_distributions(&engine, &layout, out, level)?;
                 }
             }
-            bar.set_position(((strain / target_strain).clamp(0.0, 1.0) * 1000.0) as u64);
-            bar.set_message(format!(
-                "strain {strain:.4}/{target_strain}, stress {:.3e} Pa, b {:.3}, {:.0} steps/s",
+            let line = format!(
+                "strain {strain:.4}/{target_strain}, stress {:.3e} Pa, b {:.3}, step {step}, {:.0} steps/s",
                 stress_top,
                 state.breakage_ratio,
-                (step as f64) / started.elapsed().as_secs_f64().max(1e-9)
-            ));
+                (step - first_step) as f64 / started.elapsed().as_secs_f64().max(1e-9)
+            );
+            if opts.progress {
+                bar.set_position(((strain / target_strain).clamp(0.0, 1.0) * 1000.0) as u64);
+                bar.set_message(line);
+            } else if last_log.elapsed().as_secs() >= LOG_EVERY_S {
+                eprintln!("oedometer: {line}");
+                last_log = Instant::now();
+            }
         }
         if o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0 {
             checkpoint(&mut engine, &mut progress, &csv)?;

@@ -32,6 +32,9 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
+/// Without a terminal, a one-line log record goes to stderr this often (s of wall time).
+pub const LOG_EVERY_S: u64 = 60;
+
 /// The shell of the paper's own oedometer run (../shared/rockable: 17 mm x 17 mm, wall 2.4 mm, r 0.5 mm).
 pub fn oedometer_shell() -> TubeGeometry {
     TubeGeometry {
@@ -237,6 +240,17 @@ impl DepositConfig {
     }
 }
 
+/// How the Rapier settle went.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RapierSummary {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Rapier steps.
+    pub steps: usize,
+    /// Whether every tube came to rest (else the DEM relaxation went on from where it stopped).
+    pub settled: bool,
+}
+
 /// What a deposit produced (summary.json).
 #[derive(Clone, Debug, Serialize)]
 pub struct DepositSummary {
@@ -258,8 +272,8 @@ pub struct DepositSummary {
     pub orientation: OrientationStats,
     /// Density of |cos alpha| in 10 bins: (bin centre, density).
     pub abs_cos_pdf: Vec<(f64, f64)>,
-    /// Rapier settle: simulated time s, steps, whether it came to rest.
-    pub rapier: Option<(f64, usize, bool)>,
+    /// The Rapier settle, when that engine was used.
+    pub rapier: Option<RapierSummary>,
     /// DEM: simulated time, s.
     pub dem_time_s: f64,
     /// DEM steps.
@@ -387,7 +401,11 @@ pub fn run(
             .map(|p| (p.orientation, p.position))
             .collect();
         initial_velocity = vec![DVec3::ZERO; poses.len()];
-        rapier = Some((report.time, report.steps, report.settled));
+        rapier = Some(RapierSummary {
+            time_s: report.time,
+            steps: report.steps,
+            settled: report.settled,
+        });
     }
     // Links hold during the deposit.
     let mut unbreakable = StrengthModel::Uniform(LinkStrength {
@@ -415,17 +433,24 @@ pub fn run(
     let energy_scale =
         layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
     let check_steps = ((cfg.deposit.check_every / engine.dt()).ceil() as u64).max(1);
+    let mut last_log = Instant::now();
     let (ke_ratio, ufr) = loop {
         for _ in 0..check_steps {
             engine.step();
         }
         let ke = engine.kinetic_energy() / energy_scale;
         let ufr = engine.unbalanced_force_ratio();
-        bar.set_message(format!(
+        let line = format!(
             "DEM deposit: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
             engine.time()
-        ));
-        bar.tick();
+        );
+        if progress {
+            bar.set_message(line);
+            bar.tick();
+        } else if last_log.elapsed().as_secs() >= LOG_EVERY_S {
+            eprintln!("{line}");
+            last_log = Instant::now();
+        }
         if ke < cfg.deposit.kinetic_energy_ratio && ufr < cfg.deposit.unbalanced_force_ratio {
             break (ke, ufr);
         }
