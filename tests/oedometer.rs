@@ -526,17 +526,34 @@ fn predict_writes_the_analytic_curve() {
 fn oedometer_starts_from_the_sample_state_at_time_zero() {
     let (sample, _) = sample20();
     let dir = scratch("start");
-    let opts = RunOptions { stop_after_steps: Some(0), ..RunOptions::default() };
+    let opts = RunOptions {
+        stop_after_steps: Some(0),
+        ..RunOptions::default()
+    };
     let s = oedometer::run(&quick_oedometer(), sample, &dir, &opts).unwrap();
     assert!(s.interrupted && s.steps == 0);
     let cp: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoint.json")).unwrap())
+            .unwrap();
     let state: EngineState = serde_json::from_value(cp["state"].clone()).unwrap();
     assert_eq!((state.time, state.steps), (0.0, 0));
-    assert_eq!(state.bodies, sample.state.bodies, "positions, velocities, spins and resultants");
+    assert_eq!(
+        state.bodies, sample.state.bodies,
+        "positions, velocities, spins and resultants"
+    );
     assert_eq!(state.links, sample.state.links, "link springs");
     assert_eq!(state.contacts, sample.state.contacts, "contact springs");
     let rows = std::fs::read_to_string(dir.join("oedometer.csv")).unwrap();
-    let first: Vec<f64> = rows.lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
-    assert_eq!((first[0], first[1]), (0.0, 0.0), "time and strain start at zero");
+    let first: Vec<f64> = rows
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(
+        (first[0], first[1]),
+        (0.0, 0.0),
+        "time and strain start at zero"
+    );
 }
