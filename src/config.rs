@@ -111,18 +111,28 @@ impl Default for ContactsConfig {
 }
 
 impl ContactsConfig {
-    /// The default laws with the given friction coefficients (sector-sector, sector-wall).
-    pub fn with_friction(sector: f64, wall: f64) -> Self {
-        let d = Self::default();
+    /// The contacts of the paper's packing simulations (its section 2): kn = kt = 5.5e6 N/m, viscous normal
+    /// damping at 95 % of critical, with the given friction coefficients (sector-sector, sector-wall).
+    pub fn packing(sector_mu: f64, wall_mu: f64) -> Self {
+        let law = |mu| ContactConfig {
+            kn: 5.5e6,
+            kt: 5.5e6,
+            mu,
+            restitution_squared: None,
+            damping_ratio: Some(PACKING_DAMPING_RATIO),
+        };
         Self {
-            sector: ContactConfig {
-                mu: sector,
-                ..d.sector.clone()
-            },
-            wall: ContactConfig { mu: wall, ..d.wall },
+            sector: law(sector_mu),
+            wall: law(wall_mu),
         }
     }
 }
+
+/// Normal damping of the paper's packing simulations, fraction of critical.
+pub const PACKING_DAMPING_RATIO: f64 = 0.95;
+/// Cundall non-local damping of the paper's packing simulations ("30 % as prescribed by its designers",
+/// to tame the surges of kinetic energy released by link failures).
+pub const PACKING_CUNDALL_DAMPING: f64 = 0.3;
 
 /// Time step setting: `dt = "auto"` or a number of seconds.
 #[derive(Clone, Copy, Debug, PartialEq)]

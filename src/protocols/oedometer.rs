@@ -22,7 +22,10 @@ use crate::analysis::orientation::abs_cos_pdf;
 use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes, measure};
 use crate::analysis::prediction::fit_breakage_slope;
 use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
-use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::config::{
+    ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
+    positive,
+};
 use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
@@ -152,9 +155,9 @@ pub struct OedometerConfig {
     /// Links: k_I = k_II = 5.5e6 N/m, f_I* Weibull (m = 7.2, x0 = 190 N, one draw per tube),
     /// f_II* = f_I*/0.34, q = 2.
     pub links: LinkConfig,
-    /// Contacts: kn = kt = 5.5e6 N/m, mu_shell = 0.30, mu_wall = 0.15.
+    /// Contacts: kn = kt = 5.5e6 N/m, mu_shell = 0.30, mu_wall = 0.15, normal damping 95 % of critical.
     pub contact: ContactsConfig,
-    /// Engine: gravity -9.81 m/s^2 along z.
+    /// Engine: gravity -9.81 m/s^2 along z, Cundall damping 0.3 (the paper's section 2).
     pub engine: EngineConfig,
     /// The test.
     pub oedometer: OedometerParams,
@@ -171,9 +174,10 @@ impl Default for OedometerConfig {
                 seed: Some(1),
                 ..LinkConfig::default()
             },
-            contact: ContactsConfig::with_friction(0.30, 0.15),
+            contact: ContactsConfig::packing(0.30, 0.15),
             engine: EngineConfig {
                 gravity: [0.0, 0.0, -9.81],
+                cundall_damping: PACKING_CUNDALL_DAMPING,
                 ..EngineConfig::default()
             },
             oedometer: OedometerParams::default(),
@@ -687,11 +691,12 @@ pub fn run(
                 last_log = Instant::now();
             }
         }
-        if o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0 {
+        let regular = o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0;
+        if regular {
             checkpoint(&mut engine, &mut progress, &csv)?;
         }
         if opts.stop_after_steps.is_some_and(|n| step >= n) {
-            if o.checkpoint_every == 0 || step % o.checkpoint_every != 0 {
+            if !regular {
                 checkpoint(&mut engine, &mut progress, &csv)?;
             }
             interrupted = true;

@@ -17,7 +17,10 @@ use super::packing::{PackingScene, tube_scene};
 use super::single_shell::RunError;
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
-use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::config::{
+    ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
+    positive,
+};
 use crate::engine::link_law::LinkStrength;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams};
@@ -164,9 +167,9 @@ pub struct DepositConfig {
     pub deposit: DepositParams,
     /// Link stiffnesses (links cannot break during a deposit; strengths are ignored).
     pub links: LinkConfig,
-    /// Contact laws; `mu` are the deposit frictions.
+    /// Contact laws (default: the paper's, normal damping 95 % of critical); `mu` are the deposit frictions.
     pub contact: ContactsConfig,
-    /// Engine settings (default: gravity -9.81 m/s^2 along z, Cundall damping 0.2).
+    /// Engine settings (default: gravity -9.81 m/s^2 along z, Cundall damping 0.3 as in the paper).
     pub engine: EngineConfig,
 }
 
@@ -178,10 +181,10 @@ impl Default for DepositConfig {
             packing: PackingConfig::default(),
             deposit: DepositParams::default(),
             links: LinkConfig::default(),
-            contact: ContactsConfig::with_friction(0.08, 0.0),
+            contact: ContactsConfig::packing(0.08, 0.0),
             engine: EngineConfig {
                 gravity: [0.0, 0.0, -9.81],
-                cundall_damping: 0.2,
+                cundall_damping: PACKING_CUNDALL_DAMPING,
                 ..EngineConfig::default()
             },
         }
