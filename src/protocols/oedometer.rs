@@ -222,12 +222,13 @@ pub struct UnloadRecord {
     pub strain_start: f64,
     /// Stress at the reversal, Pa.
     pub stress_start: f64,
-    /// Strain at the end of the unload.
-    pub strain_end: f64,
+    /// Strain at the end of the unload (None while it lasts).
+    pub strain_end: Option<f64>,
     /// Stress at the end, Pa.
-    pub stress_end: f64,
-    /// Virgin tangent modulus just before the reversal (over the last 0.01 of strain), Pa.
-    pub virgin_modulus_pa: f64,
+    pub stress_end: Option<f64>,
+    /// Virgin tangent modulus just before the reversal (over the last 0.01 of strain), Pa; None when
+    /// the loading before it was shorter than that.
+    pub virgin_modulus_pa: Option<f64>,
 }
 
 /// What an oedometer run produced (summary.json).
@@ -567,8 +568,8 @@ pub fn run(
                     || until_strain.is_some_and(|s| strain <= s)
                 {
                     if let Some(r) = progress.unload_records.last_mut() {
-                        r.strain_end = strain;
-                        r.stress_end = stress_top;
+                        r.strain_end = Some(strain);
+                        r.stress_end = Some(stress_top);
                     }
                     true
                 } else if strain <= 0.0 {
@@ -595,13 +596,12 @@ pub fn run(
                     .iter()
                     .rev()
                     .find(|h| h.0 <= strain - 0.01)
-                    .map(|h| (stress_top - h.1) / (strain - h.0))
-                    .unwrap_or(f64::NAN);
+                    .map(|h| (stress_top - h.1) / (strain - h.0));
                 progress.unload_records.push(UnloadRecord {
                     strain_start: strain,
                     stress_start: stress_top,
-                    strain_end: f64::NAN,
-                    stress_end: f64::NAN,
+                    strain_end: None,
+                    stress_end: None,
                     virgin_modulus_pa: virgin,
                 });
             }
