@@ -391,11 +391,16 @@ pub fn run(
             bottom: 0.0,
             lid,
         };
+        let mut last_log = Instant::now();
         let report = rapier_settle::settle(&model, &cell, &initial, &rp, &mut |t, ke| {
-            bar.set_message(format!(
-                "rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J"
-            ));
-            bar.tick();
+            let line = format!("rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J");
+            if progress {
+                bar.set_message(line);
+                bar.tick();
+            } else if last_log.elapsed().as_secs() >= LOG_EVERY_S {
+                eprintln!("{line}");
+                last_log = Instant::now();
+            }
         })
         .map_err(RunError::Config)?;
         poses = report
