@@ -75,17 +75,16 @@ pub fn grading(fragments: &[(f64, f64)], experimental: &[f64]) -> Vec<GradingPoi
         .into_iter()
         .map(|(s, exp)| GradingPoint {
             sieve_m: s,
+            // Folded from +0: an empty sum starts at -0 and would print as "-0e0".
             passing_min: fragments
                 .iter()
                 .filter(|f| f.0 < s)
-                .map(|f| f.1)
-                .sum::<f64>()
+                .fold(0.0, |a, f| a + f.1)
                 / total,
             passing_max: fragments
                 .iter()
                 .filter(|f| f.0 <= s)
-                .map(|f| f.1)
-                .sum::<f64>()
+                .fold(0.0, |a, f| a + f.1)
                 / total,
             experimental: exp || experimental.contains(&s),
         })
