@@ -1,12 +1,10 @@
 //! The command line: the default run and its outputs, and one-line errors for bad inputs.
 
+mod common;
+use common::{assert_one_line_error, bin};
 use shellcrush::config::Model;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_shellcrush"))
-}
+use std::process::Output;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("shellcrush-cli-{}-{name}", std::process::id()));
@@ -27,21 +25,6 @@ fn run_with_config(name: &str, command: &str, toml: &str) -> Output {
         ])
         .output()
         .unwrap()
-}
-
-/// Exits non-zero with exactly one line on stderr that contains every `needle`.
-fn assert_one_line_error(out: &Output, needles: &[&str]) {
-    assert!(!out.status.success(), "expected failure, got success");
-    let err = String::from_utf8_lossy(&out.stderr);
-    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(lines.len(), 1, "expected one line, got: {err}");
-    for n in needles {
-        assert!(
-            lines[0].contains(n),
-            "'{}' does not mention '{n}'",
-            lines[0]
-        );
-    }
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! Samples and the oedometer: grid placement, deposit equilibrium and friction, state variables by hand,
 //! exact sample round trip, checkpoint/resume equality, and one-line errors for bad inputs.
 
+mod common;
+use common::{assert_one_line_error, bin};
 use shellcrush::analysis::packing::measure;
 use shellcrush::engine::{Engine, EngineState};
 use shellcrush::io::Sample;
@@ -9,7 +11,7 @@ use shellcrush::protocols::oedometer::{self, OedometerConfig, Phase, RateControl
 use shellcrush::protocols::packing::{scene_from_state, tube_scene};
 use shellcrush::scene::StrengthModel;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 fn scratch(name: &str) -> PathBuf {
@@ -267,20 +269,6 @@ fn resumed_run_equals_uninterrupted_run_bit_for_bit() {
         read(&b, "checkpoint.json"),
         "same final state"
     );
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_shellcrush"))
-}
-
-fn assert_one_line_error(out: &Output, needles: &[&str]) {
-    assert!(!out.status.success(), "expected failure");
-    let err = String::from_utf8_lossy(&out.stderr);
-    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(lines.len(), 1, "expected one line, got: {err}");
-    for n in needles {
-        assert!(lines[0].contains(n), "'{}' lacks '{n}'", lines[0]);
-    }
 }
 
 fn oedometer_cli(name: &str, sample: &Path, toml: &str) -> Output {

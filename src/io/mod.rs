@@ -99,3 +99,6 @@ impl CsvSeries {
             .map_err(wrap(&self.path))
     }
 }
+
+pub mod status;
+pub use status::StatusLine;

@@ -15,7 +15,6 @@
 //! with time constant H / (E gain): the default 5e-7 (m/s)/Pa gives ~10 ms for E = 10 MPa, H = 0.07 m,
 //! thousands of steps, hence stable.
 
-use super::deposit::LOG_EVERY_S;
 use super::packing::scene_from_state;
 use super::single_shell::RunError;
 use crate::analysis::orientation::abs_cos_pdf;
@@ -29,10 +28,9 @@ use crate::config::{
 use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
-use crate::io::{CsvSeries, Sample, ensure_dir, write_json_atomic};
+use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::scene::StrengthScatter;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -483,14 +481,11 @@ pub fn run(
     };
     let started = Instant::now();
     let first_step = engine.counters().steps;
-    let mut last_log = Instant::now();
-    let bar = if opts.progress {
-        ProgressBar::new(1000)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("oedometer [{bar:40}] {msg} eta {eta}").expect("template"),
+    let mut status = StatusLine::new(
+        opts.progress,
+        Some(1000),
+        "oedometer [{bar:40}] {msg} eta {eta}",
+        "oedometer: ",
     );
     let target_strain = o
         .phases
@@ -683,13 +678,10 @@ pub fn run(
                 state.breakage_ratio,
                 (step - first_step) as f64 / started.elapsed().as_secs_f64().max(1e-9)
             );
-            if opts.progress {
-                bar.set_position(((strain / target_strain).clamp(0.0, 1.0) * 1000.0) as u64);
-                bar.set_message(line);
-            } else if last_log.elapsed().as_secs() >= LOG_EVERY_S {
-                eprintln!("oedometer: {line}");
-                last_log = Instant::now();
-            }
+            status.update(
+                line,
+                Some(((strain / target_strain).clamp(0.0, 1.0) * 1000.0) as u64),
+            );
         }
         let regular = o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0;
         if regular {
@@ -704,7 +696,7 @@ pub fn run(
         }
         engine.step();
     }
-    bar.finish_and_clear();
+    status.finish();
     if !interrupted {
         checkpoint(&mut engine, &mut progress, &csv)?;
     }

@@ -25,18 +25,14 @@ use crate::engine::link_law::LinkStrength;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams};
 use crate::geometry::TubeGeometry;
-use crate::io::{CellGeometry, Sample, ensure_dir, write_json_atomic};
+use crate::io::{CellGeometry, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
 use crate::scene::StrengthModel;
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-/// Without a terminal, a one-line log record goes to stderr this often (s of wall time).
-pub const LOG_EVERY_S: u64 = 60;
 
 /// The shell of the paper's own oedometer run (../shared/rockable: 17 mm x 17 mm, wall 2.4 mm, r 0.5 mm).
 pub fn oedometer_shell() -> TubeGeometry {
@@ -355,12 +351,7 @@ pub fn run(
             DVec3::new(s * a.cos(), s * a.sin(), z) * cfg.packing.shaking_speed
         })
         .collect();
-    let bar = if progress {
-        ProgressBar::new_spinner()
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("template"));
+    let mut status = StatusLine::new(progress, None, "{spinner} {msg}", "");
     let mut rapier = None;
     let mut initial_velocity = shake.clone();
     if cfg.deposit.engine == DepositEngine::Rapier {
@@ -391,16 +382,11 @@ pub fn run(
             bottom: 0.0,
             lid,
         };
-        let mut last_log = Instant::now();
         let report = rapier_settle::settle(&model, &cell, &initial, &rp, &mut |t, ke| {
-            let line = format!("rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J");
-            if progress {
-                bar.set_message(line);
-                bar.tick();
-            } else if last_log.elapsed().as_secs() >= LOG_EVERY_S {
-                eprintln!("{line}");
-                last_log = Instant::now();
-            }
+            status.update(
+                format!("rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J"),
+                None,
+            );
         })
         .map_err(RunError::Config)?;
         poses = report
@@ -441,36 +427,31 @@ pub fn run(
     let energy_scale =
         layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
     let check_steps = ((cfg.deposit.check_every / engine.dt()).ceil() as u64).max(1);
-    let mut last_log = Instant::now();
     let (ke_ratio, ufr) = loop {
         for _ in 0..check_steps {
             engine.step();
         }
         let ke = engine.kinetic_energy() / energy_scale;
         let ufr = engine.unbalanced_force_ratio();
-        let line = format!(
-            "DEM deposit: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
-            engine.time()
+        status.update(
+            format!(
+                "DEM deposit: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
+                engine.time()
+            ),
+            None,
         );
-        if progress {
-            bar.set_message(line);
-            bar.tick();
-        } else if last_log.elapsed().as_secs() >= LOG_EVERY_S {
-            eprintln!("{line}");
-            last_log = Instant::now();
-        }
         if ke < cfg.deposit.kinetic_energy_ratio && ufr < cfg.deposit.unbalanced_force_ratio {
             break (ke, ufr);
         }
         if engine.time() >= cfg.deposit.max_time {
-            bar.finish_and_clear();
+            status.finish();
             return Err(RunError::Config(format!(
                 "deposit did not reach equilibrium within deposit.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise deposit.max_time or engine.cundall_damping",
                 cfg.deposit.max_time
             )));
         }
     };
-    bar.finish_and_clear();
+    status.finish();
     let b = engine.bodies();
     let r = cfg.tube.sphere_radius;
     let mut top = 0.0f64;

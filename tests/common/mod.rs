@@ -1,0 +1,23 @@
+//! Helpers shared by the command-line tests.
+
+use std::process::{Command, Output};
+
+/// The shellcrush binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shellcrush"))
+}
+
+/// Exits non-zero with exactly one line on stderr that contains every `needle`.
+pub fn assert_one_line_error(out: &Output, needles: &[&str]) {
+    assert!(!out.status.success(), "expected failure, got success");
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line, got: {err}");
+    for n in needles {
+        assert!(
+            lines[0].contains(n),
+            "'{}' does not mention '{n}'",
+            lines[0]
+        );
+    }
+}
