@@ -1,7 +1,7 @@
 //! The command line: the default run and its outputs, and one-line errors for bad inputs.
 
 mod common;
-use common::{assert_one_line_error, bin};
+use common::{assert_one_line_error, bin, run_in};
 use shellcrush::config::Model;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -13,18 +13,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn run_with_config(name: &str, command: &str, toml: &str) -> Output {
-    let dir = scratch(name);
-    let cfg = dir.join("config.toml");
-    std::fs::write(&cfg, toml).unwrap();
-    bin()
-        .args([
-            command,
-            cfg.to_str().unwrap(),
-            "--out",
-            dir.join("out").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap()
+    run_in(&scratch(name), command, toml, &[])
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! exact sample round trip, checkpoint/resume equality, and one-line errors for bad inputs.
 
 mod common;
-use common::{assert_one_line_error, bin};
+use common::{assert_one_line_error, bin, run_in};
 use shellcrush::analysis::packing::measure;
 use shellcrush::engine::{Engine, EngineState};
 use shellcrush::io::Sample;
@@ -272,20 +272,12 @@ fn resumed_run_equals_uninterrupted_run_bit_for_bit() {
 }
 
 fn oedometer_cli(name: &str, sample: &Path, toml: &str) -> Output {
-    let dir = scratch(name);
-    let cfg = dir.join("oedometer.toml");
-    std::fs::write(&cfg, toml).unwrap();
-    bin()
-        .args([
-            "oedometer",
-            cfg.to_str().unwrap(),
-            "--sample",
-            sample.to_str().unwrap(),
-            "--out",
-        ])
-        .arg(dir.join("out"))
-        .output()
-        .unwrap()
+    run_in(
+        &scratch(name),
+        "oedometer",
+        toml,
+        &["--sample".as_ref(), sample.as_os_str()],
+    )
 }
 
 #[test]

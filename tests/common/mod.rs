@@ -1,5 +1,7 @@
 //! Helpers shared by the command-line tests.
 
+use std::ffi::OsStr;
+use std::path::Path;
 use std::process::{Command, Output};
 
 /// The shellcrush binary under test.
@@ -20,4 +22,18 @@ pub fn assert_one_line_error(out: &Output, needles: &[&str]) {
             lines[0]
         );
     }
+}
+
+/// Runs `shellcrush COMMAND DIR/config.toml [extra...] --out DIR/out` with `toml` written to the config.
+pub fn run_in(dir: &Path, command: &str, toml: &str, extra: &[&OsStr]) -> Output {
+    let cfg = dir.join("config.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    bin()
+        .arg(command)
+        .arg(&cfg)
+        .args(extra)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap()
 }
