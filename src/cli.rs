@@ -1,5 +1,6 @@
 //! Command-line interface.
 
+use crate::bench;
 use crate::config::load;
 use crate::io::Sample;
 use crate::protocols::single_shell::TestSummary;
@@ -62,6 +63,34 @@ enum Command {
         /// Stop after this many steps in total, writing a checkpoint (to split a run; resume later).
         #[arg(long)]
         stop_after_steps: Option<u64>,
+    },
+    /// Performance benchmark: median time per step of reproducible scenes on several thread counts, one
+    /// line per measurement (deposits are made once and cached).
+    Bench {
+        /// Scenes.
+        #[arg(long, value_delimiter = ',', default_values = ["urc", "tubes-200", "tubes-2000"])]
+        scenes: Vec<bench::SceneKind>,
+        /// Link states.
+        #[arg(long, value_delimiter = ',', default_values = ["intact", "broken"])]
+        bonds: Vec<bench::Bonds>,
+        /// Thread counts to time (default: 1 and all cores).
+        #[arg(long, value_delimiter = ',')]
+        thread_counts: Vec<usize>,
+        /// Steps per timed repeat (default: per scene, about a second of one core).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Timed repeats (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Untimed steps before the timing.
+        #[arg(long, default_value_t = 200)]
+        warmup: u64,
+        /// Cache of the deposited samples.
+        #[arg(long, default_value = "target/bench-cache")]
+        cache: PathBuf,
+        /// Also write the report as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
@@ -199,6 +228,41 @@ pub fn run() -> Result<(), String> {
                 s.max_modified_void_ratio.0,
                 out.display()
             );
+        }
+        Command::Bench {
+            scenes,
+            bonds,
+            thread_counts,
+            steps,
+            repeats,
+            warmup,
+            cache,
+            json,
+        } => {
+            let threads = if thread_counts.is_empty() {
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                let mut t = vec![1, cores];
+                t.dedup();
+                t
+            } else {
+                thread_counts
+            };
+            if threads.contains(&0) {
+                return Err("--thread-counts: a thread count must be >= 1".into());
+            }
+            let opts = bench::BenchOptions {
+                scenes,
+                bonds,
+                threads,
+                steps,
+                repeats,
+                warmup,
+                cache,
+            };
+            let report = bench::run(&opts).map_err(|e| e.to_string())?;
+            if let Some(path) = json {
+                crate::io::write_json_atomic(&path, &report).map_err(|e| e.to_string())?;
+            }
         }
         Command::Predict {
             run,

@@ -179,3 +179,90 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
         "too few active pairs ({active_seen}) for the test to mean anything"
     );
 }
+
+/// The feature pairs within the cutoff by the plain loops over every feature pair, in the order the
+/// detection lists them (vertex-vertex; vertex-edge and vertex-face with the vertex on a, then on b;
+/// edge-edge).
+fn plain_detection(k: &Kinematics, s: &SpheroPolyhedron, cutoff: f64) -> Vec<SubContact> {
+    use shellcrush::engine::features::{point_polygon, point_segment, segment_segment_distance};
+    let v = |b: u32, i: usize| k.vertex(b, i as u16);
+    let mut out = Vec::new();
+    let mut keep = |c: SubContact, d: f64| {
+        if d < cutoff {
+            out.push(c);
+        }
+    };
+    let nv = s.vertices.len();
+    for va in 0..nv {
+        for vb in 0..nv {
+            let c = SubContact::new(0, 1, FeatureKind::VertexVertex, va as u16, vb as u16, 0.0);
+            keep(c, (v(1, vb) - v(0, va)).length());
+        }
+    }
+    for (x, y) in [(0u32, 1u32), (1, 0)] {
+        let verts: Vec<DVec3> = (0..nv).map(|i| v(y, i)).collect();
+        for vx in 0..nv {
+            let p = v(x, vx);
+            for (e, &[e0, e1]) in s.edges.iter().enumerate() {
+                let (_, q) = point_segment(p, verts[e0], verts[e1]);
+                let c = SubContact::new(x, y, FeatureKind::VertexEdge, vx as u16, e as u16, 0.0);
+                keep(c, (p - q).length());
+            }
+            for (f, face) in s.faces.iter().enumerate() {
+                let n = k.orientation[y as usize] * face.normal;
+                let (d, _) = point_polygon(p, &verts, &face.vertices, n);
+                keep(SubContact::new(x, y, FeatureKind::VertexFace, vx as u16, f as u16, 0.0), d);
+            }
+        }
+    }
+    for (ea, &[a0, a1]) in s.edges.iter().enumerate() {
+        for (eb, &[b0, b1]) in s.edges.iter().enumerate() {
+            let d = segment_segment_distance(v(0, a0), v(0, a1), v(1, b0), v(1, b1));
+            keep(SubContact::new(0, 1, FeatureKind::EdgeEdge, ea as u16, eb as u16, 0.0), d);
+        }
+    }
+    out
+}
+
+/// The detection's shortcuts (feature masks from the other core's box, plane distance of faces) skip
+/// only pairs beyond the cutoff: it lists exactly the pairs of the plain loops, in the same order.
+#[test]
+fn detection_lists_exactly_the_pairs_of_the_plain_loops() {
+    let tube = TubeGeometry::default();
+    let shape = tube.sector_body().unwrap().shape;
+    let shapes = vec![shape.clone()];
+    let starts = [0u32, 8];
+    let skin = 5e-5;
+    let cutoff = 2.0 * shape.radius + skin;
+    let mut rng = StdRng::seed_from_u64(5);
+    let (mut nonempty, mut total) = (0usize, 0usize);
+    for trial in 0..20_000 {
+        let qa = random_rotation(&mut rng, std::f64::consts::PI);
+        let qb = if trial % 2 == 0 {
+            qa * random_rotation(&mut rng, 0.2)
+        } else {
+            random_rotation(&mut rng, std::f64::consts::PI)
+        };
+        // Centres up to a bounding diameter apart: from deep overlap to just out of reach.
+        let offset = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * (2.0 * shape.bounding_radius() * rng.random_range(0.0..1.0));
+        let mut b = BodyStore::default();
+        b.push(DVec3::ZERO, qa, DVec3::ZERO, DVec3::ZERO, 1.0, DVec3::ONE, 0, 0);
+        b.push(offset, qb, DVec3::ZERO, DVec3::ZERO, 1.0, DVec3::ONE, 0, 1);
+        let wv = world_vertices(&b, &shape);
+        let k = Kinematics::of(&b, &shapes, &starts, &wv);
+        let mut listed = Vec::new();
+        detect_pair(&k, 0, 1, skin, 0.0, &mut listed);
+        let expected = plain_detection(&k, &shape, cutoff);
+        let keys = |v: &[SubContact]| v.iter().map(|c| c.key()).collect::<Vec<_>>();
+        assert_eq!(keys(&listed), keys(&expected), "trial {trial}");
+        nonempty += usize::from(!expected.is_empty());
+        total += expected.len();
+    }
+    // The trials must exercise the detection: many poses with pairs, many without.
+    assert!(nonempty > 3_000 && nonempty < 17_000, "{nonempty} trials with pairs");
+    assert!(total > 50_000, "{total} pairs in all");
+}

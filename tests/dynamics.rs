@@ -189,8 +189,9 @@ fn undamped_collision_of_two_sectors_conserves_energy() {
     }
 }
 
-/// A grid of tubes thrown at each other, large enough for the parallel paths: bit-identical results on
-/// one and on two threads.
+/// A grid of tubes thrown at each other, large enough for every parallel path (integration, motion
+/// check, interactions, reduction), with gravity, Cundall damping and breaking links: the whole state
+/// after 1,000 steps is bit-identical on one, two and three threads.
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
@@ -204,9 +205,9 @@ fn results_do_not_depend_on_the_thread_count() {
             let mut scene = Scene::default();
             let shape = scene.add_shape(sector.shape.clone());
             let mut strengths = StrengthModel::weibull(
-                85.0,
+                40.0,
                 5.0,
-                TangentialStrength::Fixed(250.0),
+                TangentialStrength::Fixed(120.0),
                 StrengthScatter::Link,
                 7,
             );
@@ -220,32 +221,33 @@ fn results_do_not_depend_on_the_thread_count() {
                         .add_tube(&tube, &sector, shape, rot, at, 0.0, &mut strengths)
                         .unwrap();
                     for b in range {
-                        // Neighbouring tubes approach each other pairwise at 1 m/s.
+                        // Neighbouring tubes approach each other pairwise at 2 m/s.
                         scene.bodies[b].velocity =
-                            DVec3::new(0.5 * sign(i), 0.5 * sign(j), 0.01 * j as f64);
+                            DVec3::new(1.0 * sign(i), 1.0 * sign(j), 0.01 * j as f64);
                     }
                 }
             }
-            let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+            let params = EngineParams {
+                gravity: DVec3::new(0.0, 0.0, -9.81),
+                cundall_damping: 0.3,
+                ..EngineParams::default()
+            };
+            let mut e = Engine::new(scene, params).unwrap();
             let mut touched = false;
             assert!(e.bodies().len() >= 2048);
-            for _ in 0..700 {
+            for _ in 0..1000 {
                 e.step();
                 touched |= e.contacts().iter().any(|c| c.overlap > 0.0);
             }
             assert!(touched, "no contact formed");
-            (
-                e.bodies().position.clone(),
-                e.bodies().angular_momentum.clone(),
-                e.links().len(),
-            )
+            let broken = e.interfaces().iter().filter(|i| !i.holds()).count();
+            assert!(broken > 0, "no interface broke");
+            e.state()
         })
     };
-    let (a, b, c) = (run(1), run(2), run(3));
-    assert!(
-        a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.0 == c.0 && a.1 == c.1,
-        "results differ between 1 and 2 threads"
-    );
+    let one = run(1);
+    assert!(one == run(2), "states differ between 1 and 2 threads");
+    assert!(one == run(3), "states differ between 1 and 3 threads");
 }
 
 /// +1 for even, -1 for odd indices.

@@ -22,6 +22,7 @@ use crate::math::DVec3;
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
 )]
+#[repr(u8)]
 pub enum FeatureKind {
     /// Vertex of a, vertex of b.
     VertexVertex,
@@ -34,7 +35,12 @@ pub enum FeatureKind {
 }
 
 /// One persistent feature pair between two bodies.
+///
+/// Laid out so that everything an open pair's evaluation reads (bodies, features, gap, overlap and
+/// tangential history) sits in the first 64-byte cache line, and the force and point, written only while
+/// touching, in the second: most listed pairs are open, so the loop over them streams half the memory.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[repr(C)]
 pub struct SubContact {
     /// Body owning the first feature.
     pub a: u32,
@@ -46,12 +52,16 @@ pub struct SubContact {
     pub fa: u16,
     /// Feature index on b.
     pub fb: u16,
-    /// Viscous coefficient c = 2 zeta sqrt(kn m_eff), N s/m.
-    pub viscosity: f64,
+    /// Gap between the dilated features when the list was built, m, less a round-off margin: the pair
+    /// cannot touch while the motion bounds of its bodies since then sum to less (0: always evaluate).
+    #[serde(default)]
+    pub gap: f64,
+    /// Overlap of the last evaluation, m, while touching; 0 (or below) when open.
+    pub overlap: f64,
     /// Tangential force on b carried between steps (history), N.
     pub tangential: DVec3,
-    /// Overlap of the last evaluation, m (<= 0: no contact).
-    pub overlap: f64,
+    /// Viscous coefficient c = 2 zeta sqrt(kn m_eff), N s/m.
+    pub viscosity: f64,
     /// Force on b of the last evaluation, N (a receives the opposite).
     pub force: DVec3,
     /// Contact point of the last evaluation, m.
@@ -75,6 +85,7 @@ impl SubContact {
             overlap: 0.0,
             force: DVec3::ZERO,
             point: DVec3::ZERO,
+            gap: 0.0,
         }
     }
 
@@ -142,11 +153,12 @@ impl SubContact {
             self.open();
             return;
         };
-        self.overlap = ra + rb - dist;
-        if self.overlap <= 0.0 {
+        let overlap = ra + rb - dist;
+        if overlap <= 0.0 {
             self.open();
             return;
         }
+        self.overlap = overlap;
         self.point = pa + n * (ra - 0.5 * self.overlap);
         let vrel = k.point_velocity(self.b, self.point) - k.point_velocity(self.a, self.point);
         let vn = vrel.dot(n);
@@ -155,18 +167,37 @@ impl SubContact {
         self.force = n * fn_ + self.tangential;
     }
 
-    /// No contact this step: no force, and the tangential history is forgotten.
+    /// [`SubContact::update`], unless the motion of its bodies since the list was built (bounds in
+    /// `motion`) cannot have closed the gap measured then: the pair is then open, without evaluation.
+    #[inline]
+    pub fn update_unless_apart(&mut self, k: &Kinematics, law: &ContactLaw, dt: f64, motion: &[f64]) {
+        if motion[self.a as usize] + motion[self.b as usize] < self.gap {
+            self.open();
+            return;
+        }
+        self.update(k, law, dt);
+    }
+
+    /// No contact this step: no force, and the tangential history is forgotten. A pair already open is
+    /// left untouched: most listed pairs are open, and not writing them saves the loop's memory traffic.
     #[inline]
     fn open(&mut self) {
-        self.overlap = self.overlap.min(0.0);
-        self.force = DVec3::ZERO;
-        self.tangential = DVec3::ZERO;
+        if self.overlap > 0.0 || self.tangential != DVec3::ZERO {
+            self.overlap = self.overlap.min(0.0);
+            self.force = DVec3::ZERO;
+            self.tangential = DVec3::ZERO;
+        }
     }
 }
 
 /// Appends to `out` every feature pair of bodies a and b (a < b) whose core features (as point sets) are
 /// closer than r_a + r_b + skin. A feature moves by at most the motion bound of its body, and an active
 /// pair's distance is its features' distance, so no pair can become active before the list is rebuilt.
+///
+/// Most feature pairs of two neighbours are far apart; they are skipped by conservative tests that never
+/// drop a pair within the cutoff: a feature closer than the cutoff to the other core lies within the
+/// cutoff of that core's box in its body frame, and a vertex closer than the cutoff to a face lies
+/// closer than the cutoff to its plane. The pairs found and their order are those of the plain loops.
 pub fn detect_pair(
     k: &Kinematics,
     a: u32,
@@ -175,91 +206,169 @@ pub fn detect_pair(
     viscosity: f64,
     out: &mut Vec<SubContact>,
 ) {
+    detect_pair_since(k, a, b, skin, 0.0, viscosity, out);
+}
+
+/// [`detect_pair`] for a pair listed after the list was built (an interface that broke), when its
+/// bodies' motion bounds since the build sum to `moved`: the cutoff grows by `moved` and the gaps shrink
+/// by it, so that the pair is listed and skipped as if it had been detected at the build.
+pub fn detect_pair_since(
+    k: &Kinematics,
+    a: u32,
+    b: u32,
+    skin: f64,
+    moved: f64,
+    viscosity: f64,
+    out: &mut Vec<SubContact>,
+) {
     let (sa, sb) = (k.shape_of(a), k.shape_of(b));
-    let cutoff = sa.radius + sb.radius + skin;
-    // Boxes of the two cores, grown by the cutoff: most neighbour pairs (long sectors have large bounding
-    // spheres) are rejected here before the feature loops.
-    let core_box = |body: u32, n: usize| {
-        (0..n as u16).fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), v| {
-                let p = k.vertex(body, v);
-                (lo.min(p), hi.max(p))
-            },
-        )
+    let contact = sa.radius + sb.radius;
+    let cutoff = contact + skin + moved;
+    // A pair at feature distance d can touch only once its features have moved by d - r_a - r_b; the
+    // margin covers the round-off between this distance and the one the force evaluation computes.
+    let found = |x: u32, y: u32, kind: FeatureKind, fx: u16, fy: u16, d: f64| SubContact {
+        gap: d - contact - moved - 1e-9 * cutoff,
+        ..SubContact::new(x, y, kind, fx, fy, viscosity)
     };
-    let (lo_a, hi_a) = core_box(a, sa.vertices.len());
-    let (lo_b, hi_b) = core_box(b, sb.vertices.len());
-    if (lo_a - hi_b).max_element() > cutoff || (lo_b - hi_a).max_element() > cutoff {
+    let (Some(fa), Some(fb)) = (
+        FeatureMasks::near(k, a, b, cutoff),
+        FeatureMasks::near(k, b, a, cutoff),
+    ) else {
         return;
-    }
+    };
     // Vertex-vertex.
-    for va in 0..sa.vertices.len() as u16 {
+    for va in fa.vertices() {
         let pa = k.vertex(a, va);
-        for vb in 0..sb.vertices.len() as u16 {
-            if (k.vertex(b, vb) - pa).length() < cutoff {
-                out.push(SubContact::new(
-                    a,
-                    b,
-                    FeatureKind::VertexVertex,
-                    va,
-                    vb,
-                    viscosity,
-                ));
+        for vb in fb.vertices() {
+            let d = (k.vertex(b, vb) - pa).length();
+            if d < cutoff {
+                out.push(found(a, b, FeatureKind::VertexVertex, va, vb, d));
             }
         }
     }
     // Vertex-edge and vertex-face, with the vertex on either body.
-    for (x, y) in [(a, b), (b, a)] {
-        let (sx, sy) = (k.shape_of(x), k.shape_of(y));
+    for (x, y, mx, my) in [(a, b, &fa, &fb), (b, a, &fb, &fa)] {
+        let sy = k.shape_of(y);
         let start = k.vertex_start[y as usize] as usize;
         let verts = &k.world_vertices[start..start + sy.vertices.len()];
-        for vx in 0..sx.vertices.len() as u16 {
+        for vx in mx.vertices() {
             let p = k.vertex(x, vx);
             for (ei, &[e0, e1]) in sy.edges.iter().enumerate() {
+                if my.edges & (1 << ei) == 0 {
+                    continue;
+                }
                 let (_, q) = point_segment(p, verts[e0], verts[e1]);
-                if (p - q).length() < cutoff {
-                    out.push(SubContact::new(
-                        x,
-                        y,
-                        FeatureKind::VertexEdge,
-                        vx,
-                        ei as u16,
-                        viscosity,
-                    ));
+                let d = (p - q).length();
+                if d < cutoff {
+                    out.push(found(x, y, FeatureKind::VertexEdge, vx, ei as u16, d));
                 }
             }
             for (fi, face) in sy.faces.iter().enumerate() {
+                if my.faces & (1 << fi) == 0 {
+                    continue;
+                }
                 let n = k.orientation[y as usize] * face.normal;
+                if (p - verts[face.vertices[0]]).dot(n).abs() >= cutoff * (1.0 + 1e-9) {
+                    continue;
+                }
                 let (d, _) = point_polygon(p, verts, &face.vertices, n);
                 if d < cutoff {
-                    out.push(SubContact::new(
-                        x,
-                        y,
-                        FeatureKind::VertexFace,
-                        vx,
-                        fi as u16,
-                        viscosity,
-                    ));
+                    out.push(found(x, y, FeatureKind::VertexFace, vx, fi as u16, d));
                 }
             }
         }
     }
     // Edge-edge.
     for (ea, &[a0, a1]) in sa.edges.iter().enumerate() {
+        if fa.edges & (1 << ea) == 0 {
+            continue;
+        }
         let (pa0, pa1) = (k.vertex(a, a0 as u16), k.vertex(a, a1 as u16));
         for (eb, &[b0, b1]) in sb.edges.iter().enumerate() {
+            if fb.edges & (1 << eb) == 0 {
+                continue;
+            }
             let (pb0, pb1) = (k.vertex(b, b0 as u16), k.vertex(b, b1 as u16));
-            if segment_segment_distance(pa0, pa1, pb0, pb1) < cutoff {
-                out.push(SubContact::new(
-                    a,
-                    b,
-                    FeatureKind::EdgeEdge,
-                    ea as u16,
-                    eb as u16,
-                    viscosity,
-                ));
+            let d = segment_segment_distance(pa0, pa1, pb0, pb1);
+            if d < cutoff {
+                out.push(found(a, b, FeatureKind::EdgeEdge, ea as u16, eb as u16, d));
             }
         }
+    }
+}
+
+/// Largest number of vertices, edges or faces a shape may have (the feature masks are 64-bit).
+pub const MAX_FEATURES: usize = 64;
+
+/// Which features of one body come within the cutoff of the other body's core box (in the other body's
+/// frame, where that box is tight): bit i set for feature i.
+struct FeatureMasks {
+    vertices: u64,
+    edges: u64,
+    faces: u64,
+}
+
+impl FeatureMasks {
+    /// Masks of the features of `x` near the core box of `y`; None when the whole core of `x` is
+    /// farther than `cutoff` from it.
+    #[inline]
+    fn near(k: &Kinematics, x: u32, y: u32, cutoff: f64) -> Option<Self> {
+        // A relative margin far above round-off in the change of frame: the masks stay conservative.
+        let cutoff = cutoff * (1.0 + 1e-9);
+        let (sx, sy) = (k.shape_of(x), k.shape_of(y));
+        let (lo, hi) = sy.vertices.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
+        let (lo, hi) = (lo - DVec3::splat(cutoff), hi + DVec3::splat(cutoff));
+        let to_y = k.orientation[y as usize].inverse();
+        let origin = k.position[y as usize];
+        let mut local = [DVec3::ZERO; MAX_FEATURES];
+        let mut vertices = 0u64;
+        let (mut all_lo, mut all_hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for v in 0..sx.vertices.len() {
+            let p = to_y * (k.vertex(x, v as u16) - origin);
+            local[v] = p;
+            all_lo = all_lo.min(p);
+            all_hi = all_hi.max(p);
+            // Within the cutoff of the box: inside the box grown by the cutoff, and within the cutoff
+            // of it in Euclidean distance.
+            let outside = (lo + DVec3::splat(cutoff) - p)
+                .max(p - hi + DVec3::splat(cutoff))
+                .max(DVec3::ZERO);
+            if outside.length() < cutoff {
+                vertices |= 1 << v;
+            }
+        }
+        let overlaps = |l: DVec3, h: DVec3| l.cmple(hi).all() && h.cmpge(lo).all();
+        if !overlaps(all_lo, all_hi) {
+            return None;
+        }
+        let mut edges = 0u64;
+        for (e, &[i, j]) in sx.edges.iter().enumerate() {
+            if overlaps(local[i].min(local[j]), local[i].max(local[j])) {
+                edges |= 1 << e;
+            }
+        }
+        let mut faces = 0u64;
+        for (f, face) in sx.faces.iter().enumerate() {
+            let (l, h) = face.vertices.iter().fold(
+                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(l, h), &v| (l.min(local[v]), h.max(local[v])),
+            );
+            if overlaps(l, h) {
+                faces |= 1 << f;
+            }
+        }
+        Some(Self {
+            vertices,
+            edges,
+            faces,
+        })
+    }
+
+    /// Indices of the vertices set, in increasing order.
+    fn vertices(&self) -> impl Iterator<Item = u16> + '_ {
+        (0..MAX_FEATURES as u16).filter(move |&v| self.vertices & (1 << v) != 0)
     }
 }

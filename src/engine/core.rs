@@ -1,8 +1,9 @@
 //! The DEM engine: owns the state and advances it one explicit step at a time.
 
 use super::bodies::BodyStore;
-use super::contacts::{SubContact, detect_pair};
+use super::contacts::{MAX_FEATURES, SubContact, detect_pair, detect_pair_since};
 use super::counters::Counters;
+use super::gather::Incidence;
 use super::integrator;
 use super::kinematics::Kinematics;
 use super::links::{Interface, Link};
@@ -65,6 +66,10 @@ pub struct Engine {
     neighbours: NeighbourList,
     contacts: Vec<SubContact>,
     wall_contacts: Vec<WallContact>,
+    incidence: Incidence,
+    /// Per sub-contact, whether it carried a force in the last evaluation (read by the reduction, which
+    /// so touches only the records of touching pairs).
+    touching: Vec<bool>,
     rebuild_requested: bool,
     broken_last_step: Vec<u32>,
     counters: Counters,
@@ -84,6 +89,16 @@ impl Engine {
             return Err(EngineError::Invalid(format!(
                 "engine.cundall_damping = {} must be in [0, 1)",
                 params.cundall_damping
+            )));
+        }
+        if let Some(s) = scene.shapes.iter().find(|s| {
+            s.vertices.len().max(s.edges.len()).max(s.faces.len()) > MAX_FEATURES
+        }) {
+            return Err(EngineError::Invalid(format!(
+                "a shape has {} vertices, {} edges and {} faces; the contact detection handles at most {MAX_FEATURES} of each",
+                s.vertices.len(),
+                s.edges.len(),
+                s.faces.len()
             )));
         }
         let mut bodies = BodyStore::default();
@@ -183,6 +198,8 @@ impl Engine {
             neighbours: NeighbourList::default(),
             contacts: Vec::new(),
             wall_contacts: Vec::new(),
+            incidence: Incidence::default(),
+            touching: Vec::new(),
             rebuild_requested: true,
             broken_last_step: Vec::new(),
             counters: Counters::default(),
@@ -225,8 +242,7 @@ impl Engine {
 
     fn final_kick(&mut self) {
         let t0 = Instant::now();
-        integrator::half_kick(&mut self.bodies, self.dt);
-        integrator::refresh_angular_velocity(&mut self.bodies);
+        integrator::closing_half_kick(&mut self.bodies, self.dt);
         for w in &mut self.walls {
             w.half_kick(self.dt);
         }
@@ -257,11 +273,13 @@ impl Engine {
     /// interface broke), carrying the tangential history of surviving feature pairs over.
     fn update_neighbours(&mut self) {
         let skin = self.params.skin;
-        if !self.rebuild_requested
-            && !self
+        let t0 = Instant::now();
+        let needed = self.rebuild_requested
+            || self
                 .neighbours
-                .needs_rebuild(&self.bodies, &self.vertex_reach, &self.walls, skin)
-        {
+                .needs_rebuild(&self.bodies, &self.vertex_reach, &self.walls, skin);
+        self.counters.neighbour_check += t0.elapsed();
+        if !needed {
             return;
         }
         let t0 = Instant::now();
@@ -301,6 +319,10 @@ impl Engine {
             |c| c.tangential,
             |c, t| c.tangential = t,
         );
+        // A pair apart at the build is open in its first evaluation, which forgets its history.
+        for c in fresh.iter_mut().filter(|c| c.gap > 0.0) {
+            c.tangential = DVec3::ZERO;
+        }
         let mut fresh_walls = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
             let visc_law = &self.params.wall_contact;
@@ -327,7 +349,15 @@ impl Engine {
             |c, t| c.tangential = t,
         );
         self.contacts = fresh;
+        self.touching.clear();
+        self.touching.resize(self.contacts.len(), false);
         self.wall_contacts = fresh_walls;
+        self.incidence = Incidence::build(
+            self.bodies.len(),
+            &self.links,
+            &self.contacts,
+            &self.wall_contacts,
+        );
         self.rebuild_requested = false;
         self.counters.rebuilds += 1;
         self.counters.rebuild += t0.elapsed();
@@ -349,7 +379,24 @@ impl Engine {
             let t1 = Instant::now();
             self.counters.links += t1 - t0;
             let law = &self.params.sector_contact;
-            for_each_maybe_parallel(&mut self.contacts, |c| c.update(&k, law, dt));
+            let motion = &self.neighbours.motion;
+            debug_assert_eq!(self.touching.len(), self.contacts.len());
+            let update = |(c, touching): (&mut SubContact, &mut bool)| {
+                c.update_unless_apart(&k, law, dt, motion);
+                *touching = c.overlap > 0.0;
+            };
+            if self.contacts.len() < PARALLEL_MIN {
+                self.contacts
+                    .iter_mut()
+                    .zip(self.touching.iter_mut())
+                    .for_each(update);
+            } else {
+                self.contacts
+                    .par_iter_mut()
+                    .zip(self.touching.par_iter_mut())
+                    .with_min_len(256)
+                    .for_each(update);
+            }
             let t2 = Instant::now();
             self.counters.contacts += t2 - t1;
             let law = &self.params.wall_contact;
@@ -361,60 +408,26 @@ impl Engine {
         }
         let t3 = Instant::now();
         self.scatter_forces();
-        self.apply_cundall_damping();
         self.counters.scatter += t3.elapsed();
     }
 
-    /// Sums interaction forces on bodies and walls in a fixed order, so that the result does not depend
-    /// on the number of threads.
+    /// Sums interaction forces on bodies (in parallel, in a fixed order per body: see [`Incidence`]) and
+    /// on walls, then applies Cundall damping. The result does not depend on the number of threads.
     fn scatter_forces(&mut self) {
-        let b = &mut self.bodies;
-        let g = self.params.gravity;
-        for i in 0..b.len() {
-            b.force[i] = g * b.mass[i];
-            b.torque[i] = DVec3::ZERO;
-        }
-        let mut pair = |a: u32, bb: u32, f: DVec3, p: DVec3| {
-            let (a, bb) = (a as usize, bb as usize);
-            b.force[bb] += f;
-            b.force[a] -= f;
-            b.torque[bb] += (p - b.position[bb]).cross(f);
-            b.torque[a] -= (p - b.position[a]).cross(f);
-        };
-        for l in &self.links {
-            pair(l.a, l.b, l.force, l.point);
-        }
-        for c in &self.contacts {
-            if c.overlap > 0.0 {
-                pair(c.a, c.b, c.force, c.point);
-            }
-        }
+        self.incidence.reduce(
+            &mut self.bodies,
+            self.params.gravity,
+            self.params.cundall_damping,
+            &self.links,
+            &self.contacts,
+            &self.touching,
+            &self.wall_contacts,
+        );
         for w in &mut self.walls {
             w.force = DVec3::ZERO;
         }
-        for c in &self.wall_contacts {
-            if c.overlap > 0.0 {
-                let i = c.body as usize;
-                b.force[i] += c.force;
-                b.torque[i] += (c.point - b.position[i]).cross(c.force);
-                self.walls[c.wall as usize].force -= c.force;
-            }
-        }
-    }
-
-    /// Cundall's non-local damping (Rockable's vector form): each resultant is scaled by
-    /// (1 - alpha sign(F . v)), the torque likewise with the angular velocity.
-    fn apply_cundall_damping(&mut self) {
-        let alpha = self.params.cundall_damping;
-        if alpha == 0.0 {
-            return;
-        }
-        let b = &mut self.bodies;
-        for i in (0..b.len()).filter(|&i| !b.driven[i]) {
-            let sf = b.force[i].dot(b.velocity[i]);
-            b.force[i] *= 1.0 - alpha * sign(sf);
-            let st = b.torque[i].dot(b.angular_velocity[i]);
-            b.torque[i] *= 1.0 - alpha * sign(st);
+        for c in self.wall_contacts.iter().filter(|c| c.overlap > 0.0) {
+            self.walls[c.wall as usize].force -= c.force;
         }
     }
 
@@ -427,13 +440,51 @@ impl Engine {
                 self.broken_last_step.push(l.interface);
             }
         }
-        if !self.broken_last_step.is_empty() {
-            let interfaces = &self.interfaces;
-            self.links
-                .retain(|l| interfaces[l.interface as usize].holds());
-            self.refresh_glued_pairs();
-            self.rebuild_requested = true;
+        if self.broken_last_step.is_empty() {
+            return;
         }
+        let t0 = Instant::now();
+        let interfaces = &self.interfaces;
+        self.links
+            .retain(|l| interfaces[l.interface as usize].holds());
+        // The two sectors of a broken interface now meet by contact: their pair is listed at once,
+        // with the motion its bodies made since the list was built (no global rebuild).
+        let k = Kinematics::of(
+            &self.bodies,
+            &self.shapes,
+            &self.vertex_start,
+            &self.world_vertices,
+        );
+        for &i in &self.broken_last_step {
+            let s = &self.interfaces[i as usize];
+            let (a, b) = (s.a.min(s.b), s.a.max(s.b));
+            if let Ok(at) = self.glued_pairs.binary_search(&(a, b)) {
+                self.glued_pairs.remove(at);
+            }
+            if self.neighbours.insert_pair(a, b) {
+                let (ma, mb) = (self.bodies.mass[a as usize], self.bodies.mass[b as usize]);
+                let moved = self.neighbours.motion[a as usize] + self.neighbours.motion[b as usize];
+                let viscosity = self.params.sector_contact.viscosity(ma * mb / (ma + mb));
+                detect_pair_since(
+                    &k,
+                    a,
+                    b,
+                    self.params.skin,
+                    moved,
+                    viscosity,
+                    &mut self.contacts,
+                );
+            }
+        }
+        self.touching.resize(self.contacts.len(), false);
+        self.incidence = Incidence::build(
+            self.bodies.len(),
+            &self.links,
+            &self.contacts,
+            &self.wall_contacts,
+        );
+        self.counters.breaks += 1;
+        self.counters.rebuild += t0.elapsed();
     }
 
     fn refresh_glued_pairs(&mut self) {
@@ -530,6 +581,39 @@ impl Engine {
     /// Parameters the engine runs with.
     pub fn params(&self) -> &EngineParams {
         &self.params
+    }
+
+    /// Heap bytes held by the engine's state and lists (capacities of its vectors): what a run of this
+    /// scene needs besides the program itself.
+    pub fn memory_bytes(&self) -> usize {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let b = &self.bodies;
+        let per_body = bytes(&b.position)
+            + bytes(&b.orientation)
+            + bytes(&b.velocity)
+            + bytes(&b.angular_momentum)
+            + bytes(&b.angular_velocity)
+            + bytes(&b.mass)
+            + bytes(&b.principal_inertia)
+            + bytes(&b.shape)
+            + bytes(&b.cluster)
+            + bytes(&b.driven)
+            + bytes(&b.force)
+            + bytes(&b.torque);
+        per_body
+            + bytes(&self.vertex_start)
+            + bytes(&self.vertex_owner)
+            + bytes(&self.world_vertices)
+            + bytes(&self.interfaces)
+            + bytes(&self.links)
+            + bytes(&self.glued_pairs)
+            + self.neighbours.memory_bytes()
+            + bytes(&self.contacts)
+            + bytes(&self.wall_contacts)
+            + self.incidence.memory_bytes()
+            + bytes(&self.touching)
     }
 
     /// Kinetic energy of all bodies, J.
@@ -674,6 +758,8 @@ impl Engine {
             l.yield_value = s.yield_value;
         }
         self.contacts = state.contacts.clone();
+        self.touching.clear();
+        self.touching.resize(self.contacts.len(), false);
         if !state.walls.is_empty() {
             for (w, s) in self.walls.iter_mut().zip(&state.walls) {
                 w.position = s.position;
@@ -766,16 +852,6 @@ impl Engine {
     }
 }
 
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
-
 fn for_each_maybe_parallel<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
     if items.len() < PARALLEL_MIN {
         items.iter_mut().for_each(f);
@@ -784,21 +860,23 @@ fn for_each_maybe_parallel<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync +
     }
 }
 
-/// Copies the tangential history of old entries into new entries with the same key.
-fn carry_history<T, K: Ord + Copy>(
+/// Copies the tangential history of old entries into new entries with the same key (in parallel: the
+/// result does not depend on the order of work).
+fn carry_history<T: Send + Sync, K: Ord + Copy + Send + Sync>(
     old: &[T],
     fresh: &mut [T],
-    key: impl Fn(&T) -> K,
-    get: impl Fn(&T) -> DVec3,
-    set: impl Fn(&mut T, DVec3),
+    key: impl Fn(&T) -> K + Sync + Send,
+    get: impl Fn(&T) -> DVec3 + Sync + Send,
+    set: impl Fn(&mut T, DVec3) + Sync + Send,
 ) {
-    let mut history: Vec<(K, DVec3)> = old.iter().map(|c| (key(c), get(c))).collect();
-    history.sort_unstable_by_key(|h| h.0);
-    for c in fresh.iter_mut() {
+    let mut history: Vec<(K, DVec3)> = old.par_iter().map(|c| (key(c), get(c))).collect();
+    // Keys are unique, so an unstable sort gives one order.
+    history.par_sort_unstable_by_key(|h| h.0);
+    fresh.par_iter_mut().with_min_len(1024).for_each(|c| {
         if let Ok(i) = history.binary_search_by(|h| h.0.cmp(&key(c))) {
             set(c, history[i].1);
         }
-    }
+    });
 }
 
 fn build_links(spec: &[SceneInterface]) -> (Vec<Interface>, Vec<Link>) {

@@ -10,8 +10,13 @@ pub struct Counters {
     pub steps: u64,
     /// Neighbour-list rebuilds (including sub-contact detection).
     pub rebuilds: u64,
-    /// Time in neighbour-list rebuilds and sub-contact detection.
+    /// Steps in which interfaces broke (their pairs are added to the lists without a rebuild).
+    pub breaks: u64,
+    /// Time in neighbour-list rebuilds and sub-contact detection (including the pairs of broken
+    /// interfaces).
     pub rebuild: Duration,
+    /// Time checking whether motion requires a rebuild (every step).
+    pub neighbour_check: Duration,
     /// Time in link forces.
     pub links: Duration,
     /// Time in sector-sector contact forces.
@@ -29,6 +34,7 @@ impl Counters {
     pub fn stage_ms(&self) -> BTreeMap<String, f64> {
         [
             ("rebuild", self.rebuild),
+            ("neighbour_check", self.neighbour_check),
             ("links", self.links),
             ("contacts", self.contacts),
             ("walls", self.walls),

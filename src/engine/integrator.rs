@@ -54,12 +54,58 @@ pub fn half_kick(b: &mut BodyStore, dt: f64) {
     }
 }
 
+/// Per-body items zipped for the closing half kick: ((velocity, L), (omega, driven)), ((force, torque),
+/// (mass, (orientation, inertia))).
+type ClosingItem<'a> = (
+    ((&'a mut DVec3, &'a mut DVec3), (&'a mut DVec3, &'a bool)),
+    ((&'a DVec3, &'a DVec3), (&'a f64, (&'a DQuat, &'a DVec3))),
+);
+
+/// The step's second half kick fused with the refresh of the angular velocity (one pass over bodies).
+pub fn closing_half_kick(b: &mut BodyStore, dt: f64) {
+    let h = 0.5 * dt;
+    let kick = |(((v, l), (w, d)), ((f, t), (m, (q, inertia)))): ClosingItem| {
+        if !*d {
+            *v += *f * (h / *m);
+            *l += *t * h;
+        }
+        *w = angular_velocity(*q, *l, *inertia);
+    };
+    if b.len() < PARALLEL_MIN {
+        b.velocity
+            .iter_mut()
+            .zip(b.angular_momentum.iter_mut())
+            .zip(b.angular_velocity.iter_mut().zip(b.driven.iter()))
+            .zip(b.force.iter().zip(b.torque.iter()).zip(
+                b.mass
+                    .iter()
+                    .zip(b.orientation.iter().zip(b.principal_inertia.iter())),
+            ))
+            .for_each(kick);
+    } else {
+        b.velocity
+            .par_iter_mut()
+            .zip(b.angular_momentum.par_iter_mut())
+            .zip(b.angular_velocity.par_iter_mut().zip(b.driven.par_iter()))
+            .zip(b.force.par_iter().zip(b.torque.par_iter()).zip(
+                b.mass.par_iter().zip(
+                    b.orientation
+                        .par_iter()
+                        .zip(b.principal_inertia.par_iter()),
+                ),
+            ))
+            .with_min_len(512)
+            .for_each(kick);
+    }
+}
+
 /// Drift: x += v dt, and the exact-splitting free rotation over dt; refreshes the angular velocity.
 pub fn drift(b: &mut BodyStore, dt: f64) {
     let step = |(((x, q), w), ((v, l), inertia)): DriftItem| {
         *x += *v * dt;
-        *q = free_rotation(*q, *l, *inertia, dt);
-        *w = angular_velocity(*q, *l, *inertia);
+        let (rotated, l_body) = free_rotation_with_body_momentum(*q, *l, *inertia, dt);
+        *q = rotated;
+        *w = rotated * (l_body / *inertia);
     };
     if b.len() < PARALLEL_MIN {
         b.position
@@ -84,18 +130,33 @@ pub fn drift(b: &mut BodyStore, dt: f64) {
                     .zip(b.angular_momentum.par_iter())
                     .zip(b.principal_inertia.par_iter()),
             )
+            .with_min_len(512)
             .for_each(step);
     }
 }
 
 /// Refreshes the angular velocity of every body from its angular momentum (after the final half kick).
 pub fn refresh_angular_velocity(b: &mut BodyStore) {
-    for i in 0..b.len() {
-        b.angular_velocity[i] = angular_velocity(
-            b.orientation[i],
-            b.angular_momentum[i],
-            b.principal_inertia[i],
-        );
+    let refresh = |((w, q), (l, inertia)): ((&mut DVec3, &DQuat), (&DVec3, &DVec3))| {
+        *w = angular_velocity(*q, *l, *inertia);
+    };
+    if b.len() < PARALLEL_MIN {
+        b.angular_velocity
+            .iter_mut()
+            .zip(b.orientation.iter())
+            .zip(b.angular_momentum.iter().zip(b.principal_inertia.iter()))
+            .for_each(refresh);
+    } else {
+        b.angular_velocity
+            .par_iter_mut()
+            .zip(b.orientation.par_iter())
+            .zip(
+                b.angular_momentum
+                    .par_iter()
+                    .zip(b.principal_inertia.par_iter()),
+            )
+            .with_min_len(512)
+            .for_each(refresh);
     }
 }
 
@@ -108,17 +169,95 @@ pub fn angular_velocity(q: DQuat, l_world: DVec3, inertia: DVec3) -> DVec3 {
 /// Orientation after a torque-free step of length h with world angular momentum `l_world`.
 #[inline]
 pub fn free_rotation(q: DQuat, l_world: DVec3, inertia: DVec3, h: f64) -> DQuat {
-    let mut q = q;
+    free_rotation_with_body_momentum(q, l_world, inertia, h).0
+}
+
+/// [`free_rotation`], also returning the angular momentum in the new body frame. Each sub-step turns
+/// about one principal axis k by angle a: the quaternion is multiplied by (cos a/2, sin a/2 e_k) and the
+/// body-frame momentum turned by -a about e_k, written out per axis (a full quaternion product and
+/// rotation cost three times as much, and this is most of the integration's time).
+#[inline]
+pub fn free_rotation_with_body_momentum(
+    q: DQuat,
+    l_world: DVec3,
+    inertia: DVec3,
+    h: f64,
+) -> (DQuat, DVec3) {
+    let mut w = q.w;
+    let mut v = DVec3::new(q.x, q.y, q.z);
     let mut lb = q.inverse() * l_world;
-    for (axis, tau) in [(0usize, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)] {
-        let angle = h * tau * lb[axis] / inertia[axis];
-        let rot = match axis {
-            0 => DQuat::from_rotation_x(angle),
-            1 => DQuat::from_rotation_y(angle),
-            _ => DQuat::from_rotation_z(angle),
-        };
-        q *= rot;
-        lb = rot.inverse() * lb;
+    // Divisions off the chain of dependent sub-steps.
+    let rate = DVec3::splat(h) / inertia;
+    for (k, tau) in [(0usize, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)] {
+        let angle = tau * rate[k] * lb[k];
+        let (s, c) = sin_cos(0.5 * angle);
+        let e = DVec3::AXES[k];
+        let w_next = w * c - s * v[k];
+        v = e * (w * s) + v * c + v.cross(e) * s;
+        w = w_next;
+        // Turn lb by -angle about e_k: sin(angle) = 2 s c, cos(angle) = 1 - 2 s^2.
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        let (sin_a, cos_a) = (2.0 * s * c, 1.0 - 2.0 * s * s);
+        let (li, lj) = (lb[i], lb[j]);
+        lb[i] = cos_a * li + sin_a * lj;
+        lb[j] = -sin_a * li + cos_a * lj;
     }
-    q.normalize()
+    (DQuat::from_xyzw(v.x, v.y, v.z, w).normalize(), lb)
+}
+
+/// sin and cos of x. Below |x| = 1e-3 (every sub-step of a DEM body: omega dt is about 1e-6) a short
+/// Taylor series, exact to round-off there (the first omitted terms are x^7/5040 and x^6/720, below
+/// 1e-16 of the result); libm above.
+#[inline]
+fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-3 {
+        let x2 = x * x;
+        (
+            x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)),
+            1.0 - x2 / 2.0 * (1.0 - x2 / 12.0),
+        )
+    } else {
+        x.sin_cos()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_angle_sin_cos_matches_libm_to_round_off() {
+        for k in 0..2000 {
+            let x = (k as f64 - 1000.0) * 1e-6 + 1e-9;
+            let (s, c) = sin_cos(x);
+            assert!((s - x.sin()).abs() <= 2.0 * f64::EPSILON * x.abs(), "sin {x}");
+            assert!((c - x.cos()).abs() <= 2.0 * f64::EPSILON, "cos {x}");
+        }
+    }
+
+    /// The per-axis formulas equal the composition of glam's axis rotations (quaternion product and
+    /// vector rotation), for small and large angles.
+    #[test]
+    fn per_axis_splitting_equals_quaternion_composition() {
+        let inertia = DVec3::new(2e-9, 5e-9, 7e-9);
+        for (k, h) in [(0, 1e-7), (1, 1e-4), (2, 3e-3)] {
+            let q0 = DQuat::from_euler(glam::EulerRot::XYZ, 0.3 + k as f64, -1.1, 2.0);
+            let l = DVec3::new(1e-8, -3e-8, 2e-8) * (k + 1) as f64;
+            let (q, lb) = free_rotation_with_body_momentum(q0, l, inertia, h);
+            let mut qr = q0;
+            let mut lr = q0.inverse() * l;
+            for (axis, tau) in [(0usize, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)] {
+                let angle = h * tau * lr[axis] / inertia[axis];
+                let rot = DQuat::from_axis_angle(DVec3::AXES[axis], angle);
+                qr *= rot;
+                lr = rot.inverse() * lr;
+            }
+            let qr = qr.normalize();
+            let dq = [q.x - qr.x, q.y - qr.y, q.z - qr.z, q.w - qr.w];
+            assert!(dq.iter().all(|d| d.abs() < 1e-14), "case {k}: {q} vs {qr}");
+            assert!((lb - lr).length() < 1e-13 * l.length(), "case {k}");
+            // The body-frame momentum is the world momentum seen from the new orientation.
+            assert!((q * lb - l).length() < 1e-13 * l.length(), "case {k}");
+        }
+    }
 }

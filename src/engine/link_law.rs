@@ -41,8 +41,14 @@ impl LinkLaw {
     /// Yield function phi = f_I / (-f_I*) + (|f_II| / f_II*)^q - 1; the link fails when phi >= 0.
     #[inline]
     pub fn yield_value(&self, f_normal: f64, f_tangential: f64, strength: LinkStrength) -> f64 {
-        f_normal / (-strength.normal) + (f_tangential.abs() / strength.tangential).powf(self.q)
-            - 1.0
+        let shear = f_tangential.abs() / strength.tangential;
+        // q = 2 (the paper's value) is a product: powf costs a tenth of a link evaluation.
+        let shear_term = if self.q == 2.0 {
+            shear * shear
+        } else {
+            shear.powf(self.q)
+        };
+        f_normal / (-strength.normal) + shear_term - 1.0
     }
 }
 

@@ -9,6 +9,7 @@ pub mod contacts;
 pub mod core;
 pub mod counters;
 pub mod features;
+pub mod gather;
 pub mod integrator;
 pub mod kinematics;
 pub mod link_law;

@@ -6,36 +6,55 @@ use crate::math::{DQuat, DVec3};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
+/// Bodies below this count are checked on one thread.
+const PARALLEL_MIN: usize = 2048;
+
 /// Candidate body pairs and the reference state they were built from.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
     /// Body pairs (a < b, sorted) whose bounding spheres are within the skin.
     pub pairs: Vec<(u32, u32)>,
+    /// Per body, the bound on the motion of its core points since the build (updated every step).
+    pub motion: Vec<f64>,
     reference_position: Vec<DVec3>,
     reference_orientation: Vec<DQuat>,
     reference_wall_position: Vec<DVec3>,
 }
 
 impl NeighbourList {
-    /// Upper bound on how far any core point of any body, or any wall, moved since the last build, as
-    /// (largest body bound, largest wall displacement). A body's bound is |dx| + R theta, with theta the
-    /// rotation angle and R its largest vertex distance from the centre of mass.
-    pub fn motion_since_build(
-        &self,
+    /// Updates [`NeighbourList::motion`], the bound on how far any core point of each body moved since
+    /// the last build (|dx| + R theta, with theta the rotation angle and R the body's largest vertex
+    /// distance from its centre of mass), and returns (largest body bound, largest wall displacement).
+    pub fn update_motion(
+        &mut self,
         bodies: &BodyStore,
         vertex_reach: &[f64],
         walls: &[Wall],
     ) -> (f64, f64) {
         if self.reference_position.len() != bodies.len() {
+            self.motion.clear();
+            self.motion.resize(bodies.len(), f64::INFINITY);
             return (f64::INFINITY, f64::INFINITY);
         }
-        let mut body = 0.0f64;
-        for i in 0..bodies.len() {
-            let dx = (bodies.position[i] - self.reference_position[i]).length();
-            let dq = self.reference_orientation[i].inverse() * bodies.orientation[i];
+        let (reference_position, reference_orientation) =
+            (&self.reference_position, &self.reference_orientation);
+        let bound = |(i, m): (usize, &mut f64)| {
+            let dx = (bodies.position[i] - reference_position[i]).length();
+            let dq = reference_orientation[i].inverse() * bodies.orientation[i];
             let angle = 2.0 * dq.w.abs().min(1.0).acos();
-            body = body.max(dx + vertex_reach[bodies.shape[i] as usize] * angle);
+            *m = dx + vertex_reach[bodies.shape[i] as usize] * angle;
+        };
+        if bodies.len() < PARALLEL_MIN {
+            self.motion.iter_mut().enumerate().for_each(bound);
+        } else {
+            self.motion
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(512)
+                .for_each(bound);
         }
+        // A maximum does not depend on the order of evaluation.
+        let body = self.motion.iter().copied().fold(0.0, f64::max);
         let wall = walls
             .iter()
             .zip(&self.reference_wall_position)
@@ -44,16 +63,37 @@ impl NeighbourList {
         (body, wall)
     }
 
-    /// Whether the list must be rebuilt: two bodies may have closed the skin, or a body and a wall.
+    /// Updates the motion bounds and says whether the list must be rebuilt: two bodies may have closed
+    /// the skin, or a body and a wall.
     pub fn needs_rebuild(
-        &self,
+        &mut self,
         bodies: &BodyStore,
         vertex_reach: &[f64],
         walls: &[Wall],
         skin: f64,
     ) -> bool {
-        let (body, wall) = self.motion_since_build(bodies, vertex_reach, walls);
+        let (body, wall) = self.update_motion(bodies, vertex_reach, walls);
         2.0 * body >= skin || body + wall >= skin
+    }
+
+    /// Adds the pair (a < b) if absent, keeping the list sorted; returns whether it was added.
+    pub fn insert_pair(&mut self, a: u32, b: u32) -> bool {
+        match self.pairs.binary_search(&(a, b)) {
+            Ok(_) => false,
+            Err(at) => {
+                self.pairs.insert(at, (a, b));
+                true
+            }
+        }
+    }
+
+    /// Heap bytes of the list and its reference state.
+    pub fn memory_bytes(&self) -> usize {
+        self.pairs.capacity() * std::mem::size_of::<(u32, u32)>()
+            + self.motion.capacity() * std::mem::size_of::<f64>()
+            + self.reference_position.capacity() * std::mem::size_of::<DVec3>()
+            + self.reference_orientation.capacity() * std::mem::size_of::<DQuat>()
+            + self.reference_wall_position.capacity() * std::mem::size_of::<DVec3>()
     }
 
     /// Rebuilds the pair list with a uniform grid on bounding spheres. `bounding` is the bounding radius
@@ -68,6 +108,8 @@ impl NeighbourList {
     ) {
         let n = bodies.len();
         self.reference_position = bodies.position.clone();
+        self.motion.clear();
+        self.motion.resize(n, 0.0);
         self.reference_orientation = bodies.orientation.clone();
         self.reference_wall_position = walls.iter().map(|w| w.position).collect();
         self.pairs.clear();

@@ -389,13 +389,30 @@ impl OedometerConfig {
     }
 }
 
-/// Runs an oedometer test on `sample`, writing into `out`.
-pub fn run(
-    cfg: &OedometerConfig,
-    sample: &Sample,
-    out: &Path,
-    opts: &RunOptions,
-) -> Result<OedometerSummary, RunError> {
+/// Index of the bottom plate among the engine's walls in [`build_cell`].
+pub const BOTTOM: usize = 0;
+/// Index of the cylindrical cell wall.
+pub const CELL_WALL: usize = 1;
+/// Index of the top plate.
+pub const TOP: usize = 2;
+
+/// A sample in the oedometer cell, ready to be compressed.
+pub struct CellSetup {
+    /// The engine: the sample's tubes with the config's laws and the sample's state at t = 0, walls
+    /// [`BOTTOM`], [`CELL_WALL`] and [`TOP`] (at rest, at the top of the sample).
+    pub engine: Engine,
+    /// Body-to-tube map and volumes.
+    pub layout: TubeLayout,
+    /// Cross-section of the cell, m^2.
+    pub area: f64,
+    /// Initial height H0, m.
+    pub h0: f64,
+    /// Initial void ratio e0.
+    pub e0: f64,
+}
+
+/// Puts `sample` in the oedometer cell with the laws of `cfg` and checks the test against it.
+pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, RunError> {
     let model = cfg.model(sample);
     let params = model.engine_params().map_err(RunError::Config)?;
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
@@ -408,9 +425,6 @@ pub fn run(
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
     let e0 = cell.volume_to(cell.top) / solid - 1.0;
     cfg.validate(e0).map_err(RunError::Config)?;
-    let o = &cfg.oedometer;
-    const BOTTOM: usize = 0;
-    const TOP: usize = 2;
     scene
         .walls
         .push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
@@ -424,6 +438,39 @@ pub fn run(
         .walls
         .push(Wall::plane("top", DVec3::Z * cell.top, -DVec3::Z));
     let mut engine = Engine::new(scene, params)?;
+    // The sample's own state (contact and link springs, velocities, resultants): the packing starts in
+    // the equilibrium the deposit left it in. The test's clock and step count start at zero.
+    let start = EngineState {
+        time: 0.0,
+        steps: 0,
+        ..sample.state.clone()
+    };
+    engine.restore(&start)?;
+    Ok(CellSetup {
+        engine,
+        layout,
+        area,
+        h0,
+        e0,
+    })
+}
+
+/// Runs an oedometer test on `sample`, writing into `out`.
+pub fn run(
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<OedometerSummary, RunError> {
+    let CellSetup {
+        mut engine,
+        layout,
+        area,
+        h0,
+        e0,
+    } = build_cell(cfg, sample)?;
+    let cell = sample.cell;
+    let o = &cfg.oedometer;
     ensure_dir(out)?;
     let checkpoint_path = out.join("checkpoint.json");
     let csv_path = out.join("oedometer.csv");
@@ -453,15 +500,6 @@ pub fn run(
         let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
         (cp.progress, csv)
     } else {
-        // The sample's own state (contact and link springs, velocities, resultants): the packing starts
-        // in the equilibrium the deposit left it in.
-        // The test's clock and step count start at zero.
-        let start = EngineState {
-            time: 0.0,
-            steps: 0,
-            ..sample.state.clone()
-        };
-        engine.restore(&start)?;
         let progress = Progress {
             phase: 0,
             phase_start_stress: 0.0,

@@ -7,7 +7,8 @@ use super::single_shell::{
     single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
-use crate::engine::Engine;
+use crate::engine::{Engine, EngineParams};
+use crate::scene::Scene;
 use crate::engine::walls::Wall;
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
@@ -103,8 +104,9 @@ impl UrcConfig {
     }
 }
 
-/// Runs the URC; writes DIR/urc.csv and DIR/summary.json when `out` is given.
-pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
+/// The URC set-up: engine parameters, the tube's scene, its two plates (the top one moving down at
+/// `urc.plate_velocity`) and the top plate's start.
+pub fn setup(cfg: &UrcConfig) -> Result<(EngineParams, Scene, Vec<Wall>, f64), RunError> {
     let model = cfg.model();
     let params = model.engine_params().map_err(RunError::Config)?;
     require_even_sectors(
@@ -116,15 +118,22 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
         Orientation::Sector => FRAC_PI_2 - cfg.tube.sector_angle() / 2.0,
     };
     let (scene, lo, hi) = single_tube_scene(&model, first)?;
-    let p = &cfg.urc;
     let walls = vec![
         Wall::plane("bottom", DVec3::new(0.0, lo.y, 0.0), DVec3::Y),
         Wall::plane("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y).with_velocity(DVec3::new(
             0.0,
-            -p.plate_velocity,
+            -cfg.urc.plate_velocity,
             0.0,
         )),
     ];
+    Ok((params, scene, walls, hi.y))
+}
+
+/// Runs the URC; writes DIR/urc.csv and DIR/summary.json when `out` is given.
+pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
+    let (params, scene, walls, top_start) = setup(cfg)?;
+    let model = cfg.model();
+    let p = &cfg.urc;
     let control = TestControl {
         velocity: p.plate_velocity,
         max_displacement: p.max_displacement,
@@ -140,7 +149,7 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
         scene,
         walls,
         &[],
-        &Plates { top_start: hi.y },
+        &Plates { top_start },
         &control,
         strength,
         out,
