@@ -17,12 +17,16 @@ pub fn point_segment(p: DVec3, a: DVec3, b: DVec3) -> (f64, DVec3) {
 /// `normal`) falls inside it.
 #[inline]
 pub fn projects_inside(p: DVec3, verts: &[DVec3], loop_: &[usize], normal: DVec3) -> bool {
-    let n = loop_.len();
-    (0..n).all(|k| {
-        let a = verts[loop_[k]];
-        let b = verts[loop_[(k + 1) % n]];
-        (b - a).cross(normal).dot(p - a) <= 0.0
-    })
+    // Consecutive corners without an integer division (this runs for every vertex-face pair, every step).
+    let mut a = verts[loop_[loop_.len() - 1]];
+    for &i in loop_ {
+        let b = verts[i];
+        if (b - a).cross(normal).dot(p - a) > 0.0 {
+            return false;
+        }
+        a = b;
+    }
+    true
 }
 
 /// Distance from `p` to a convex planar polygon and the closest point on it.
@@ -32,10 +36,12 @@ pub fn point_polygon(p: DVec3, verts: &[DVec3], loop_: &[usize], normal: DVec3) 
         let h = (p - a0).dot(normal);
         return (h.abs(), p - normal * h);
     }
-    let n = loop_.len();
     let mut best = (f64::INFINITY, p);
-    for k in 0..n {
-        let (_, q) = point_segment(p, verts[loop_[k]], verts[loop_[(k + 1) % n]]);
+    let mut a = verts[loop_[loop_.len() - 1]];
+    for &i in loop_ {
+        let b = verts[i];
+        let (_, q) = point_segment(p, a, b);
+        a = b;
         let d = (p - q).length();
         if d < best.0 {
             best = (d, q);
