@@ -144,3 +144,51 @@ fn default_urc_run_writes_the_documented_outputs() {
     }
     assert_eq!(summary["fragments"], 4);
 }
+
+/// `bench` on the one-tube scene: one documented line per link state and thread count, a stage line,
+/// and the same records in the JSON report with the machine.
+#[test]
+fn bench_prints_its_performance_lines_and_json() {
+    let dir = scratch("bench");
+    let json = dir.join("bench.json");
+    let out = bin()
+        .args(["bench", "--scenes", "urc", "--thread-counts", "1,2"])
+        .args(["--steps", "2000", "--repeats", "3", "--warmup", "100", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("cores"), "no machine line: {text}");
+    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("urc ")).collect();
+    assert_eq!(lines.len(), 4, "{text}");
+    for field in [
+        "threads",
+        "bodies 12",
+        "links",
+        "active sub-contacts",
+        "neighbour entries",
+        "3 x 2000 steps",
+        "ms/step",
+        "steps/s",
+        "body-steps/s",
+        "sub-contact-steps/s",
+        "rebuild",
+        "B/body",
+    ] {
+        assert!(lines[0].contains(field), "'{field}' missing from: {}", lines[0]);
+    }
+    assert!(lines[1].contains("vs 1 thread"), "{}", lines[1]);
+    assert_eq!(text.matches("ms/step by stage").count(), 4, "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let records = report["records"].as_array().unwrap();
+    assert_eq!(records.len(), 4);
+    assert!(report["machine"]["cores"].as_u64().unwrap() >= 1);
+    // An intact tube under the plates carries its 48 links and touches both plates.
+    assert_eq!(records[0]["links"], 48);
+    assert!(records[0]["active_sub_contacts"].as_u64().unwrap() > 0);
+    assert!(records[0]["ms_per_step"].as_f64().unwrap() > 0.0);
+    assert_eq!(records[2]["bonds"], "broken");
+    assert_eq!(records[2]["links"], 0);
+}

@@ -283,6 +283,10 @@ impl Engine {
             return;
         }
         let t0 = Instant::now();
+        // The old list's history is kept compactly and the list freed before the new one is made: with
+        // every interface broken the list holds ~90 pairs per body, and two copies would double the peak.
+        let history = history_of(&self.contacts, SubContact::key, |c| c.tangential);
+        self.contacts = Vec::new();
         let glued = &self.glued_pairs;
         self.neighbours.rebuild(
             &self.bodies,
@@ -311,14 +315,12 @@ impl Engine {
                 out
             })
             .collect();
-        let mut fresh: Vec<SubContact> = found.into_iter().flatten().collect();
-        carry_history(
-            &self.contacts,
-            &mut fresh,
-            SubContact::key,
-            |c| c.tangential,
-            |c, t| c.tangential = t,
-        );
+        let mut fresh: Vec<SubContact> = Vec::with_capacity(found.iter().map(Vec::len).sum());
+        for part in found {
+            fresh.extend_from_slice(&part);
+        }
+        carry_history(&history, &mut fresh, SubContact::key, |c, t| c.tangential = t);
+        drop(history);
         // A pair apart at the build is open in its first evaluation, which forgets its history.
         for c in fresh.iter_mut().filter(|c| c.gap > 0.0) {
             c.tangential = DVec3::ZERO;
@@ -341,13 +343,10 @@ impl Engine {
                 }
             }
         }
-        carry_history(
-            &self.wall_contacts,
-            &mut fresh_walls,
-            WallContact::key,
-            |c| c.tangential,
-            |c, t| c.tangential = t,
-        );
+        let wall_history = history_of(&self.wall_contacts, WallContact::key, |c| c.tangential);
+        carry_history(&wall_history, &mut fresh_walls, WallContact::key, |c, t| {
+            c.tangential = t
+        });
         self.contacts = fresh;
         self.touching.clear();
         self.touching.resize(self.contacts.len(), false);
@@ -860,18 +859,26 @@ fn for_each_maybe_parallel<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync +
     }
 }
 
-/// Copies the tangential history of old entries into new entries with the same key (in parallel: the
-/// result does not depend on the order of work).
-fn carry_history<T: Send + Sync, K: Ord + Copy + Send + Sync>(
+/// The tangential history of a list, sorted by key (keys are unique, so an unstable sort gives one
+/// order), taken before the list is rebuilt.
+fn history_of<T: Sync, K: Ord + Copy + Send + Sync>(
     old: &[T],
-    fresh: &mut [T],
     key: impl Fn(&T) -> K + Sync + Send,
     get: impl Fn(&T) -> DVec3 + Sync + Send,
+) -> Vec<(K, DVec3)> {
+    let mut history: Vec<(K, DVec3)> = old.par_iter().map(|c| (key(c), get(c))).collect();
+    history.par_sort_unstable_by_key(|h| h.0);
+    history
+}
+
+/// Copies the history into the new entries with the same key (in parallel: the result does not depend
+/// on the order of work).
+fn carry_history<T: Send, K: Ord + Copy + Send + Sync>(
+    history: &[(K, DVec3)],
+    fresh: &mut [T],
+    key: impl Fn(&T) -> K + Sync + Send,
     set: impl Fn(&mut T, DVec3) + Sync + Send,
 ) {
-    let mut history: Vec<(K, DVec3)> = old.par_iter().map(|c| (key(c), get(c))).collect();
-    // Keys are unique, so an unstable sort gives one order.
-    history.par_sort_unstable_by_key(|h| h.0);
     fresh.par_iter_mut().with_min_len(1024).for_each(|c| {
         if let Ok(i) = history.binary_search_by(|h| h.0.cmp(&key(c))) {
             set(c, history[i].1);

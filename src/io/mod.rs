@@ -61,10 +61,14 @@ impl CsvSeries {
 /// Writes `value` as pretty JSON to `path` atomically (temporary file, then rename).
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputError> {
     let tmp = path.with_extension("json.tmp");
-    let text = serde_json::to_string_pretty(value).expect("summary serialises");
-    let mut f = File::create(&tmp).map_err(wrap(&tmp))?;
-    f.write_all(text.as_bytes()).map_err(wrap(&tmp))?;
-    f.write_all(b"\n").map_err(wrap(&tmp))?;
+    let file = File::create(&tmp).map_err(wrap(&tmp))?;
+    // Streamed: a checkpoint of 2,000 broken tubes would be a gigabyte as one string.
+    let mut w = BufWriter::new(file);
+    serde_json::to_writer_pretty(&mut w, value)
+        .map_err(|e| std::io::Error::other(e.to_string()))
+        .map_err(wrap(&tmp))?;
+    w.write_all(b"\n").map_err(wrap(&tmp))?;
+    let f = w.into_inner().map_err(|e| wrap(&tmp)(e.into_error()))?;
     f.sync_all().map_err(wrap(&tmp))?;
     std::fs::rename(&tmp, path).map_err(wrap(path))
 }
