@@ -94,6 +94,72 @@ impl SubContact {
         (self.a, self.b, self.kind, self.fa, self.fb)
     }
 
+    /// The two features.
+    #[inline]
+    pub fn pair(&self) -> FeaturePair {
+        FeaturePair {
+            a: self.a,
+            b: self.b,
+            fa: self.fa,
+            fb: self.fb,
+            kind: self.kind,
+        }
+    }
+
+    /// Closest core points of the two features (see [`FeaturePair::geometry`]).
+    #[inline]
+    pub fn geometry(&self, k: &Kinematics) -> Option<(f64, DVec3, DVec3)> {
+        self.pair().geometry(k)
+    }
+
+    /// Evaluates the contact law for a touching step (overlap > 0, unit normal `n` from a to b, closest
+    /// point `pa` on a's core, r_a `ra`) and stores force, point and updated history.
+    #[inline]
+    fn touch(
+        &mut self,
+        overlap: f64,
+        n: DVec3,
+        pa: DVec3,
+        ra: f64,
+        k: &Kinematics,
+        law: &ContactLaw,
+        dt: f64,
+    ) {
+        self.overlap = overlap;
+        self.point = pa + n * (ra - 0.5 * overlap);
+        let vrel = k.point_velocity(self.b, self.point) - k.point_velocity(self.a, self.point);
+        let vn = vrel.dot(n);
+        let fn_ = law.normal_force(overlap, -vn, self.viscosity);
+        self.tangential = law.tangential_force(self.tangential, n, vrel - n * vn, dt, fn_);
+        self.force = n * fn_ + self.tangential;
+    }
+
+    /// No contact: no force, and the tangential history is forgotten.
+    #[inline]
+    fn open(&mut self) {
+        self.overlap = self.overlap.min(0.0);
+        self.force = DVec3::ZERO;
+        self.tangential = DVec3::ZERO;
+    }
+}
+
+/// The two features of a sub-contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct FeaturePair {
+    /// Body owning the first feature.
+    pub a: u32,
+    /// Body owning the second feature.
+    pub b: u32,
+    /// Feature index on a.
+    pub fa: u16,
+    /// Feature index on b.
+    pub fb: u16,
+    /// Feature kinds.
+    pub kind: FeatureKind,
+}
+
+impl FeaturePair {
     /// Closest core points of the two features: (distance, unit normal from a to b, point on a's core).
     /// None when the closest points leave the feature interiors (the pair is then inactive).
     #[inline]
@@ -144,48 +210,76 @@ impl SubContact {
         Some((dist, d / dist, pa))
     }
 
-    /// Evaluates the contact law for this step and stores force, point and updated history.
+}
+
+/// What the force loop reads of a sub-contact every step, kept in its own compact array beside the
+/// records: the features, the gap at the build (as f32, rounded down) and whether the record is open
+/// (no force, no history). With every interface broken ~90 feature pairs are listed per body and most
+/// are open; the loop then streams 24 bytes per pair instead of the 112-byte record, which it touches
+/// only while the pair touches or when it opens.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub struct HotPair {
+    /// The features.
+    pub pair: FeaturePair,
+    /// Whether the record is open: force, tangential history and positive overlap all zero.
+    pub open: bool,
+    /// [`SubContact::gap`], rounded down to f32 (still a lower bound).
+    pub gap: f32,
+}
+
+impl HotPair {
+    /// The hot part of a record.
+    pub fn of(c: &SubContact) -> Self {
+        let gap = c.gap as f32;
+        Self {
+            pair: c.pair(),
+            open: c.overlap <= 0.0 && c.tangential == DVec3::ZERO,
+            gap: if f64::from(gap) > c.gap {
+                gap.next_down()
+            } else {
+                gap
+            },
+        }
+    }
+
+    /// Evaluates the pair for this step, writing its record `c` only if it touches or opens; returns
+    /// whether it touches. Unless the motion of its bodies since the list was built (bounds in `motion`)
+    /// may have closed the gap measured then, the pair is open without evaluation.
     #[inline]
-    pub fn update(&mut self, k: &Kinematics, law: &ContactLaw, dt: f64) {
-        let ra = k.shape_of(self.a).radius;
-        let rb = k.shape_of(self.b).radius;
-        let Some((dist, n, pa)) = self.geometry(k) else {
-            self.open();
-            return;
+    pub fn update(
+        &mut self,
+        c: &mut SubContact,
+        k: &Kinematics,
+        law: &ContactLaw,
+        dt: f64,
+        motion: &[f64],
+    ) -> bool {
+        let p = self.pair;
+        if motion[p.a as usize] + motion[p.b as usize] < f64::from(self.gap) {
+            self.close(c);
+            return false;
+        }
+        let Some((dist, n, pa)) = p.geometry(k) else {
+            self.close(c);
+            return false;
         };
-        let overlap = ra + rb - dist;
+        let ra = k.shape_of(p.a).radius;
+        let overlap = ra + k.shape_of(p.b).radius - dist;
         if overlap <= 0.0 {
-            self.open();
-            return;
+            self.close(c);
+            return false;
         }
-        self.overlap = overlap;
-        self.point = pa + n * (ra - 0.5 * self.overlap);
-        let vrel = k.point_velocity(self.b, self.point) - k.point_velocity(self.a, self.point);
-        let vn = vrel.dot(n);
-        let fn_ = law.normal_force(self.overlap, -vn, self.viscosity);
-        self.tangential = law.tangential_force(self.tangential, n, vrel - n * vn, dt, fn_);
-        self.force = n * fn_ + self.tangential;
+        c.touch(overlap, n, pa, ra, k, law, dt);
+        self.open = false;
+        true
     }
 
-    /// [`SubContact::update`], unless the motion of its bodies since the list was built (bounds in
-    /// `motion`) cannot have closed the gap measured then: the pair is then open, without evaluation.
     #[inline]
-    pub fn update_unless_apart(&mut self, k: &Kinematics, law: &ContactLaw, dt: f64, motion: &[f64]) {
-        if motion[self.a as usize] + motion[self.b as usize] < self.gap {
-            self.open();
-            return;
-        }
-        self.update(k, law, dt);
-    }
-
-    /// No contact this step: no force, and the tangential history is forgotten. A pair already open is
-    /// left untouched: most listed pairs are open, and not writing them saves the loop's memory traffic.
-    #[inline]
-    fn open(&mut self) {
-        if self.overlap > 0.0 || self.tangential != DVec3::ZERO {
-            self.overlap = self.overlap.min(0.0);
-            self.force = DVec3::ZERO;
-            self.tangential = DVec3::ZERO;
+    fn close(&mut self, c: &mut SubContact) {
+        if !self.open {
+            c.open();
+            self.open = true;
         }
     }
 }

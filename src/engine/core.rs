@@ -1,7 +1,7 @@
 //! The DEM engine: owns the state and advances it one explicit step at a time.
 
 use super::bodies::BodyStore;
-use super::contacts::{MAX_FEATURES, SubContact, detect_pair, detect_pair_since};
+use super::contacts::{HotPair, MAX_FEATURES, SubContact, detect_pair, detect_pair_since};
 use super::counters::Counters;
 use super::gather::Incidence;
 use super::integrator;
@@ -67,6 +67,8 @@ pub struct Engine {
     contacts: Vec<SubContact>,
     wall_contacts: Vec<WallContact>,
     incidence: Incidence,
+    /// Per sub-contact, what the force loop reads every step (see [`HotPair`]).
+    hot: Vec<HotPair>,
     /// Per sub-contact, whether it carried a force in the last evaluation (read by the reduction, which
     /// so touches only the records of touching pairs).
     touching: Vec<bool>,
@@ -199,6 +201,7 @@ impl Engine {
             contacts: Vec::new(),
             wall_contacts: Vec::new(),
             incidence: Incidence::default(),
+            hot: Vec::new(),
             touching: Vec::new(),
             rebuild_requested: true,
             broken_last_step: Vec::new(),
@@ -348,8 +351,7 @@ impl Engine {
             c.tangential = t
         });
         self.contacts = fresh;
-        self.touching.clear();
-        self.touching.resize(self.contacts.len(), false);
+        self.refresh_hot_pairs();
         self.wall_contacts = fresh_walls;
         self.incidence = Incidence::build(
             self.bodies.len(),
@@ -380,18 +382,20 @@ impl Engine {
             let law = &self.params.sector_contact;
             let motion = &self.neighbours.motion;
             debug_assert_eq!(self.touching.len(), self.contacts.len());
-            let update = |(c, touching): (&mut SubContact, &mut bool)| {
-                c.update_unless_apart(&k, law, dt, motion);
-                *touching = c.overlap > 0.0;
+            debug_assert_eq!(self.hot.len(), self.contacts.len());
+            let update = |((h, c), touching): ((&mut HotPair, &mut SubContact), &mut bool)| {
+                *touching = h.update(c, &k, law, dt, motion);
             };
             if self.contacts.len() < PARALLEL_MIN {
-                self.contacts
+                self.hot
                     .iter_mut()
+                    .zip(self.contacts.iter_mut())
                     .zip(self.touching.iter_mut())
                     .for_each(update);
             } else {
-                self.contacts
+                self.hot
                     .par_iter_mut()
+                    .zip(self.contacts.par_iter_mut())
                     .zip(self.touching.par_iter_mut())
                     .with_min_len(256)
                     .for_each(update);
@@ -475,6 +479,9 @@ impl Engine {
                 );
             }
         }
+        let listed = self.hot.len();
+        self.hot
+            .extend(self.contacts[listed..].iter().map(HotPair::of));
         self.touching.resize(self.contacts.len(), false);
         self.incidence = Incidence::build(
             self.bodies.len(),
@@ -484,6 +491,14 @@ impl Engine {
         );
         self.counters.breaks += 1;
         self.counters.rebuild += t0.elapsed();
+    }
+
+    /// Rebuilds the compact per-step view of the sub-contacts and their touching flags.
+    fn refresh_hot_pairs(&mut self) {
+        self.hot.clear();
+        self.hot.par_extend(self.contacts.par_iter().map(HotPair::of));
+        self.touching.clear();
+        self.touching.resize(self.contacts.len(), false);
     }
 
     fn refresh_glued_pairs(&mut self) {
@@ -612,6 +627,7 @@ impl Engine {
             + bytes(&self.contacts)
             + bytes(&self.wall_contacts)
             + self.incidence.memory_bytes()
+            + bytes(&self.hot)
             + bytes(&self.touching)
     }
 
@@ -757,8 +773,7 @@ impl Engine {
             l.yield_value = s.yield_value;
         }
         self.contacts = state.contacts.clone();
-        self.touching.clear();
-        self.touching.resize(self.contacts.len(), false);
+        self.refresh_hot_pairs();
         if !state.walls.is_empty() {
             for (w, s) in self.walls.iter_mut().zip(&state.walls) {
                 w.position = s.position;

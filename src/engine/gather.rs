@@ -19,69 +19,93 @@ const PARALLEL_MIN: usize = 2048;
 /// Entry tags: the top two bits say which list, the next bit that the body receives the opposite force.
 const KIND_SHIFT: u32 = 30;
 const LINK: u32 = 0;
-const CONTACT: u32 = 1;
 const WALL: u32 = 2;
 const OPPOSITE: u32 = 1 << 29;
 const INDEX_MASK: u32 = OPPOSITE - 1;
 
-/// For every body, the interaction records that act on it, in reduction order (CSR).
+/// For every body, the interaction records that act on it, in reduction order (CSR tables).
+///
+/// Links and wall contacts are listed one by one. Sub-contacts come in blocks, one per body pair (the
+/// list holds each pair's feature pairs together), and a body lists its blocks: the reduction scans a
+/// block's touching flags, which are contiguous, and reads only the records that touch. With every
+/// interface broken a body has ~90 sub-contacts in a handful of blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Incidence {
     start: Vec<u32>,
     entries: Vec<u32>,
+    block_start: Vec<u32>,
+    blocks: Vec<u32>,
+    block_range: Vec<(u32, u32)>,
 }
 
 impl Incidence {
-    /// Builds the table for `n_bodies` bodies (a counting sort that keeps list order within each body).
+    /// Builds the tables for `n_bodies` bodies (counting sorts that keep list order within each body).
     pub fn build(
         n_bodies: usize,
         links: &[Link],
         contacts: &[SubContact],
         wall_contacts: &[WallContact],
     ) -> Self {
-        let total = 2 * links.len() + 2 * contacts.len() + wall_contacts.len();
+        let total = 2 * links.len() + wall_contacts.len();
         assert!(
-            total < INDEX_MASK as usize,
+            total < INDEX_MASK as usize && contacts.len() < INDEX_MASK as usize,
             "more interactions than the force table can index"
         );
-        // Visits (body, tag) in reduction order.
+        // Links, then wall contacts, as (body, tag) in reduction order.
         let visit = |f: &mut dyn FnMut(u32, u32)| {
             for (k, l) in links.iter().enumerate() {
                 f(l.b, (LINK << KIND_SHIFT) | k as u32);
                 f(l.a, (LINK << KIND_SHIFT) | OPPOSITE | k as u32);
             }
-            for (k, c) in contacts.iter().enumerate() {
-                f(c.b, (CONTACT << KIND_SHIFT) | k as u32);
-                f(c.a, (CONTACT << KIND_SHIFT) | OPPOSITE | k as u32);
-            }
             for (k, c) in wall_contacts.iter().enumerate() {
                 f(c.body, (WALL << KIND_SHIFT) | k as u32);
             }
         };
-        let mut start = vec![0u32; n_bodies + 1];
-        visit(&mut |body, _| start[body as usize + 1] += 1);
-        for i in 0..n_bodies {
-            start[i + 1] += start[i];
+        let (start, entries) = counting_sort(n_bodies, total, visit);
+        // Runs of sub-contacts of one body pair.
+        let mut block_range: Vec<(u32, u32)> = Vec::new();
+        let key = |c: &SubContact| (c.a.min(c.b), c.a.max(c.b));
+        let mut k = 0;
+        while k < contacts.len() {
+            let first = k;
+            let pair = key(&contacts[k]);
+            while k < contacts.len() && key(&contacts[k]) == pair {
+                k += 1;
+            }
+            block_range.push((first as u32, k as u32));
         }
-        let mut fill = start.clone();
-        let mut entries = vec![0u32; total];
-        visit(&mut |body, tag| {
-            let slot = &mut fill[body as usize];
-            entries[*slot as usize] = tag;
-            *slot += 1;
-        });
-        Self { start, entries }
+        let visit_blocks = |f: &mut dyn FnMut(u32, u32)| {
+            for (j, &(first, _)) in block_range.iter().enumerate() {
+                let (a, b) = key(&contacts[first as usize]);
+                f(a, j as u32);
+                f(b, j as u32);
+            }
+        };
+        let (block_start, blocks) = counting_sort(n_bodies, 2 * block_range.len(), visit_blocks);
+        Self {
+            start,
+            entries,
+            block_start,
+            blocks,
+            block_range,
+        }
     }
 
-    /// Heap bytes of the table.
+    /// Heap bytes of the tables.
     pub fn memory_bytes(&self) -> usize {
-        (self.start.capacity() + self.entries.capacity()) * std::mem::size_of::<u32>()
+        (self.start.capacity()
+            + self.entries.capacity()
+            + self.block_start.capacity()
+            + self.blocks.capacity())
+            * std::mem::size_of::<u32>()
+            + self.block_range.capacity() * std::mem::size_of::<(u32, u32)>()
     }
 
-    /// Sets every free body's force to gravity plus the forces of its records, and its torque about the
-    /// centre of mass, then applies Cundall's non-local damping with coefficient `cundall` (Rockable's
-    /// vector form: each resultant scaled by 1 - alpha sign(F . v), the torque likewise with the angular
-    /// velocity). Contacts not `touching` (and wall contacts without overlap) carry nothing.
+    /// Sets every body's force to gravity plus the forces of its records, and its torque about the
+    /// centre of mass, then applies Cundall's non-local damping with coefficient `cundall` to the free
+    /// bodies (Rockable's vector form: each resultant scaled by 1 - alpha sign(F . v), the torque likewise
+    /// with the angular velocity). Only sub-contacts flagged in `touching` and wall contacts with overlap
+    /// act. Per body: links, then sub-contacts, then wall contacts, each in list order.
     #[allow(clippy::too_many_arguments)]
     pub fn reduce(
         &self,
@@ -107,30 +131,41 @@ impl Incidence {
             let x = position[i];
             let mut f = gravity * mass[i];
             let mut t = DVec3::ZERO;
-            for &tag in &self.entries[self.start[i] as usize..self.start[i + 1] as usize] {
+            let entries = &self.entries[self.start[i] as usize..self.start[i + 1] as usize];
+            // Links come first in the table, wall contacts last.
+            let walls_from = entries.partition_point(|tag| tag >> KIND_SHIFT == LINK);
+            for &tag in &entries[..walls_from] {
                 let k = (tag & INDEX_MASK) as usize;
-                let (fk, pk) = match tag >> KIND_SHIFT {
-                    LINK => (links[k].force, links[k].point),
-                    CONTACT => {
-                        if !touching[k] {
-                            continue;
-                        }
-                        (contacts[k].force, contacts[k].point)
-                    }
-                    _ => {
-                        let c = &wall_contacts[k];
-                        if c.overlap <= 0.0 {
-                            continue;
-                        }
-                        (c.force, c.point)
-                    }
-                };
+                let (fk, pk) = (links[k].force, links[k].point);
                 if tag & OPPOSITE == 0 {
                     f += fk;
                     t += (pk - x).cross(fk);
                 } else {
                     f -= fk;
                     t -= (pk - x).cross(fk);
+                }
+            }
+            for &j in &self.blocks[self.block_start[i] as usize..self.block_start[i + 1] as usize] {
+                let (first, end) = self.block_range[j as usize];
+                for k in first as usize..end as usize {
+                    if !touching[k] {
+                        continue;
+                    }
+                    let c = &contacts[k];
+                    if c.b as usize == i {
+                        f += c.force;
+                        t += (c.point - x).cross(c.force);
+                    } else {
+                        f -= c.force;
+                        t -= (c.point - x).cross(c.force);
+                    }
+                }
+            }
+            for &tag in &entries[walls_from..] {
+                let c = &wall_contacts[(tag & INDEX_MASK) as usize];
+                if c.overlap > 0.0 {
+                    f += c.force;
+                    t += (c.point - x).cross(c.force);
                 }
             }
             if cundall != 0.0 && !driven[i] {
@@ -153,6 +188,24 @@ impl Incidence {
                 .for_each(|(i, (f, t))| one(i, f, t));
         }
     }
+}
+
+/// A CSR table for `n` bodies from `visit`, which calls its argument with (body, tag) in reduction
+/// order: a counting sort, so list order is kept within each body.
+fn counting_sort(n: usize, total: usize, visit: impl Fn(&mut dyn FnMut(u32, u32))) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; n + 1];
+    visit(&mut |body, _| start[body as usize + 1] += 1);
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut entries = vec![0u32; total];
+    visit(&mut |body, tag| {
+        let slot = &mut fill[body as usize];
+        entries[*slot as usize] = tag;
+        *slot += 1;
+    });
+    (start, entries)
 }
 
 fn sign(x: f64) -> f64 {
