@@ -153,11 +153,23 @@ fn bench_prints_its_performance_lines_and_json() {
     let json = dir.join("bench.json");
     let out = bin()
         .args(["bench", "--scenes", "urc", "--thread-counts", "1,2"])
-        .args(["--steps", "2000", "--repeats", "3", "--warmup", "100", "--json"])
+        .args([
+            "--steps",
+            "2000",
+            "--repeats",
+            "3",
+            "--warmup",
+            "100",
+            "--json",
+        ])
         .arg(&json)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("cores"), "no machine line: {text}");
     let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("urc ")).collect();
@@ -176,7 +188,11 @@ fn bench_prints_its_performance_lines_and_json() {
         "rebuild",
         "B/body",
     ] {
-        assert!(lines[0].contains(field), "'{field}' missing from: {}", lines[0]);
+        assert!(
+            lines[0].contains(field),
+            "'{field}' missing from: {}",
+            lines[0]
+        );
     }
     assert!(lines[1].contains("vs 1 thread"), "{}", lines[1]);
     assert_eq!(text.matches("ms/step by stage").count(), 4, "{text}");

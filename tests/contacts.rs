@@ -211,14 +211,20 @@ fn plain_detection(k: &Kinematics, s: &SpheroPolyhedron, cutoff: f64) -> Vec<Sub
             for (f, face) in s.faces.iter().enumerate() {
                 let n = k.orientation[y as usize] * face.normal;
                 let (d, _) = point_polygon(p, &verts, &face.vertices, n);
-                keep(SubContact::new(x, y, FeatureKind::VertexFace, vx as u16, f as u16, 0.0), d);
+                keep(
+                    SubContact::new(x, y, FeatureKind::VertexFace, vx as u16, f as u16, 0.0),
+                    d,
+                );
             }
         }
     }
     for (ea, &[a0, a1]) in s.edges.iter().enumerate() {
         for (eb, &[b0, b1]) in s.edges.iter().enumerate() {
             let d = segment_segment_distance(v(0, a0), v(0, a1), v(1, b0), v(1, b1));
-            keep(SubContact::new(0, 1, FeatureKind::EdgeEdge, ea as u16, eb as u16, 0.0), d);
+            keep(
+                SubContact::new(0, 1, FeatureKind::EdgeEdge, ea as u16, eb as u16, 0.0),
+                d,
+            );
         }
     }
     out
@@ -250,7 +256,16 @@ fn detection_lists_exactly_the_pairs_of_the_plain_loops() {
             rng.random_range(-1.0..1.0),
         ) * (2.0 * shape.bounding_radius() * rng.random_range(0.0..1.0));
         let mut b = BodyStore::default();
-        b.push(DVec3::ZERO, qa, DVec3::ZERO, DVec3::ZERO, 1.0, DVec3::ONE, 0, 0);
+        b.push(
+            DVec3::ZERO,
+            qa,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            1.0,
+            DVec3::ONE,
+            0,
+            0,
+        );
         b.push(offset, qb, DVec3::ZERO, DVec3::ZERO, 1.0, DVec3::ONE, 0, 1);
         let wv = world_vertices(&b, &shape);
         let k = Kinematics::of(&b, &shapes, &starts, &wv);
@@ -263,6 +278,9 @@ fn detection_lists_exactly_the_pairs_of_the_plain_loops() {
         total += expected.len();
     }
     // The trials must exercise the detection: many poses with pairs, many without.
-    assert!(nonempty > 3_000 && nonempty < 17_000, "{nonempty} trials with pairs");
+    assert!(
+        nonempty > 3_000 && nonempty < 17_000,
+        "{nonempty} trials with pairs"
+    );
     assert!(total > 50_000, "{total} pairs in all");
 }

@@ -296,7 +296,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, RunError> {
                 .build()
                 .map_err(|e| RunError::Config(format!("cannot start {most} threads: {e}")))?;
             let t0 = Instant::now();
-            let scene = prepare_pool.install(|| PreparedScene::prepare(kind, bonds, &opts.cache))?;
+            let scene =
+                prepare_pool.install(|| PreparedScene::prepare(kind, bonds, &opts.cache))?;
             eprintln!(
                 "bench: {} {:?} prepared in {:.1} s",
                 kind.name(),

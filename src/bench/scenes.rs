@@ -1,6 +1,7 @@
 //! The benchmark's scenes, built reproducibly from seeds: one tube in the URC, and deposited samples of
 //! 200 and 2,000 tubes in the oedometer cell, each with its links intact or all broken.
 
+use crate::engine::EngineParams;
 use crate::engine::walls::AxisDrive;
 use crate::engine::{Engine, EngineState};
 use crate::io::Sample;
@@ -9,7 +10,6 @@ use crate::protocols::oedometer::{self, OedometerConfig, TOP};
 use crate::protocols::single_shell::RunError;
 use crate::protocols::urc::{self, UrcConfig};
 use crate::scene::Scene;
-use crate::engine::EngineParams;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -88,7 +88,7 @@ pub struct PreparedScene {
 }
 
 enum Source {
-    Urc(EngineParams, Scene),
+    Urc(Box<(EngineParams, Scene)>),
     Packing(Box<Sample>),
 }
 
@@ -100,7 +100,7 @@ impl PreparedScene {
             SceneKind::Urc => {
                 let (params, mut scene, walls, _) = urc::setup(&UrcConfig::default())?;
                 scene.walls = walls;
-                Source::Urc(params, scene)
+                Source::Urc(Box::new((params, scene)))
             }
             _ => Source::Packing(Box::new(cached_sample(kind, cache)?)),
         };
@@ -144,7 +144,7 @@ impl Source {
     /// An engine in `state` (or at the start of the pre-load when None), built on the current pool.
     fn engine(&self, state: Option<&EngineState>) -> Result<Engine, RunError> {
         let mut engine = match self {
-            Source::Urc(params, scene) => Engine::new(scene.clone(), params.clone())?,
+            Source::Urc(setup) => Engine::new(setup.1.clone(), setup.0.clone())?,
             Source::Packing(sample) => {
                 let mut e = oedometer::build_cell(&OedometerConfig::default(), sample)?.engine;
                 e.wall_mut(TOP).drive = [
@@ -192,10 +192,18 @@ fn cached_sample(kind: SceneKind, cache: &Path) -> Result<Sample, RunError> {
     let path = dir.join("sample.json");
     if path.exists() {
         return Sample::read(&path).map_err(|e| {
-            RunError::Config(format!("{e} (a stale bench cache? delete {} to rebuild it)", dir.display()))
+            RunError::Config(format!(
+                "{e} (a stale bench cache? delete {} to rebuild it)",
+                dir.display()
+            ))
         });
     }
-    eprintln!("bench: making the {} deposit into {} (once)", kind.name(), dir.display());
-    let (sample, _) = crate::protocols::deposit::run(&deposit_config(kind.tubes()), Some(&dir), false)?;
+    eprintln!(
+        "bench: making the {} deposit into {} (once)",
+        kind.name(),
+        dir.display()
+    );
+    let (sample, _) =
+        crate::protocols::deposit::run(&deposit_config(kind.tubes()), Some(&dir), false)?;
     Ok(sample)
 }

@@ -115,6 +115,7 @@ impl SubContact {
     /// Evaluates the contact law for a touching step (overlap > 0, unit normal `n` from a to b, closest
     /// point `pa` on a's core, r_a `ra`) and stores force, point and updated history.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn touch(
         &mut self,
         overlap: f64,
@@ -209,7 +210,6 @@ impl FeaturePair {
         }
         Some((dist, d / dist, pa))
     }
-
 }
 
 /// What the force loop reads of a sub-contact every step, kept in its own compact array beside the
@@ -419,10 +419,11 @@ impl FeatureMasks {
         let origin = k.position[y as usize];
         let mut local = [DVec3::ZERO; MAX_FEATURES];
         let mut vertices = 0u64;
-        let (mut all_lo, mut all_hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for v in 0..sx.vertices.len() {
+        let (mut all_lo, mut all_hi) =
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for (v, slot) in local.iter_mut().enumerate().take(sx.vertices.len()) {
             let p = to_y * (k.vertex(x, v as u16) - origin);
-            local[v] = p;
+            *slot = p;
             all_lo = all_lo.min(p);
             all_hi = all_hi.max(p);
             // Within the cutoff of the box: inside the box grown by the cutoff, and within the cutoff

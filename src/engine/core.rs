@@ -93,9 +93,11 @@ impl Engine {
                 params.cundall_damping
             )));
         }
-        if let Some(s) = scene.shapes.iter().find(|s| {
-            s.vertices.len().max(s.edges.len()).max(s.faces.len()) > MAX_FEATURES
-        }) {
+        if let Some(s) = scene
+            .shapes
+            .iter()
+            .find(|s| s.vertices.len().max(s.edges.len()).max(s.faces.len()) > MAX_FEATURES)
+        {
             return Err(EngineError::Invalid(format!(
                 "a shape has {} vertices, {} edges and {} faces; the contact detection handles at most {MAX_FEATURES} of each",
                 s.vertices.len(),
@@ -272,8 +274,9 @@ impl Engine {
         self.counters.integration += t0.elapsed();
     }
 
-    /// Rebuilds the body-pair list and every feature pair when motion could have closed the skin (or an
-    /// interface broke), carrying the tangential history of surviving feature pairs over.
+    /// Rebuilds the body-pair list and every feature pair when motion could have closed the skin (or a
+    /// rebuild was requested: after a restore or at a checkpoint), carrying the tangential history of
+    /// surviving feature pairs over. Broken interfaces do not need one (see `break_yielded_interfaces`).
     fn update_neighbours(&mut self) {
         let skin = self.params.skin;
         let t0 = Instant::now();
@@ -322,7 +325,9 @@ impl Engine {
         for part in found {
             fresh.extend_from_slice(&part);
         }
-        carry_history(&history, &mut fresh, SubContact::key, |c, t| c.tangential = t);
+        carry_history(&history, &mut fresh, SubContact::key, |c, t| {
+            c.tangential = t
+        });
         drop(history);
         // A pair apart at the build is open in its first evaluation, which forgets its history.
         for c in fresh.iter_mut().filter(|c| c.gap > 0.0) {
@@ -496,7 +501,8 @@ impl Engine {
     /// Rebuilds the compact per-step view of the sub-contacts and their touching flags.
     fn refresh_hot_pairs(&mut self) {
         self.hot.clear();
-        self.hot.par_extend(self.contacts.par_iter().map(HotPair::of));
+        self.hot
+            .par_extend(self.contacts.par_iter().map(HotPair::of));
         self.touching.clear();
         self.touching.resize(self.contacts.len(), false);
     }

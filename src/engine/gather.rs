@@ -192,7 +192,11 @@ impl Incidence {
 
 /// A CSR table for `n` bodies from `visit`, which calls its argument with (body, tag) in reduction
 /// order: a counting sort, so list order is kept within each body.
-fn counting_sort(n: usize, total: usize, visit: impl Fn(&mut dyn FnMut(u32, u32))) -> (Vec<u32>, Vec<u32>) {
+fn counting_sort(
+    n: usize,
+    total: usize,
+    visit: impl Fn(&mut dyn FnMut(u32, u32)),
+) -> (Vec<u32>, Vec<u32>) {
     let mut start = vec![0u32; n + 1];
     visit(&mut |body, _| start[body as usize + 1] += 1);
     for i in 0..n {

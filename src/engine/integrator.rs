@@ -76,24 +76,26 @@ pub fn closing_half_kick(b: &mut BodyStore, dt: f64) {
             .iter_mut()
             .zip(b.angular_momentum.iter_mut())
             .zip(b.angular_velocity.iter_mut().zip(b.driven.iter()))
-            .zip(b.force.iter().zip(b.torque.iter()).zip(
-                b.mass
-                    .iter()
-                    .zip(b.orientation.iter().zip(b.principal_inertia.iter())),
-            ))
+            .zip(
+                b.force.iter().zip(b.torque.iter()).zip(
+                    b.mass
+                        .iter()
+                        .zip(b.orientation.iter().zip(b.principal_inertia.iter())),
+                ),
+            )
             .for_each(kick);
     } else {
         b.velocity
             .par_iter_mut()
             .zip(b.angular_momentum.par_iter_mut())
             .zip(b.angular_velocity.par_iter_mut().zip(b.driven.par_iter()))
-            .zip(b.force.par_iter().zip(b.torque.par_iter()).zip(
-                b.mass.par_iter().zip(
-                    b.orientation
+            .zip(
+                b.force.par_iter().zip(b.torque.par_iter()).zip(
+                    b.mass
                         .par_iter()
-                        .zip(b.principal_inertia.par_iter()),
+                        .zip(b.orientation.par_iter().zip(b.principal_inertia.par_iter())),
                 ),
-            ))
+            )
             .with_min_len(512)
             .for_each(kick);
     }
@@ -230,7 +232,10 @@ mod tests {
         for k in 0..2000 {
             let x = (k as f64 - 1000.0) * 1e-6 + 1e-9;
             let (s, c) = sin_cos(x);
-            assert!((s - x.sin()).abs() <= 2.0 * f64::EPSILON * x.abs(), "sin {x}");
+            assert!(
+                (s - x.sin()).abs() <= 2.0 * f64::EPSILON * x.abs(),
+                "sin {x}"
+            );
             assert!((c - x.cos()).abs() <= 2.0 * f64::EPSILON, "cos {x}");
         }
     }

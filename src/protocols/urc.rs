@@ -7,11 +7,11 @@ use super::single_shell::{
     single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
-use crate::engine::{Engine, EngineParams};
-use crate::scene::Scene;
 use crate::engine::walls::Wall;
+use crate::engine::{Engine, EngineParams};
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
+use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
