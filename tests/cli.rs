@@ -1,7 +1,7 @@
 //! The command line: the default run and its outputs, and one-line errors for bad inputs.
 
 mod common;
-use common::{assert_one_line_error, bin, run_in};
+use common::{assert_one_line_error, assert_success, bin, run_in};
 use shellcrush::config::Model;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -117,11 +117,7 @@ fn default_urc_run_writes_the_documented_outputs() {
         .args(["urc", "--out", dir.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("peak force"), "{stdout}");
     let csv = std::fs::read_to_string(dir.join("urc.csv")).unwrap();
@@ -165,11 +161,7 @@ fn bench_prints_its_performance_lines_and_json() {
         .arg(&json)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("cores"), "no machine line: {text}");
     let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("urc ")).collect();

@@ -46,16 +46,46 @@ fn all_pairs(s: &SpheroPolyhedron) -> Vec<SubContact> {
     out
 }
 
-fn random_rotation(rng: &mut StdRng, max_angle: f64) -> DQuat {
-    let axis = DVec3::new(
+fn random_unit(rng: &mut StdRng, fallback: DVec3) -> DVec3 {
+    DVec3::new(
         rng.random_range(-1.0..1.0),
         rng.random_range(-1.0..1.0),
         rng.random_range(-1.0..1.0),
-    );
-    DQuat::from_axis_angle(
-        axis.normalize_or(DVec3::X),
-        rng.random_range(0.0..max_angle),
     )
+    .normalize_or(fallback)
+}
+
+fn random_rotation(rng: &mut StdRng, max_angle: f64) -> DQuat {
+    DQuat::from_axis_angle(random_unit(rng, DVec3::X), rng.random_range(0.0..max_angle))
+}
+
+/// Orientations of two sectors: near-aligned within `near` rad on even trials (as neighbouring sectors
+/// and fragments), arbitrary on odd ones.
+fn relative_rotations(rng: &mut StdRng, trial: usize, near: f64) -> (DQuat, DQuat) {
+    let qa = random_rotation(rng, std::f64::consts::PI);
+    let qb = if trial.is_multiple_of(2) {
+        qa * random_rotation(rng, near)
+    } else {
+        random_rotation(rng, std::f64::consts::PI)
+    };
+    (qa, qb)
+}
+
+/// Sector 0 at the origin, sector 1 at `xb`, both at rest.
+fn two_sectors(qa: DQuat, qb: DQuat, xb: DVec3) -> BodyStore {
+    let mut b = BodyStore::default();
+    b.push(
+        DVec3::ZERO,
+        qa,
+        DVec3::ZERO,
+        DVec3::ZERO,
+        1.0,
+        DVec3::ONE,
+        0,
+        0,
+    );
+    b.push(xb, qb, DVec3::ZERO, DVec3::ZERO, 1.0, DVec3::ONE, 0, 1);
+    b
 }
 
 #[test]
@@ -70,40 +100,9 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
     let mut rng = StdRng::seed_from_u64(11);
     let (mut checked, mut active_seen) = (0usize, 0usize);
     for trial in 0..6_000 {
-        // Relative pose: near-aligned (as neighbouring sectors and fragments) or arbitrary.
-        let qa = random_rotation(&mut rng, std::f64::consts::PI);
-        let qb = if trial % 2 == 0 {
-            qa * random_rotation(&mut rng, 0.3)
-        } else {
-            random_rotation(&mut rng, std::f64::consts::PI)
-        };
-        let dir = DVec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        )
-        .normalize_or(DVec3::Y);
-        let mut b = BodyStore::default();
-        b.push(
-            DVec3::ZERO,
-            qa,
-            DVec3::ZERO,
-            DVec3::ZERO,
-            1.0,
-            DVec3::ONE,
-            0,
-            0,
-        );
-        b.push(
-            DVec3::ZERO,
-            qb,
-            DVec3::ZERO,
-            DVec3::ZERO,
-            1.0,
-            DVec3::ONE,
-            0,
-            1,
-        );
+        let (qa, qb) = relative_rotations(&mut rng, trial, 0.3);
+        let dir = random_unit(&mut rng, DVec3::Y);
+        let mut b = two_sectors(qa, qb, DVec3::ZERO);
         // Push b out along `dir` until the dilated surfaces are separated by a gap in [-0.3, 0.6] skin.
         let target = rng.random_range(-0.3..0.6) * skin;
         // Surface gap: the closest points of two convex cores are those of some active feature pair.
@@ -138,19 +137,9 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
         for i in 0..2 {
             let budget = 0.499 * skin * rng.random_range(0.0..1.0);
             let share = rng.random_range(0.0..1.0);
-            let dx = DVec3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            )
-            .normalize_or(DVec3::X);
+            let dx = random_unit(&mut rng, DVec3::X);
             b.position[i] += dx * (budget * share);
-            let axis = DVec3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            )
-            .normalize_or(DVec3::Z);
+            let axis = random_unit(&mut rng, DVec3::Z);
             b.orientation[i] =
                 DQuat::from_axis_angle(axis, budget * (1.0 - share) / reach) * b.orientation[i];
         }
@@ -243,30 +232,14 @@ fn detection_lists_exactly_the_pairs_of_the_plain_loops() {
     let mut rng = StdRng::seed_from_u64(5);
     let (mut nonempty, mut total) = (0usize, 0usize);
     for trial in 0..20_000 {
-        let qa = random_rotation(&mut rng, std::f64::consts::PI);
-        let qb = if trial % 2 == 0 {
-            qa * random_rotation(&mut rng, 0.2)
-        } else {
-            random_rotation(&mut rng, std::f64::consts::PI)
-        };
+        let (qa, qb) = relative_rotations(&mut rng, trial, 0.2);
         // Centres up to a bounding diameter apart: from deep overlap to just out of reach.
         let offset = DVec3::new(
             rng.random_range(-1.0..1.0),
             rng.random_range(-1.0..1.0),
             rng.random_range(-1.0..1.0),
         ) * (2.0 * shape.bounding_radius() * rng.random_range(0.0..1.0));
-        let mut b = BodyStore::default();
-        b.push(
-            DVec3::ZERO,
-            qa,
-            DVec3::ZERO,
-            DVec3::ZERO,
-            1.0,
-            DVec3::ONE,
-            0,
-            0,
-        );
-        b.push(offset, qb, DVec3::ZERO, DVec3::ZERO, 1.0, DVec3::ONE, 0, 1);
+        let b = two_sectors(qa, qb, offset);
         let wv = world_vertices(&b, &shape);
         let k = Kinematics::of(&b, &shapes, &starts, &wv);
         let mut listed = Vec::new();

@@ -2,7 +2,7 @@
 //! exact sample round trip, checkpoint/resume equality, and one-line errors for bad inputs.
 
 mod common;
-use common::{assert_one_line_error, bin, run_in};
+use common::{assert_one_line_error, assert_success, bin, run_in};
 use shellcrush::analysis::packing::measure;
 use shellcrush::engine::{Engine, EngineState};
 use shellcrush::io::Sample;
@@ -393,11 +393,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     let _: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&checkpoint).unwrap()).unwrap();
     let out = args("killed").arg("--resume").output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let read = |d: &str, f: &str| std::fs::read(dir.join(d).join(f)).unwrap();
     assert_eq!(
         read("straight", "oedometer.csv"),
@@ -476,11 +472,7 @@ fn predict_writes_the_analytic_curve() {
         .arg(&path)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = std::fs::read_to_string(&path).unwrap();
     let rows: Vec<Vec<f64>> = text
         .lines()

@@ -9,6 +9,15 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_shellcrush"))
 }
 
+/// Exited with status 0 (else fails showing stderr).
+pub fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// Exits non-zero with exactly one line on stderr that contains every `needle`.
 pub fn assert_one_line_error(out: &Output, needles: &[&str]) {
     assert!(!out.status.success(), "expected failure, got success");
