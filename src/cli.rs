@@ -5,6 +5,7 @@ use crate::config::load;
 use crate::io::Sample;
 use crate::protocols::single_shell::TestSummary;
 use crate::protocols::{deposit, oedometer, shear, urc};
+use crate::rockable;
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -26,6 +27,9 @@ enum Command {
     Urc {
         /// TOML config; built-in defaults (the paper's reference case) when omitted.
         config: Option<PathBuf>,
+        /// Run on this sample (an imported native URC case with its two plates) instead of a fresh tube.
+        #[arg(long)]
+        sample: Option<PathBuf>,
         /// Output directory for urc.csv and summary.json.
         #[arg(long, default_value = "out/urc")]
         out: PathBuf,
@@ -92,6 +96,49 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Reads a Rockable configuration (and its shape library and driving system) as a sample, plus the
+    /// model config its laws map to (OUT with the extension .toml) and an import report (.import.json).
+    ImportRockable {
+        /// The native configuration (input.txt, conf<N>).
+        conf: PathBuf,
+        /// Shape library (default: the conf's shapeFile, next to the conf).
+        #[arg(long)]
+        shapes: Option<PathBuf>,
+        /// Driving system (default: drivingSystem.txt next to the conf, if present).
+        #[arg(long)]
+        driving: Option<PathBuf>,
+        /// Sample file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Writes a sample as a Rockable case: DIR/input.txt, DIR/shapes.shp, DIR/drivingSystem.txt.
+    ExportRockable {
+        /// Sample file.
+        sample: PathBuf,
+        /// Model config ([links], [contact], [engine], [urc]); built-in defaults when omitted.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// End time of the native run, s (default: the URC's travel for a URC sample, else 0.05 s).
+        #[arg(long)]
+        tmax: Option<f64>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Compares a URC or shear run of ours with a native run: peaks, curve distances, breakage; writes
+    /// compare.json, compare.csv and compare.svg.
+    Compare {
+        /// Our run directory (urc.csv or shear.csv, summary.json).
+        ours: PathBuf,
+        /// The native run directory (drivingSystem.txt, dataExtractors.txt, its TrackBody files, conf*).
+        theirs: PathBuf,
+        /// Output directory (default: OURS/compare).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Fail (exit 1) when the peak forces differ by more than this fraction.
+        #[arg(long)]
+        max_peak_difference: Option<f64>,
+    },
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
         /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
@@ -127,9 +174,15 @@ pub fn run() -> Result<(), String> {
     }
     let progress = std::io::stderr().is_terminal();
     match cli.command {
-        Command::Urc { config, out } => {
+        Command::Urc {
+            config,
+            sample,
+            out,
+        } => {
             let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-            let s = urc::run(&cfg, Some(&out), progress).map_err(|e| e.to_string())?;
+            let sample = sample.map(|p| Sample::read(&p)).transpose()?;
+            let s =
+                urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| e.to_string())?;
             print_summary(&s, &out, "f_I*");
         }
         Command::Shear { config, out } => {
@@ -264,6 +317,54 @@ pub fn run() -> Result<(), String> {
                 crate::io::write_json_atomic(&path, &report).map_err(|e| e.to_string())?;
             }
         }
+        Command::ImportRockable {
+            conf,
+            shapes,
+            driving,
+            out,
+        } => import_rockable(&conf, shapes, driving, &out)?,
+        Command::ExportRockable {
+            sample,
+            config,
+            tmax,
+            out,
+        } => {
+            let sample = Sample::read(&sample)?;
+            let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+            let r =
+                rockable::export::export(&sample, &cfg, tmax, &out).map_err(|e| e.to_string())?;
+            for w in &r.warnings {
+                eprintln!("warning: {w}");
+            }
+            println!(
+                "export-rockable: {} particles ({} driven), {} interfaces, dt {:e} s, tmax {:e} s -> {}",
+                r.particles,
+                r.driven,
+                r.interfaces,
+                r.dt_s,
+                r.tmax_s,
+                out.display()
+            );
+        }
+        Command::Compare {
+            ours,
+            theirs,
+            out,
+            max_peak_difference,
+        } => {
+            let out = out.unwrap_or_else(|| ours.join("compare"));
+            let c = rockable::compare::compare(&ours, &theirs, &out)?;
+            print_comparison(&c, &out);
+            if let Some(tol) = max_peak_difference
+                && c.peak_force_relative_difference.abs() > tol
+            {
+                return Err(format!(
+                    "peak forces differ by {:.2} %, more than --max-peak-difference {:.2} %",
+                    100.0 * c.peak_force_relative_difference.abs(),
+                    100.0 * tol
+                ));
+            }
+        }
         Command::Predict {
             run,
             e0,
@@ -331,5 +432,119 @@ fn print_summary(s: &TestSummary, out: &std::path::Path, strength: &str) {
         s.neighbour_rebuilds,
         stages.join(", ")
     );
+    println!("  outputs: {}", out.display());
+}
+
+fn import_rockable(
+    conf: &std::path::Path,
+    shapes: Option<PathBuf>,
+    driving: Option<PathBuf>,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    let opts = rockable::import::ImportOptions { shapes, driving };
+    let imp = rockable::import::import(conf, &opts).map_err(|e| e.to_string())?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        crate::io::ensure_dir(dir).map_err(|e| e.to_string())?;
+    }
+    imp.sample.write(out).map_err(|e| e.to_string())?;
+    let toml_path = out.with_extension("toml");
+    std::fs::write(&toml_path, imp.config_toml())
+        .map_err(|e| format!("cannot write {}: {e}", toml_path.display()))?;
+    let report_path = out.with_extension("import.json");
+    crate::io::write_json_atomic(&report_path, &imp.report).map_err(|e| e.to_string())?;
+    let r = &imp.report;
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "import-rockable: {} particles -> {} tube(s) of {} sectors and {} wall(s); {} interfaces holding ({} bonds), {} broken; {} contact records",
+        r.particles,
+        r.tubes,
+        r.sectors_per_tube,
+        r.walls,
+        r.interfaces_holding,
+        r.bonds,
+        r.interfaces_broken,
+        r.contacts_in_file
+    );
+    println!(
+        "  tube {:?}; vertices match this program's sector to {:.1e} m; bond gaps up to {:.1e} m",
+        imp.sample.tube, r.max_vertex_mismatch_m, r.max_bond_gap_m
+    );
+    if let (Some(vf), Some(i)) = (r.volume_file_m3, r.inertia_per_mass_file_m2) {
+        println!(
+            "  sector volume {vf:e} m3 from the shape file (ours {:e}, {:+.3} %); I/m {:?} m2 (ours {:?}): the file's values are kept",
+            r.volume_ours_m3,
+            100.0 * (r.volume_ours_m3 - vf) / vf,
+            i,
+            r.inertia_per_mass_ours_m2
+        );
+    }
+    println!(
+        "  outputs: {} (sample), {} (model config{}), {}",
+        out.display(),
+        toml_path.display(),
+        if imp.is_urc {
+            " with [urc]: run `shellcrush urc CONFIG --sample SAMPLE`"
+        } else {
+            ""
+        },
+        report_path.display()
+    );
+    Ok(())
+}
+
+fn print_comparison(c: &rockable::compare::Comparison, out: &std::path::Path) {
+    println!(
+        "compare: peak {:.3} N at {:.4} mm (ours) vs {:.3} N at {:.4} mm (native): {:+.2} % force, {:+.2} % displacement",
+        c.peak_force_ours_n,
+        c.displacement_at_peak_ours_m * 1e3,
+        c.peak_force_theirs_n,
+        c.displacement_at_peak_theirs_m * 1e3,
+        100.0 * c.peak_force_relative_difference,
+        100.0 * c.displacement_at_peak_relative_difference
+    );
+    let mm = |d: Option<f64>| d.map_or("none".to_string(), |d| format!("{:.4} mm", d * 1e3));
+    println!(
+        "  primary breakage (force drop below 80 % of its maximum): ours {}, native {}",
+        mm(c.primary_breakage_ours_m),
+        mm(c.primary_breakage_theirs_m)
+    );
+    for (name, d) in [
+        ("to the peak", &c.distance_to_peak),
+        ("whole", &c.distance_whole),
+    ] {
+        println!(
+            "  curve distance {name} (0-{:.4} mm): max {:.3} N ({:.2} % of the native peak), RMS {:.3} N ({:.2} %)",
+            d.to_m * 1e3,
+            d.max_n,
+            100.0 * d.max_relative,
+            d.rms_n,
+            100.0 * d.rms_relative
+        );
+    }
+    let ours: Vec<String> = c
+        .breakage_ours
+        .iter()
+        .map(|b| format!("{:.4} mm", b.displacement_m * 1e3))
+        .collect();
+    println!(
+        "  breakage, ours: {} interfaces at [{}]",
+        ours.len(),
+        ours.join(", ")
+    );
+    let theirs: Vec<String> = c
+        .breakage_theirs
+        .iter()
+        .map(|b| {
+            format!(
+                "{} by t = {:e} s ({:.4} mm)",
+                b.broken_interfaces,
+                b.time_s,
+                b.displacement_m * 1e3
+            )
+        })
+        .collect();
+    println!("  breakage, native (snapshots): [{}]", theirs.join(", "));
     println!("  outputs: {}", out.display());
 }

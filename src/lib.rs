@@ -19,4 +19,5 @@ pub mod geometry;
 pub mod io;
 pub mod math;
 pub mod protocols;
+pub mod rockable;
 pub mod scene;

@@ -73,8 +73,8 @@ fn deposit_reaches_static_equilibrium_by_the_criterion() {
     for i in 0..b.len() {
         for v in &engine.shapes()[0].vertices {
             let p = b.position[i] + b.orientation[i] * *v;
-            assert!(p.truncate().length() + r <= sample.cell.radius + 1e-5);
-            assert!(p.z - r >= -1e-5 && p.z + r <= sample.cell.top + 1e-12);
+            assert!(p.truncate().length() + r <= sample.cell.unwrap().radius + 1e-5);
+            assert!(p.z - r >= -1e-5 && p.z + r <= sample.cell.unwrap().top + 1e-12);
         }
     }
     // A static packing: a further 2000 steps in the DEM engine hardly move it.
@@ -106,7 +106,7 @@ fn restored(sample: &Sample) -> (Engine, shellcrush::analysis::packing::TubeLayo
         "cell",
         DVec3::ZERO,
         DVec3::Z,
-        sample.cell.radius,
+        sample.cell.unwrap().radius,
     ));
     let mut engine = Engine::new(scene, cfg.validate().unwrap()).unwrap();
     engine.restore(&sample.state).unwrap();

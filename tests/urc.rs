@@ -11,7 +11,7 @@ fn urc(edit: impl FnOnce(&mut UrcConfig)) -> TestSummary {
     let mut cfg = UrcConfig::default();
     cfg.urc.max_displacement = 2.6e-4;
     edit(&mut cfg);
-    run(&cfg, None, false).unwrap()
+    run(&cfg, None, None, false).unwrap()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -207,7 +207,7 @@ fn whole_curve_follows_the_native_code_before_and_after_primary_breakage() {
     let dir = std::env::temp_dir().join(format!("shellcrush-urc-curve-{}", std::process::id()));
     let mut cfg = UrcConfig::default();
     cfg.urc.max_displacement = 5.0e-4;
-    run(&cfg, Some(&dir), false).unwrap();
+    run(&cfg, None, Some(&dir), false).unwrap();
     let ours = read_curve(&dir.join("urc.csv"));
     // Loading branch (linear elastic ring), then the two half-rings after primary breakage.
     for (d, tol) in [

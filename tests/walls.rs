@@ -99,7 +99,7 @@ fn skin_changes_rebuild_count_but_not_the_result() {
     let run_with = |skin: f64| {
         let mut cfg = UrcConfig::default();
         cfg.engine.skin = skin;
-        run(&cfg, None, false).unwrap()
+        run(&cfg, None, None, false).unwrap()
     };
     let (a, b) = (run_with(2.5e-5), run_with(1e-4));
     // Secondary breakage happens with the half-rings in sector-sector contact: the lists must hold

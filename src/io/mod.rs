@@ -13,6 +13,16 @@ pub struct OutputError {
     source: std::io::Error,
 }
 
+impl OutputError {
+    /// The error `source` on `path`.
+    pub fn new(path: &Path, source: std::io::Error) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
 fn wrap(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     move |source| OutputError {
         path: path.to_path_buf(),

@@ -1,7 +1,9 @@
 //! Sample files: a deposited packing of tubes, ready for `oedometer`.
 //!
-//! Format (JSON, `format = "shellcrush-sample"`, `version = 1`): the tube geometry, the cell, the number
-//! of tubes and the full engine state ([`EngineState`]: every sector's position, orientation, velocity,
+//! Format (JSON, `format = "shellcrush-sample"`, `version = 2`; version 1 files are read too): the tube
+//! geometry, the cell (absent for a sample without one, such as an imported single-shell test), the walls
+//! a sample brings along (imported driven bodies; none for a deposit), the sector mass properties when
+//! they come from elsewhere (an imported shape file), the number of tubes and the full engine state ([`EngineState`]: every sector's position, orientation, velocity,
 //! angular momentum and last resultant; every link's tangential force; every feature pair with its
 //! tangential history). Tube t owns sectors t*n..(t+1)*n (n = N_circ N_axial, axial-major); the links are
 //! implied by the tube geometry. Numbers are written with shortest round-trip formatting and read back
@@ -9,14 +11,19 @@
 
 use super::{OutputError, write_json_atomic};
 use crate::engine::EngineState;
+use crate::engine::walls::Wall;
 use crate::geometry::TubeGeometry;
+use crate::math::DVec3;
+use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Format tag of sample files.
 pub const SAMPLE_FORMAT: &str = "shellcrush-sample";
 /// Current sample format version.
-pub const SAMPLE_VERSION: u32 = 1;
+pub const SAMPLE_VERSION: u32 = 2;
+/// Oldest version still read (version 1 had no `walls` nor `sector_mass` and always a cell).
+pub const OLDEST_SAMPLE_VERSION: u32 = 1;
 
 /// The cylindrical cell: the inside of a vertical cylinder about the z axis through the origin.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,6 +44,38 @@ impl CellGeometry {
     }
 }
 
+/// A flat wall a sample brings along: an infinite plane, with the velocity it is driven at.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleWall {
+    /// Label.
+    pub name: String,
+    /// A point of the plane, m.
+    pub point: DVec3,
+    /// Unit normal pointing to the sectors.
+    pub normal: DVec3,
+    /// Imposed velocity, m/s.
+    pub velocity: DVec3,
+}
+
+impl SampleWall {
+    /// The engine's wall.
+    pub fn wall(&self) -> Wall {
+        Wall::plane(&self.name, self.point, self.normal).with_velocity(self.velocity)
+    }
+}
+
+/// Mass properties of every sector when they are not computed from the tube geometry (an imported
+/// shape file brings its own, computed by the native code by Monte-Carlo integration).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectorMass {
+    /// Volume, m^3 (mass = tube density x volume).
+    pub volume: f64,
+    /// Principal moments of inertia over the mass, about the body axes, m^2.
+    pub inertia_per_mass: DVec3,
+}
+
 /// A packing of tubes in a cell.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -47,8 +86,15 @@ pub struct Sample {
     pub version: u32,
     /// Geometry of every tube.
     pub tube: TubeGeometry,
-    /// The cell.
-    pub cell: CellGeometry,
+    /// The cell; None for a sample that has none (an imported single-shell test).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<CellGeometry>,
+    /// Walls that come with the sample (imported plates); empty for a deposit.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<SampleWall>,
+    /// Sector mass properties, when not those of the tube geometry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sector_mass: Option<SectorMass>,
     /// Number of tubes.
     pub n_tubes: usize,
     /// How the sample was made (config and seeds), for the record.
@@ -78,9 +124,12 @@ impl Sample {
                 header.format
             )));
         }
-        if header.version != Some(SAMPLE_VERSION) {
+        if !header
+            .version
+            .is_some_and(|v| (OLDEST_SAMPLE_VERSION..=SAMPLE_VERSION).contains(&v))
+        {
             return Err(bad(format!(
-                "version {:?} is not supported by this program (version {SAMPLE_VERSION}); make the sample again with this version",
+                "version {:?} is not supported by this program (versions {OLDEST_SAMPLE_VERSION} to {SAMPLE_VERSION}); make the sample again with this version",
                 header.version
             )));
         }
@@ -115,13 +164,48 @@ impl Sample {
         if !finite {
             return Err("a sector has a non-finite position, orientation or velocity".into());
         }
-        let c = &self.cell;
-        if !(c.radius > 0.0 && c.top > c.bottom) {
+        if let Some(c) = &self.cell
+            && !(c.radius > 0.0 && c.top > c.bottom)
+        {
             return Err(format!(
                 "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom",
                 c.radius, c.bottom, c.top
             ));
         }
+        for w in &self.walls {
+            if !(w.point.is_finite()
+                && w.velocity.is_finite()
+                && (w.normal.length() - 1.0).abs() < 1e-9)
+            {
+                return Err(format!(
+                    "wall '{}': point and velocity must be finite and the normal a unit vector",
+                    w.name
+                ));
+            }
+        }
+        if let Some(m) = &self.sector_mass
+            && !(m.volume > 0.0 && m.inertia_per_mass.min_element() > 0.0)
+        {
+            return Err("sector_mass: volume and inertia_per_mass must be positive".into());
+        }
         Ok(())
+    }
+
+    /// The cell, or an error saying the sample has none.
+    pub fn cell(&self) -> Result<CellGeometry, String> {
+        self.cell.ok_or_else(|| {
+            "the sample has no cell (an imported single-shell test?): the oedometer needs a sample made by `deposit`".to_string()
+        })
+    }
+
+    /// Gives the scene's sectors the sample's mass properties, when it has its own.
+    pub fn apply_sector_mass(&self, scene: &mut Scene) {
+        if let Some(m) = &self.sector_mass {
+            let mass = self.tube.density * m.volume;
+            for b in &mut scene.bodies {
+                b.mass = mass;
+                b.inertia = m.inertia_per_mass * mass;
+            }
+        }
     }
 }

@@ -416,10 +416,11 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
     let model = cfg.model(sample);
     let params = model.engine_params().map_err(RunError::Config)?;
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
-    let cell = sample.cell;
+    let cell = sample.cell().map_err(RunError::Config)?;
     let packing = scene_from_state(&sample.tube, sample.n_tubes, &sample.state, &mut strengths)?;
     let layout: TubeLayout = packing.layout;
     let mut scene = packing.scene;
+    sample.apply_sector_mass(&mut scene);
     let area = std::f64::consts::PI * cell.radius.powi(2);
     let h0 = cell.top - cell.bottom;
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
@@ -469,7 +470,7 @@ pub fn run(
         h0,
         e0,
     } = build_cell(cfg, sample)?;
-    let cell = sample.cell;
+    let cell = sample.cell().map_err(RunError::Config)?;
     let o = &cfg.oedometer;
     ensure_dir(out)?;
     let checkpoint_path = out.join("checkpoint.json");

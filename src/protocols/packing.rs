@@ -60,3 +60,14 @@ pub fn scene_from_state(
     }
     Ok(p)
 }
+
+/// The scene of a sample: its tubes at the state's poses, its own sector mass properties and walls.
+pub fn sample_scene(
+    sample: &crate::io::Sample,
+    strengths: &mut StrengthModel,
+) -> Result<PackingScene, RunError> {
+    let mut p = scene_from_state(&sample.tube, sample.n_tubes, &sample.state, strengths)?;
+    sample.apply_sector_mass(&mut p.scene);
+    p.scene.walls = sample.walls.iter().map(|w| w.wall()).collect();
+    Ok(p)
+}

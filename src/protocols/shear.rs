@@ -141,6 +141,7 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         scene,
         Vec::new(),
         &grips,
+        None,
         &frame,
         &control,
         strength,

@@ -4,7 +4,7 @@
 use crate::config::Model;
 use crate::engine::EngineParams;
 use crate::engine::walls::Wall;
-use crate::engine::{Engine, EngineError};
+use crate::engine::{Engine, EngineError, EngineState};
 use crate::geometry::ShapeError;
 use crate::io::{CsvSeries, OutputError, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
@@ -186,6 +186,7 @@ pub fn run_test(
     scene: Scene,
     walls: Vec<Wall>,
     grips: &[(usize, DVec3)],
+    initial: Option<&EngineState>,
     frame: &dyn LoadFrame,
     control: &TestControl,
     reference_strength: f64,
@@ -198,6 +199,9 @@ pub fn run_test(
     let mut scene = scene;
     scene.walls = walls;
     let mut engine = Engine::new(scene, params)?;
+    if let Some(s) = initial {
+        engine.restore(s)?;
+    }
     for &(i, v) in grips {
         engine.drive_body(i, v);
     }

@@ -2,16 +2,18 @@
 //!
 //! Tube axis z, plate normal y; the bottom plate is fixed, the top plate moves down at constant velocity.
 
+use super::packing::sample_scene;
 use super::single_shell::{
     LoadFrame, RunError, TestControl, TestSummary, require_even_sectors, run_test,
     single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::walls::Wall;
-use crate::engine::{Engine, EngineParams};
+use crate::engine::{Engine, EngineParams, EngineState};
 use crate::geometry::TubeGeometry;
+use crate::io::Sample;
 use crate::math::DVec3;
-use crate::scene::Scene;
+use crate::scene::{InterfaceKind, Scene};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
@@ -129,9 +131,79 @@ pub fn setup(cfg: &UrcConfig) -> Result<(EngineParams, Scene, Vec<Wall>, f64), R
     Ok((params, scene, walls, hi.y))
 }
 
-/// Runs the URC; writes DIR/urc.csv and DIR/summary.json when `out` is given.
-pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSummary, RunError> {
-    let (params, scene, walls, top_start) = setup(cfg)?;
+/// The URC set-up of a sample that brings its own plates (an imported native case): the sample's tube
+/// at its state's poses, walls 0 (bottom, normal +y, fixed) and 1 (top, normal -y) from the sample, the
+/// top one driven down at `urc.plate_velocity`. The config's `[tube]` must be the default or the
+/// sample's. Returns the state to start from as well.
+pub fn setup_from_sample(
+    cfg: &UrcConfig,
+    sample: &Sample,
+) -> Result<(EngineParams, Scene, Vec<Wall>, f64, EngineState), RunError> {
+    if cfg.tube != TubeGeometry::default() && cfg.tube != sample.tube {
+        return Err(RunError::Config(
+            "[tube] differs from the sample's tube: with --sample the tube is the sample's; remove [tube] or make it equal".into(),
+        ));
+    }
+    let cfg = UrcConfig {
+        tube: sample.tube.clone(),
+        ..cfg.clone()
+    };
+    let model = cfg.model();
+    let params = model.engine_params().map_err(RunError::Config)?;
+    let [bottom, top] = sample.walls.as_slice() else {
+        return Err(RunError::Config(format!(
+            "the sample has {} walls; the URC needs two plates (bottom then top), as an imported native URC has",
+            sample.walls.len()
+        )));
+    };
+    if !(bottom.normal.abs_diff_eq(DVec3::Y, 1e-12) && top.normal.abs_diff_eq(-DVec3::Y, 1e-12)) {
+        return Err(RunError::Config(
+            "the sample's plates are not normal to y (bottom +y, top -y), as the URC measures along y".into(),
+        ));
+    }
+    let mut strengths = model.strength_model().map_err(RunError::Config)?;
+    let mut scene = sample_scene(sample, &mut strengths)?.scene;
+    // Interface angles in the world frame, about the tube's centre, for the breakage report.
+    let centre = scene.bodies.iter().map(|b| b.position).sum::<DVec3>() / scene.bodies.len() as f64;
+    for f in &mut scene.interfaces {
+        if let InterfaceKind::Circumferential { angle, .. } = &mut f.kind {
+            let mid = (scene.bodies[f.a as usize].position + scene.bodies[f.b as usize].position)
+                / 2.0
+                - centre;
+            *angle = mid.y.atan2(mid.x);
+        }
+    }
+    let walls: Vec<Wall> = scene.walls.drain(..).collect();
+    let mut walls = walls;
+    walls[0] = walls[0].clone().with_velocity(DVec3::ZERO);
+    walls[1] = walls[1]
+        .clone()
+        .with_velocity(DVec3::new(0.0, -cfg.urc.plate_velocity, 0.0));
+    let state = EngineState {
+        steps: 0,
+        ..sample.state.clone()
+    };
+    Ok((params, scene, walls, top.point.y, state))
+}
+
+/// Runs the URC (on `sample` when given, see [`setup_from_sample`]); writes DIR/urc.csv and
+/// DIR/summary.json when `out` is given.
+pub fn run(
+    cfg: &UrcConfig,
+    sample: Option<&Sample>,
+    out: Option<&Path>,
+    progress: bool,
+) -> Result<TestSummary, RunError> {
+    let (params, scene, walls, top_start, initial) = match sample {
+        Some(s) => {
+            let (p, sc, w, t, st) = setup_from_sample(cfg, s)?;
+            (p, sc, w, t, Some(st))
+        }
+        None => {
+            let (p, sc, w, t) = setup(cfg)?;
+            (p, sc, w, t, None)
+        }
+    };
     let model = cfg.model();
     let p = &cfg.urc;
     let control = TestControl {
@@ -149,6 +221,7 @@ pub fn run(cfg: &UrcConfig, out: Option<&Path>, progress: bool) -> Result<TestSu
         scene,
         walls,
         &[],
+        initial.as_ref(),
         &Plates { top_start },
         &control,
         strength,

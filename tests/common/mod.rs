@@ -1,5 +1,8 @@
 //! Helpers shared by the command-line tests.
 
+// Each test crate uses its own subset of the helpers.
+#![allow(dead_code)]
+
 use std::ffi::OsStr;
 use std::path::Path;
 use std::process::{Command, Output};

@@ -1,0 +1,461 @@
+//! A shellcrush sample as a native configuration and shape library that Rockable reads and runs.
+//!
+//! Written into DIR: `input.txt` (the configuration), `shapes.shp` (the sector, one plate per flat
+//! wall, and for a sample with a cell a polygonal mould) and `drivingSystem.txt` (moving walls), with:
+//! - the sector in this program's body frame (principal axes, origin at the centre of mass), so that a
+//!   particle's position and orientation are the body's own, bit for bit;
+//! - `# shellcrush-tube {json}`, the exact tube, and `# shellcrush-wall {json}` for each wall of the
+//!   sample, which [`super::import`] reads back (numbers of the native records are written in shortest
+//!   round-trip form, so an export read back is the same sample);
+//! - the links of holding interfaces as `Interfaces` and relaxed vertex-vertex `Interactions` (broken
+//!   interfaces are left out);
+//! - the model's laws as the `StickedLinks` tables, with `mom0InnerBond 1e20` (unset it would be 0, the
+//!   native yield NaN and its bonds unbreakable) and `en2InnerBond 1` (our links are undamped; the native
+//!   bond's tangential viscosity would accumulate into its spring);
+//! - `ParamsInInterfaces 0`: one f_I* for all bonds. Weibull-scattered strengths cannot be carried this
+//!   way; the export then writes the nominal strength and says so.
+//!
+//! Each flat wall becomes a square plate of the sector's sphere radius whose dilated face lies on the
+//! wall plane; a cell becomes a 72-sided polygonal mould whose faces touch the cylinder at their centres
+//! (the corners stand 0.1 % of the radius further out) between a bottom and a top plate.
+
+use super::conf_file::{Interaction, Interface, Particle, RockableConf, format_conf};
+use super::import::{TUBE_COMMENT, WALL_COMMENT};
+use super::shape_file::{Obb, RockableShape, format_shapes};
+use crate::config::{ContactConfig, DtSetting};
+use crate::engine::Engine;
+use crate::io::sample::SampleWall;
+use crate::io::{OutputError, Sample, ensure_dir};
+use crate::math::{DQuat, DVec3};
+use crate::protocols::packing::sample_scene;
+use crate::protocols::single_shell::RunError;
+use crate::protocols::urc::UrcConfig;
+use crate::scene::StrengthModel;
+use serde::Serialize;
+use std::path::Path;
+
+/// Sides of the polygonal mould that stands for a cylindrical cell.
+pub const MOULD_SIDES: usize = 72;
+
+/// What was written.
+#[derive(Clone, Debug, Serialize)]
+pub struct ExportReport {
+    /// Particles: driven bodies first.
+    pub particles: usize,
+    /// Driven bodies (plates, mould).
+    pub driven: usize,
+    /// Holding interfaces written.
+    pub interfaces: usize,
+    /// Time step written, s.
+    pub dt_s: f64,
+    /// End time written, s.
+    pub tmax_s: f64,
+    /// What the native files cannot carry.
+    pub warnings: Vec<String>,
+}
+
+fn a3(v: DVec3) -> [f64; 3] {
+    v.to_array()
+}
+
+fn e2_of(c: &ContactConfig) -> f64 {
+    match (c.restitution_squared, c.damping_ratio) {
+        (Some(e2), _) => e2,
+        (None, Some(z)) if z >= 1.0 => 0.0,
+        (None, Some(z)) => (-2.0 * std::f64::consts::PI * z / (1.0 - z * z).sqrt()).exp(),
+        (None, None) => 0.1,
+    }
+}
+
+fn obb_of(vertices: &[[f64; 3]], r: f64) -> Obb {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    Obb {
+        extent: std::array::from_fn(|k| (hi[k] - lo[k]) / 2.0 + r),
+        axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        center: std::array::from_fn(|k| (hi[k] + lo[k]) / 2.0),
+    }
+}
+
+/// A surface shape (plate or mould): no mass is needed for driven bodies; nominal values are written.
+fn surface(name: String, r: f64, vertices: Vec<[f64; 3]>, faces: Vec<Vec<usize>>) -> RockableShape {
+    let mut edges = Vec::new();
+    for f in &faces {
+        for k in 0..f.len() {
+            let e = [
+                f[k].min(f[(k + 1) % f.len()]),
+                f[k].max(f[(k + 1) % f.len()]),
+            ];
+            if !edges.contains(&e) {
+                edges.push(e);
+            }
+        }
+    }
+    RockableShape {
+        obb: Some(obb_of(&vertices, r)),
+        name,
+        radius: r,
+        is_surface: true,
+        precomputed: true,
+        vertices,
+        edges,
+        faces,
+        volume: Some(1e-6),
+        inertia_per_mass: Some([1e-4; 3]),
+        position: None,
+        orientation: None,
+        mc_steps: None,
+    }
+}
+
+fn particle(
+    shape: &str,
+    group: u32,
+    cluster: u32,
+    p: DVec3,
+    q: DQuat,
+    v: DVec3,
+    w: DVec3,
+) -> Particle {
+    Particle {
+        shape: shape.into(),
+        group,
+        cluster,
+        homothety: 1.0,
+        position: a3(p),
+        velocity: a3(v),
+        acceleration: [0.0; 3],
+        orientation: [q.w, q.x, q.y, q.z],
+        angular_velocity: a3(w),
+        angular_acceleration: [0.0; 3],
+        line: 0,
+    }
+}
+
+/// Writes the native files of `sample` with the laws of `cfg` (its `[tube]` is the sample's) into `out`.
+/// `tmax`: end time; default the URC's travel when `cfg.urc` applies, else 0.05 s after the sample's time.
+pub fn export(
+    sample: &Sample,
+    cfg: &UrcConfig,
+    tmax: Option<f64>,
+    out: &Path,
+) -> Result<ExportReport, RunError> {
+    let cfg = UrcConfig {
+        tube: sample.tube.clone(),
+        ..cfg.clone()
+    };
+    let model = cfg.model();
+    let params = model.engine_params().map_err(RunError::Config)?;
+    let strength = model.nominal_strength().map_err(RunError::Config)?;
+    let mut strengths = model.strength_model().map_err(RunError::Config)?;
+    let mut warnings = Vec::new();
+    if !matches!(strengths, StrengthModel::Uniform(_)) {
+        warnings.push(format!(
+            "link strengths are Weibull-distributed here; the native file gets the nominal f_I* = {} N for every bond (ParamsInInterfaces 0)",
+            strength.normal
+        ));
+    }
+    let packing = sample_scene(sample, &mut strengths)?;
+    let scene = packing.scene.clone();
+    let link_law = params.link_law;
+    let mut engine = Engine::new(packing.scene, params)?;
+    engine.restore(&sample.state)?;
+    let geom = &sample.tube;
+    let r = geom.sphere_radius;
+    let d = geom.outer_diameter;
+    let sector = &scene.shapes[0];
+
+    // Shapes: the sector, then the walls.
+    let sector_vertices: Vec<[f64; 3]> = sector.vertices.iter().map(|&v| a3(v)).collect();
+    let b0 = &scene.bodies[0];
+    let mut shapes = vec![RockableShape {
+        name: "ShellSector".into(),
+        radius: r,
+        is_surface: false,
+        precomputed: true,
+        obb: Some(obb_of(&sector_vertices, r)),
+        vertices: sector_vertices,
+        edges: sector.edges.clone(),
+        faces: sector.faces.iter().map(|f| f.vertices.clone()).collect(),
+        volume: Some(b0.mass / geom.density),
+        inertia_per_mass: Some(a3(b0.inertia / b0.mass)),
+        position: None,
+        orientation: None,
+        mc_steps: None,
+    }];
+    let centre = scene.bodies.iter().map(|b| b.position).sum::<DVec3>() / scene.bodies.len() as f64;
+    let reach = scene
+        .bodies
+        .iter()
+        .map(|b| (b.position - centre).length())
+        .fold(0.0, f64::max)
+        + 2.0 * d;
+    let mut particles = Vec::new();
+    let cell = sample.cell;
+    let plate = |w: &SampleWall,
+                 half: f64,
+                 shapes: &mut Vec<RockableShape>,
+                 particles: &mut Vec<Particle>| {
+        let name: String = w
+            .name
+            .chars()
+            .map(|c| if c.is_whitespace() { '_' } else { c })
+            .collect();
+        let vertices = vec![
+            [half, 0.0, half],
+            [half, 0.0, -half],
+            [-half, 0.0, -half],
+            [-half, 0.0, half],
+        ];
+        shapes.push(surface(name.clone(), r, vertices, vec![vec![0, 1, 2, 3]]));
+        let q = DQuat::from_rotation_arc(DVec3::Y, w.normal);
+        let centre_in_plane = centre - w.normal * (centre - w.point).dot(w.normal);
+        particles.push(particle(
+            &name,
+            1,
+            1,
+            centre_in_plane - w.normal * r,
+            q,
+            w.velocity,
+            DVec3::ZERO,
+        ));
+    };
+    for w in &sample.walls {
+        plate(w, reach, &mut shapes, &mut particles);
+    }
+    if let Some(c) = cell {
+        // Bottom plate, mould, top plate, as in the native oedometer.
+        let half = c.radius + 2.0 * r;
+        let at = |name: &str, z: f64, normal: DVec3| SampleWall {
+            name: name.into(),
+            point: DVec3::Z * z,
+            normal,
+            velocity: DVec3::ZERO,
+        };
+        plate(
+            &at("bottom", c.bottom, DVec3::Z),
+            half,
+            &mut shapes,
+            &mut particles,
+        );
+        let apothem = c.radius + r;
+        let rc = apothem / (std::f64::consts::PI / MOULD_SIDES as f64).cos();
+        let ring = |z: f64| -> Vec<[f64; 3]> {
+            (0..MOULD_SIDES)
+                .map(|i| {
+                    let a = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / MOULD_SIDES as f64;
+                    [rc * a.cos(), rc * a.sin(), z]
+                })
+                .collect()
+        };
+        let mut vertices = ring(c.bottom - r);
+        vertices.extend(ring(c.top + d));
+        let n = MOULD_SIDES;
+        let faces = (0..n)
+            .map(|i| vec![i, (i + 1) % n, n + (i + 1) % n, n + i])
+            .collect();
+        shapes.push(surface("Mould".into(), r, vertices, faces));
+        particles.push(particle(
+            "Mould",
+            1,
+            1,
+            DVec3::ZERO,
+            DQuat::IDENTITY,
+            DVec3::ZERO,
+            DVec3::ZERO,
+        ));
+        plate(
+            &at("top", c.top, -DVec3::Z),
+            half,
+            &mut shapes,
+            &mut particles,
+        );
+    }
+    let driven = particles.len();
+    let first_sector = particles.len();
+    let bodies = engine.bodies();
+    for (i, b) in scene.bodies.iter().enumerate() {
+        particles.push(particle(
+            "ShellSector",
+            0,
+            b.cluster,
+            bodies.position[i],
+            bodies.orientation[i],
+            bodies.velocity[i],
+            bodies.angular_velocity[i],
+        ));
+    }
+
+    // Bonds of the holding interfaces, i < j as the native code lists them.
+    let mut interactions = Vec::new();
+    let mut interfaces = Vec::new();
+    let vertex =
+        |i: usize, v: u16| bodies.position[i] + bodies.orientation[i] * sector.vertices[v as usize];
+    for (k, s) in scene.interfaces.iter().enumerate() {
+        if sample.state.broken_at[k].is_some() {
+            continue;
+        }
+        let (a, b) = (s.a as usize, s.b as usize);
+        let swap = a > b;
+        let (i, j) = if swap { (b, a) } else { (a, b) };
+        let n = (bodies.position[i] - bodies.position[j]).normalize();
+        let mut links = Vec::new();
+        for l in &s.links {
+            let (vi, vj) = if swap { (l.vb, l.va) } else { (l.va, l.vb) };
+            links.push((0, vi as usize, vj as usize));
+            interactions.push(Interaction {
+                i: first_sector + i,
+                j: first_sector + j,
+                kind: 0,
+                isub: vi as usize,
+                jsub: vj as usize,
+                normal: a3(n),
+                dn: (vertex(i, vi) - vertex(j, vj)).length(),
+                position: a3(vertex(i, vi)),
+                velocity: [0.0; 3],
+                normal_force: 0.0,
+                tangential_force: [0.0; 3],
+                moment: [0.0; 3],
+                damping: 0.0,
+                line: 0,
+            });
+        }
+        interfaces.push(Interface {
+            i: first_sector + i,
+            j: first_sector + j,
+            dn0: 0.0,
+            links,
+            line: 0,
+        });
+    }
+
+    let t = sample.state.time;
+    let dt = match cfg.engine.dt {
+        DtSetting::Fixed(dt) => dt,
+        DtSetting::Auto => engine.dt(),
+    };
+    let urc_like = sample.walls.len() == 2 && cell.is_none();
+    let tmax = tmax.unwrap_or(if urc_like {
+        t + cfg.urc.max_displacement / cfg.urc.plate_velocity
+    } else {
+        t + 0.05
+    });
+    // Display is the shortest round-trip form and writes integral values without exponent, as the
+    // native code's integer options (nDriven, iconf, ParamsInInterfaces...) need.
+    let num = |x: f64| vec![format!("{x}")];
+    let mut conf = RockableConf {
+        date: chrono_free_date(),
+        comments: std::iter::once(format!(
+            "{TUBE_COMMENT}{}",
+            serde_json::to_string(geom).expect("a tube serialises")
+        ))
+        .chain(sample.walls.iter().map(|w| {
+            format!(
+                "{WALL_COMMENT}{}",
+                serde_json::to_string(w).expect("a wall serialises")
+            )
+        }))
+        .collect(),
+        ..RockableConf::default()
+    };
+    let options: Vec<(&str, Vec<String>)> = vec![
+        ("t", num(t)),
+        ("tmax", num(tmax)),
+        ("dt", num(dt)),
+        ("interVerlet", num((tmax - t) / 100.0)),
+        ("interConf", num((tmax - t) / 250.0)),
+        ("DVerlet", num(0.2 * d)),
+        ("dVerlet", num(0.05 * d)),
+        ("dynamicUpdateNL", num(1.0)),
+        ("dispUpdateNL", num(0.005 * d)),
+        ("angleUpdateNL", num(1.0)),
+        ("numericalDampingCoeff", num(cfg.engine.cundall_damping)),
+        (
+            "gravity",
+            cfg.engine.gravity.iter().map(|g| format!("{g}")).collect(),
+        ),
+        ("forceLaw", vec!["StickedLinks".into()]),
+        ("ParamsInInterfaces", num(0.0)),
+        ("iconf", num(0.0)),
+        ("nDriven", vec![driven.to_string()]),
+        ("shapeFile", vec!["shapes.shp".into()]),
+        ("precision", vec!["16".into()]),
+    ];
+    for (k, v) in options {
+        conf.options.push((k.into(), v, 0));
+    }
+    conf.densities.insert(0, geom.density);
+    conf.densities.insert(1, geom.density);
+    let mut law = |k: &str, g1: u32, g2: u32, v: f64| {
+        conf.laws.insert((k.into(), g1, g2), v);
+    };
+    for (g2, c) in [(0, &cfg.contact.sector), (1, &cfg.contact.wall)] {
+        law("knContact", 0, g2, c.kn);
+        law("ktContact", 0, g2, c.kt);
+        law("muContact", 0, g2, c.mu);
+        law("en2Contact", 0, g2, e2_of(c));
+        law("krContact", 0, g2, 0.0);
+        law("murContact", 0, g2, 0.0);
+    }
+    law("knInnerBond", 0, 0, link_law.k_normal);
+    law("ktInnerBond", 0, 0, link_law.k_tangential);
+    law("krInnerBond", 0, 0, 0.0);
+    law("fn0InnerBond", 0, 0, strength.normal);
+    law("ft0InnerBond", 0, 0, strength.tangential);
+    law("mom0InnerBond", 0, 0, 1e20);
+    law("powInnerBond", 0, 0, link_law.q);
+    law("en2InnerBond", 0, 0, 1.0);
+    conf.particles = particles;
+    conf.interactions = interactions;
+    conf.interfaces = interfaces;
+
+    let mut driving = String::new();
+    for (k, p) in conf.particles.iter().take(driven).enumerate() {
+        for (axis, v) in ["_x_Vel_", "_y_Vel_", "_z_Vel_"].iter().zip(p.velocity) {
+            if v != 0.0 {
+                driving.push_str(&format!("Control {axis} {k} {v:e}\n"));
+            }
+        }
+    }
+    ensure_dir(out)?;
+    let write = |name: &str, text: &str| -> Result<(), RunError> {
+        let path = out.join(name);
+        std::fs::write(&path, text)
+            .map_err(|source| RunError::Output(OutputError::new(&path, source)))
+    };
+    write("input.txt", &format_conf(&conf))?;
+    write("shapes.shp", &format_shapes(&shapes))?;
+    write("drivingSystem.txt", &driving)?;
+    Ok(ExportReport {
+        particles: conf.particles.len(),
+        driven,
+        interfaces: conf.interfaces.len(),
+        dt_s: dt,
+        tmax_s: tmax,
+        warnings,
+    })
+}
+
+/// Today's date as dd-mm-yyyy (UTC), from the system clock, without a date crate.
+fn chrono_free_date() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    // Civil-from-days (H. Hinnant's algorithm).
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{day:02}-{month:02}-{year:04}")
+}
