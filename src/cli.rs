@@ -3,10 +3,13 @@
 use crate::bench;
 use crate::config::load;
 use crate::io::Sample;
+use crate::io::run_record::RunClock;
+use crate::io::status::{ProgressMode, set_progress_mode};
 use crate::protocols::single_shell::TestSummary;
 use crate::protocols::{deposit, oedometer, shear, urc};
 use crate::rockable;
 use clap::{Parser, Subcommand};
+use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -17,6 +20,12 @@ pub struct Cli {
     /// Worker threads (0: all cores).
     #[arg(long, global = true, default_value_t = 0)]
     pub threads: usize,
+    /// No progress output at all (no bar, no periodic log records).
+    #[arg(long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Periodic one-line log records every 10 s instead of a progress bar.
+    #[arg(long, global = true)]
+    pub verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -96,6 +105,11 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// (Re)draws every figure a run directory's outputs allow into DIR/plots (PNG and SVG).
+    Plot {
+        /// Run directory.
+        dir: PathBuf,
+    },
     /// Reads a Rockable configuration (and its shape library and driving system) as a sample, plus the
     /// model config its laws map to (OUT with the extension .toml) and an import report (.import.json).
     ImportRockable {
@@ -126,7 +140,7 @@ enum Command {
         out: PathBuf,
     },
     /// Compares a URC or shear run of ours with a native run: peaks, curve distances, breakage; writes
-    /// compare.json, compare.csv and compare.svg.
+    /// compare.json, compare.csv, compare.png and compare.svg.
     Compare {
         /// Our run directory (urc.csv or shear.csv, summary.json).
         ours: PathBuf,
@@ -172,7 +186,14 @@ pub fn run() -> Result<(), String> {
             .build_global()
             .map_err(|e| e.to_string())?;
     }
-    let progress = std::io::stderr().is_terminal();
+    let mode = match (cli.quiet, cli.verbose) {
+        (true, _) => ProgressMode::Quiet,
+        (_, true) => ProgressMode::Verbose,
+        _ => ProgressMode::Auto,
+    };
+    set_progress_mode(mode);
+    let progress = mode == ProgressMode::Auto && std::io::stderr().is_terminal();
+    let clock = RunClock::start();
     match cli.command {
         Command::Urc {
             config,
@@ -182,17 +203,29 @@ pub fn run() -> Result<(), String> {
             let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
             let sample = sample.map(|p| Sample::read(&p)).transpose()?;
             let s =
-                urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| e.to_string())?;
-            print_summary(&s, &out, "f_I*");
+                urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| e.to_string());
+            let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
+            recorded(&clock, &out, "urc", &cfg, steps)?;
+            print_summary(&s?, &out, "f_I*");
+            draw_plots(&out)?;
         }
         Command::Shear { config, out } => {
             let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-            let s = shear::run(&cfg, Some(&out), progress).map_err(|e| e.to_string())?;
-            print_summary(&s, &out, "f_II*");
+            let s = shear::run(&cfg, Some(&out), progress).map_err(|e| e.to_string());
+            let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
+            recorded(&clock, &out, "shear", &cfg, steps)?;
+            print_summary(&s?, &out, "f_II*");
+            draw_plots(&out)?;
         }
         Command::Deposit { config, out } => {
             let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-            let (_, s) = deposit::run(&cfg, Some(&out), progress).map_err(|e| e.to_string())?;
+            let r = deposit::run(&cfg, Some(&out), progress).map_err(|e| e.to_string());
+            let steps = r
+                .as_ref()
+                .map(|r| Some(r.1.dem_steps))
+                .map_err(String::clone);
+            recorded(&clock, &out, "deposit", &cfg, steps)?;
+            let (_, s) = r?;
             println!(
                 "deposit ({:?}): {} tubes, height {:.4} m, n = {:.0} /m3, e = {:.4}, e* = {:.4}, coordination {:.2}, mean |cos alpha| {:.3}",
                 s.engine,
@@ -255,7 +288,10 @@ pub fn run() -> Result<(), String> {
                 stop_after_steps,
                 progress,
             };
-            let s = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| e.to_string())?;
+            let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| e.to_string());
+            let steps = r.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
+            recorded(&clock, &out, "oedometer", &cfg, steps)?;
+            let s = r?;
             println!(
                 "oedometer: {} tubes, e0 = {:.4}, strain {:.4}, max stress {:.4e} Pa, b = {:.3}, {} steps (dt {:.3e} s), {:.1} s wall{}",
                 s.n_tubes,
@@ -281,7 +317,9 @@ pub fn run() -> Result<(), String> {
                 s.max_modified_void_ratio.0,
                 out.display()
             );
+            draw_plots(&out)?;
         }
+        Command::Plot { dir } => draw_plots(&dir)?,
         Command::Bench {
             scenes,
             bonds,
@@ -353,7 +391,16 @@ pub fn run() -> Result<(), String> {
             max_peak_difference,
         } => {
             let out = out.unwrap_or_else(|| ours.join("compare"));
-            let c = rockable::compare::compare(&ours, &theirs, &out)?;
+            let c = rockable::compare::compare(&ours, &theirs, &out);
+            let what = serde_json::json!({ "ours": ours, "theirs": theirs });
+            recorded(
+                &clock,
+                &out,
+                "compare",
+                &what,
+                c.as_ref().map(|_| None).map_err(String::clone),
+            )?;
+            let c = c?;
             print_comparison(&c, &out);
             if let Some(tol) = max_peak_difference
                 && c.peak_force_relative_difference.abs() > tol
@@ -547,4 +594,35 @@ fn print_comparison(c: &rockable::compare::Comparison, out: &std::path::Path) {
         .collect();
     println!("  breakage, native (snapshots): [{}]", theirs.join(", "));
     println!("  outputs: {}", out.display());
+}
+
+/// Writes `dir/run.json` for the outcome (when the run got as far as making its directory), then
+/// passes the outcome on.
+fn recorded<C: Serialize>(
+    clock: &RunClock,
+    dir: &std::path::Path,
+    command: &str,
+    config: &C,
+    result: Result<Option<u64>, String>,
+) -> Result<(), String> {
+    if dir.is_dir() {
+        let outcome = result.as_ref().map(|_| ()).map_err(String::as_str);
+        let steps = result.as_ref().ok().copied().flatten();
+        clock.write(dir, command, config, steps, outcome)?;
+    }
+    result.map(|_| ())
+}
+
+/// Draws the run's figures and says where they are.
+fn draw_plots(dir: &std::path::Path) -> Result<(), String> {
+    let (files, notes) = crate::plot::plot_run(dir)?;
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+    println!(
+        "  plots: {} files in {}",
+        files.len(),
+        dir.join("plots").display()
+    );
+    Ok(())
 }

@@ -18,6 +18,7 @@ pub mod engine;
 pub mod geometry;
 pub mod io;
 pub mod math;
+pub mod plot;
 pub mod protocols;
 pub mod rockable;
 pub mod scene;

@@ -2,7 +2,7 @@
 //! exact sample round trip, checkpoint/resume equality, and one-line errors for bad inputs.
 
 mod common;
-use common::{assert_one_line_error, assert_success, bin, run_in};
+use common::{assert_figure, assert_one_line_error, assert_success, bin, run_in};
 use shellcrush::analysis::packing::measure;
 use shellcrush::engine::{Engine, EngineState};
 use shellcrush::io::Sample;
@@ -294,7 +294,7 @@ fn bad_samples_and_tests_give_one_line_errors() {
     let other = dir.join("other.json");
     std::fs::write(
         &other,
-        text.replacen("\"version\": 1", "\"version\": 99", 1),
+        text.replacen("\"version\": 2", "\"version\": 99", 1),
     )
     .unwrap();
     assert_one_line_error(&oedometer_cli("version", &other, ""), &["version", "99"]);
@@ -355,7 +355,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     let cfg = dir.join("oedometer.toml");
     std::fs::write(
         &cfg,
-        "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 400\nphases = [{ action = \"load\", until_strain = 0.03 }]\n",
+        "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 400\nvtk_every = 300\nstress_levels = [1e3]\nphases = [{ action = \"load\", until_strain = 0.03 }]\n",
     )
     .unwrap();
     let args = |out: &str| {
@@ -403,6 +403,25 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
         read("straight", "checkpoint.json"),
         read("killed", "checkpoint.json")
     );
+    // The ParaView series of the resumed run lists the same snapshots, each written once.
+    assert_eq!(
+        read("straight", "oedometer.pvd"),
+        read("killed", "oedometer.pvd")
+    );
+    for name in [
+        "oedometer_stress_strain",
+        "oedometer_stress_strain_linear",
+        "oedometer_breakage",
+        "oedometer_void_ratios",
+        "grading_0.001MPa",
+        "orientation_0.001MPa",
+    ] {
+        assert_figure(&dir.join("killed"), name);
+    }
+    let run: serde_json::Value = serde_json::from_slice(&read("killed", "run.json")).unwrap();
+    assert_eq!(run["exit_status"], "ok");
+    assert_eq!(run["command"], "oedometer");
+    assert_eq!(run["config"]["oedometer"]["vtk_every"], 300);
 }
 
 #[test]

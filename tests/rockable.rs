@@ -228,9 +228,10 @@ fn imported_urc_runs_to_the_native_peak() {
     a.iter_mut().for_each(|x| *x = x.abs());
     assert!(a.iter().all(|x| (x - 90.0).abs() < 1.0), "{a:?}");
     assert_eq!(c.breakage_theirs.last().unwrap().broken_interfaces, 2);
-    for f in ["compare.json", "compare.csv", "compare.svg"] {
+    for f in ["compare.json", "compare.csv", "compare.svg", "compare.png"] {
         assert!(dir.join("compare").join(f).exists(), "{f}");
     }
+    common::assert_png(&dir.join("compare/compare.png"), (900, 600));
     let svg = std::fs::read_to_string(dir.join("compare/compare.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("Rockable") && svg.contains("shellcrush"));
 }

@@ -114,5 +114,7 @@ impl CsvSeries {
     }
 }
 
+pub mod run_record;
 pub mod status;
+pub mod vtk;
 pub use status::StatusLine;

@@ -28,6 +28,7 @@ use crate::config::{
 use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
+use crate::io::vtk::VtkSeries;
 use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::scene::StrengthScatter;
@@ -122,6 +123,8 @@ pub struct OedometerParams {
     pub checkpoint_every: u64,
     /// Top stresses at which the grading and orientation distributions are written, Pa.
     pub stress_levels: Vec<f64>,
+    /// Write a ParaView snapshot (DIR/oedometer.pvd, DIR/vtk) every this many steps (0: none).
+    pub vtk_every: u64,
 }
 
 impl Default for OedometerParams {
@@ -142,6 +145,7 @@ impl Default for OedometerParams {
             output_every: 1000,
             checkpoint_every: 500_000,
             stress_levels: vec![0.14e6, 0.42e6, 2.8e6, 6.8e6],
+            vtk_every: 0,
         }
     }
 }
@@ -545,6 +549,14 @@ pub fn run(
     };
     // A resumed run has already written the outputs and the checkpoint of its first step.
     let resumed_at = opts.resume.then(|| engine.counters().steps);
+    let mut vtk = if o.vtk_every > 0 {
+        let mut v = VtkSeries::new(out, "oedometer", opts.resume)?;
+        // Snapshots written after the checkpoint are written again by the resumed run.
+        v.truncate_after(engine.time());
+        Some(v)
+    } else {
+        None
+    };
     let mut interrupted = false;
     let checkpoint =
         |engine: &mut Engine, progress: &mut Progress, csv: &CsvSeries| -> Result<(), RunError> {
@@ -721,6 +733,11 @@ pub fn run(
                 line,
                 Some(((strain / target_strain).clamp(0.0, 1.0) * 1000.0) as u64),
             );
+        }
+        if let Some(v) = &mut vtk
+            && step % o.vtk_every == 0
+        {
+            v.snapshot(&engine)?;
         }
         let regular = o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0;
         if regular {

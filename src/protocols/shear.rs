@@ -37,6 +37,8 @@ pub struct ShearParams {
     pub collapse_window: f64,
     /// Series row every this many steps.
     pub output_every: usize,
+    /// ParaView snapshot every this many steps (0: none).
+    pub vtk_every: u64,
 }
 
 impl Default for ShearParams {
@@ -48,6 +50,7 @@ impl Default for ShearParams {
             collapse_force_fraction: 0.01,
             collapse_window: 1e-4,
             output_every: 100,
+            vtk_every: 0,
         }
     }
 }
@@ -125,6 +128,7 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         collapse_force_fraction: p.collapse_force_fraction,
         collapse_window: p.collapse_window,
         output_every: p.output_every,
+        vtk_every: p.vtk_every,
     };
     let strength = model
         .nominal_strength()

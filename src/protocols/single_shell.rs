@@ -6,6 +6,7 @@ use crate::engine::EngineParams;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineError, EngineState};
 use crate::geometry::ShapeError;
+use crate::io::vtk::VtkSeries;
 use crate::io::{CsvSeries, OutputError, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
 use crate::scene::{GlueError, InterfaceKind, Scene};
@@ -74,6 +75,8 @@ pub struct TestControl {
     pub collapse_window: f64,
     /// Write a series row every this many steps (rows are also written when an interface breaks).
     pub output_every: usize,
+    /// Write a ParaView snapshot (DIR/{name}.pvd, DIR/vtk) every this many steps (0: none).
+    pub vtk_every: u64,
 }
 
 /// One interface that broke during the test.
@@ -239,6 +242,13 @@ pub fn run_test(
         Ok(())
     };
     row(&engine, 0.0, 0, &mut series)?;
+    let mut vtk = match out {
+        Some(dir) if control.vtk_every > 0 => Some(VtkSeries::new(dir, name, false)?),
+        _ => None,
+    };
+    if let Some(v) = &mut vtk {
+        v.snapshot(&engine)?;
+    }
     // Fragments change only when an interface breaks: count them then, not every step.
     let mut fragments = engine.fragments();
     let mut last_row_step = 0u64;
@@ -278,6 +288,11 @@ pub fn run_test(
         if step % control.output_every as u64 == 0 || !engine.broken_last_step().is_empty() {
             row(&engine, d, broken.len(), &mut series)?;
             last_row_step = step;
+        }
+        if let Some(v) = &mut vtk
+            && step % control.vtk_every == 0
+        {
+            v.snapshot(&engine)?;
         }
         if step % 1000 == 0 {
             bar.set_position(step);

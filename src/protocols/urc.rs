@@ -46,6 +46,8 @@ pub struct UrcParams {
     pub collapse_window: f64,
     /// Series row every this many steps.
     pub output_every: usize,
+    /// ParaView snapshot every this many steps (0: none).
+    pub vtk_every: u64,
 }
 
 impl Default for UrcParams {
@@ -58,6 +60,7 @@ impl Default for UrcParams {
             collapse_force_fraction: 0.01,
             collapse_window: 1e-4,
             output_every: 100,
+            vtk_every: 0,
         }
     }
 }
@@ -213,6 +216,7 @@ pub fn run(
         collapse_force_fraction: p.collapse_force_fraction,
         collapse_window: p.collapse_window,
         output_every: p.output_every,
+        vtk_every: p.vtk_every,
     };
     let strength = model.nominal_strength().map_err(RunError::Config)?.normal;
     run_test(

@@ -5,14 +5,14 @@
 //! TrackBody file (columns: time, position, velocity, orientation, angular velocity, force, moment).
 //! The displacement is the body's travel along the driving direction; the force is the component
 //! along that axis that resists the motion. Breakage is read from the `conf*` snapshots: the number of
-//! glued interfaces in each one.
+//! glued interfaces in each one. The two curves are drawn on the common abscissa (compare.png, .svg).
 
 use super::RockableError;
 use super::conf_file::read_conf;
 use super::driving::read_driving;
 use super::tokens::Tokens;
 use crate::io::{OutputError, ensure_dir, write_json_atomic};
-use plotters::prelude::*;
+use crate::plot::{Table, compare_figure};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -352,7 +352,7 @@ fn distance(ours: &Curve, theirs: &Curve, from: f64, to: f64, peak: f64) -> Curv
     }
 }
 
-/// Compares the runs and writes compare.json, compare.csv and compare.svg into `out`.
+/// Compares the runs and writes compare.json, compare.csv, compare.png and compare.svg into `out`.
 pub fn compare(ours_dir: &Path, theirs_dir: &Path, out: &Path) -> Result<Comparison, String> {
     let (ours, breakage_ours) = read_ours(ours_dir)?;
     let ours = ours.monotonic();
@@ -413,8 +413,7 @@ pub fn compare(ours_dir: &Path, theirs_dir: &Path, out: &Path) -> Result<Compari
     ensure_dir(out).map_err(|e| e.to_string())?;
     write_json_atomic(&out.join("compare.json"), &c).map_err(|e| e.to_string())?;
     write_common_csv(&out.join("compare.csv"), &ours, &theirs, reach).map_err(|e| e.to_string())?;
-    plot(&out.join("compare.svg"), &ours, &theirs)
-        .map_err(|e| format!("{}: {e}", out.join("compare.svg").display()))?;
+    compare_figure(&Table::read(&out.join("compare.csv"))?)?.save(&out.join("compare"))?;
     Ok(c)
 }
 
@@ -430,68 +429,5 @@ fn write_common_csv(
         let d = reach * k as f64 / (COMMON_POINTS - 1) as f64;
         s.row(&[d, ours.at(d), theirs.at(d)])?;
     }
-    Ok(())
-}
-
-fn plot(path: &Path, ours: &Curve, theirs: &Curve) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mm = |d: f64| d * 1e3;
-    let d_max = ours
-        .displacement
-        .iter()
-        .chain(&theirs.displacement)
-        .fold(0.0f64, |a, &b| a.max(b));
-    let f_max = ours
-        .force
-        .iter()
-        .chain(&theirs.force)
-        .fold(0.0f64, |a, &b| a.max(b));
-    let f_min = ours
-        .force
-        .iter()
-        .chain(&theirs.force)
-        .fold(0.0f64, |a, &b| a.min(b));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "force-displacement: shellcrush vs Rockable",
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..mm(d_max), f_min.min(0.0)..f_max * 1.08)?;
-    chart
-        .configure_mesh()
-        .x_desc("displacement (mm)")
-        .y_desc("force (N)")
-        .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            theirs
-                .displacement
-                .iter()
-                .zip(&theirs.force)
-                .map(|(&d, &f)| (mm(d), f)),
-            BLACK.stroke_width(2),
-        ))?
-        .label("Rockable")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            ours.displacement
-                .iter()
-                .zip(&ours.force)
-                .map(|(&d, &f)| (mm(d), f)),
-            RED.stroke_width(2),
-        ))?
-        .label("shellcrush")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE)
-        .draw()?;
-    root.present()?;
     Ok(())
 }

@@ -24,6 +24,7 @@ use super::import::{TUBE_COMMENT, WALL_COMMENT};
 use super::shape_file::{Obb, RockableShape, format_shapes};
 use crate::config::{ContactConfig, DtSetting};
 use crate::engine::Engine;
+use crate::io::run_record::civil_from_days;
 use crate::io::sample::SampleWall;
 use crate::io::{OutputError, Sample, ensure_dir};
 use crate::math::{DQuat, DVec3};
@@ -316,8 +317,10 @@ pub fn export(
                 isub: vi as usize,
                 jsub: vj as usize,
                 normal: a3(n),
-                dn: (vertex(i, vi) - vertex(j, vj)).length(),
-                position: a3(vertex(i, vi)),
+                // The gap between the two vertex spheres and the midpoint, as the native code writes
+                // them (it recomputes both on loading).
+                dn: (vertex(i, vi) - vertex(j, vj)).length() - 2.0 * r,
+                position: a3((vertex(i, vi) + vertex(j, vj)) / 2.0),
                 velocity: [0.0; 3],
                 normal_force: 0.0,
                 tangential_force: [0.0; 3],
@@ -350,7 +353,7 @@ pub fn export(
     // native code's integer options (nDriven, iconf, ParamsInInterfaces...) need.
     let num = |x: f64| vec![format!("{x}")];
     let mut conf = RockableConf {
-        date: chrono_free_date(),
+        date: today(),
         comments: std::iter::once(format!(
             "{TUBE_COMMENT}{}",
             serde_json::to_string(geom).expect("a tube serialises")
@@ -442,20 +445,11 @@ pub fn export(
     })
 }
 
-/// Today's date as dd-mm-yyyy (UTC), from the system clock, without a date crate.
-fn chrono_free_date() -> String {
-    let secs = std::time::SystemTime::now()
+/// Today's date as dd-mm-yyyy (UTC), the native header's form.
+fn today() -> String {
+    let days = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    // Civil-from-days (H. Hinnant's algorithm).
-    let z = (secs / 86_400) as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!("{day:02}-{month:02}-{year:04}")
+        .map_or(0, |d| d.as_secs() / 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!("{d:02}-{m:02}-{y:04}")
 }

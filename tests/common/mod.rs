@@ -49,3 +49,44 @@ pub fn run_in(dir: &Path, command: &str, toml: &str, extra: &[&OsStr]) -> Output
         .output()
         .unwrap()
 }
+
+/// A PNG file of `size` pixels (signature and IHDR).
+pub fn assert_png(path: &Path, size: (u32, u32)) {
+    let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        b.len() > 33 && b.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{}: not a PNG",
+        path.display()
+    );
+    assert_eq!(&b[12..16], b"IHDR", "{}", path.display());
+    let be = |k: usize| u32::from_be_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+    assert_eq!((be(16), be(20)), size, "{}", path.display());
+}
+
+/// An SVG document of `size` pixels.
+pub fn assert_svg(path: &Path, size: (u32, u32)) {
+    let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        s.trim_start().starts_with("<svg"),
+        "{}: not an SVG",
+        path.display()
+    );
+    assert!(
+        s.contains(&format!("width=\"{}\"", size.0))
+            && s.contains(&format!("height=\"{}\"", size.1)),
+        "{}: not {size:?}",
+        path.display()
+    );
+    assert!(
+        s.trim_end().ends_with("</svg>"),
+        "{}: truncated",
+        path.display()
+    );
+}
+
+/// Both renderings of figure `name` in `dir/plots`, at the figures' size.
+pub fn assert_figure(dir: &Path, name: &str) {
+    let plots = dir.join("plots");
+    assert_png(&plots.join(format!("{name}.png")), (900, 600));
+    assert_svg(&plots.join(format!("{name}.svg")), (900, 600));
+}

@@ -1,0 +1,344 @@
+//! Figures of a run, drawn from its output files (PNG and SVG, with plotters): `shellcrush plot DIR`
+//! draws every figure the files of DIR allow into DIR/plots, and the runs call it when they finish.
+//!
+//! | file of the run | figures |
+//! |---|---|
+//! | `urc.csv`, `shear.csv` | `urc_force_displacement`, `shear_force_displacement` |
+//! | `oedometer.csv` (+ `prediction.csv`) | `oedometer_stress_strain` (log stress, as the paper), `oedometer_stress_strain_linear`, `oedometer_breakage`, `oedometer_void_ratios` (e and e* with the analytic model) |
+//! | `gsd_<stress>MPa.csv` | `grading_<stress>MPa`: the band between passing and retained, experimental sieves marked |
+//! | `orientation_<stress>MPa.csv` | `orientation_<stress>MPa`: pdf of \|cos alpha\| with the uniform (random) reference |
+//! | `compare/compare.csv` | `compare_force_displacement` |
+
+pub mod figure;
+
+pub use figure::{Figure, Series, Style};
+
+use std::path::{Path, PathBuf};
+
+/// Columns of a CSV file of numbers.
+pub struct Table {
+    path: PathBuf,
+    headers: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Reads `path`; every cell must be a number.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let mut rd =
+            csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let headers = rd
+            .headers()
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .iter()
+            .map(String::from)
+            .collect();
+        let mut rows = Vec::new();
+        for (k, rec) in rd.records().enumerate() {
+            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+            let row = rec
+                .iter()
+                .map(|v| v.parse::<f64>())
+                .collect::<Result<Vec<f64>, _>>()
+                .map_err(|_| format!("{}: row {}: not a number", path.display(), k + 2))?;
+            rows.push(row);
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            headers,
+            rows,
+        })
+    }
+
+    /// One column by name.
+    pub fn column(&self, name: &str) -> Result<Vec<f64>, String> {
+        let k = self
+            .headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{}: no column {name}", self.path.display()))?;
+        Ok(self.rows.iter().map(|r| r[k]).collect())
+    }
+
+    /// Points (x, y) of two columns, x scaled by `sx` and y by `sy`.
+    pub fn points(&self, x: &str, y: &str, sx: f64, sy: f64) -> Result<Vec<(f64, f64)>, String> {
+        Ok(self
+            .column(x)?
+            .into_iter()
+            .zip(self.column(y)?)
+            .map(|(a, b)| (a * sx, b * sy))
+            .collect())
+    }
+}
+
+fn line(label: &str, points: Vec<(f64, f64)>) -> Series {
+    Series {
+        label: label.into(),
+        points,
+        style: Style::Line,
+    }
+}
+
+fn dashed(label: &str, points: Vec<(f64, f64)>) -> Series {
+    Series {
+        label: label.into(),
+        points,
+        style: Style::Dashed,
+    }
+}
+
+fn load_test(table: &Table, test: &str) -> Result<Figure, String> {
+    let (driven, fixed) = match test {
+        "urc" => ("top plate", "bottom plate"),
+        _ => ("moving half", "fixed half"),
+    };
+    Ok(Figure {
+        title: format!("{}: force-displacement", test.to_uppercase()),
+        x_label: "displacement (mm)".into(),
+        y_label: "force (N)".into(),
+        series: vec![
+            line(
+                driven,
+                table.points("displacement_m", "force_top_n", 1e3, 1.0)?,
+            ),
+            dashed(
+                fixed,
+                table.points("displacement_m", "force_bottom_n", 1e3, 1.0)?,
+            ),
+        ],
+        ..Figure::default()
+    })
+}
+
+/// The figures of an oedometer run (its oedometer.csv and, when present, prediction.csv).
+fn oedometer_figures(dir: &Path, notes: &mut Vec<String>) -> Result<Vec<(String, Figure)>, String> {
+    let t = Table::read(&dir.join("oedometer.csv"))?;
+    let prediction_path = dir.join("prediction.csv");
+    if !prediction_path.exists()
+        && let Err(e) = crate::protocols::predict::run(Some(dir), None, None, None, 0.0, None)
+    {
+        notes.push(format!(
+            "no analytic prediction in the void-ratio figure: {e}"
+        ));
+    }
+    let prediction = prediction_path
+        .exists()
+        .then(|| Table::read(&prediction_path))
+        .transpose()?;
+    let stress = |log: bool| -> Result<Figure, String> {
+        Ok(Figure {
+            title: "oedometer: axial stress".into(),
+            x_label: "natural axial strain ln(H0/H)".into(),
+            y_label: "axial stress (MPa)".into(),
+            log_y: log,
+            series: vec![
+                line(
+                    "top plate",
+                    t.points("strain_axial", "stress_top_pa", 1.0, 1e-6)?,
+                ),
+                dashed(
+                    "bottom plate",
+                    t.points("strain_axial", "stress_bottom_pa", 1.0, 1e-6)?,
+                ),
+            ],
+            ..Figure::default()
+        })
+    };
+    let mut b = vec![line(
+        "simulated",
+        t.points("strain_axial", "breakage_ratio", 1.0, 1.0)?,
+    )];
+    let mut voids = vec![
+        line(
+            "e (simulated)",
+            t.points("strain_axial", "void_ratio", 1.0, 1.0)?,
+        ),
+        line(
+            "e* (simulated)",
+            t.points("strain_axial", "modified_void_ratio", 1.0, 1.0)?,
+        ),
+    ];
+    if let Some(p) = &prediction {
+        b.push(dashed(
+            "analytic model",
+            p.points("strain_axial", "breakage_ratio", 1.0, 1.0)?,
+        ));
+        voids.push(dashed(
+            "e (model)",
+            p.points("strain_axial", "void_ratio", 1.0, 1.0)?,
+        ));
+        voids.push(dashed(
+            "e* (model)",
+            p.points("strain_axial", "modified_void_ratio", 1.0, 1.0)?,
+        ));
+    }
+    Ok(vec![
+        ("oedometer_stress_strain".into(), stress(true)?),
+        ("oedometer_stress_strain_linear".into(), stress(false)?),
+        (
+            "oedometer_breakage".into(),
+            Figure {
+                title: "oedometer: breakage ratio".into(),
+                x_label: "natural axial strain ln(H0/H)".into(),
+                y_label: "breakage ratio b".into(),
+                series: b,
+                ..Figure::default()
+            },
+        ),
+        (
+            "oedometer_void_ratios".into(),
+            Figure {
+                title: "oedometer: void ratio e and modified void ratio e*".into(),
+                x_label: "natural axial strain ln(H0/H)".into(),
+                y_label: "void ratio".into(),
+                series: voids,
+                ..Figure::default()
+            },
+        ),
+    ])
+}
+
+fn grading(t: &Table, stress: &str) -> Result<Figure, String> {
+    let sieve = t.column("sieve_m")?;
+    let upper: Vec<(f64, f64)> = sieve
+        .iter()
+        .zip(t.column("passing_max")?)
+        .map(|(&s, p)| (s * 1e3, 100.0 * p))
+        .collect();
+    let lower: Vec<f64> = t.column("passing_min")?.iter().map(|p| 100.0 * p).collect();
+    let experimental: Vec<f64> = sieve
+        .iter()
+        .zip(t.column("experimental_sieve")?)
+        .filter(|(_, e)| *e != 0.0)
+        .map(|(&s, _)| s * 1e3)
+        .collect();
+    Ok(Figure {
+        title: format!("grading at {stress}"),
+        x_label: "sieve opening (mm)".into(),
+        y_label: "passing (% of mass)".into(),
+        log_x: true,
+        series: vec![Series {
+            label: "between passing and retained".into(),
+            points: upper,
+            style: Style::Band(lower),
+        }],
+        markers: Some(("experimental sieves".into(), experimental)),
+        ..Figure::default()
+    })
+}
+
+fn orientation(t: &Table, stress: &str) -> Result<Figure, String> {
+    let x = t.column("abs_cos_alpha")?;
+    let d = t.column("density")?;
+    let half = if x.len() > 1 {
+        (x[1] - x[0]) / 2.0
+    } else {
+        0.5
+    };
+    let steps: Vec<(f64, f64)> = x
+        .iter()
+        .zip(&d)
+        .flat_map(|(&c, &p)| [(c - half, p), (c + half, p)])
+        .collect();
+    Ok(Figure {
+        title: format!("tube orientation at {stress}"),
+        x_label: "|cos alpha| (alpha: tube axis vs vertical)".into(),
+        y_label: "probability density".into(),
+        series: vec![
+            line("intact tubes", steps),
+            dashed(
+                "uniform on the sphere (random)",
+                vec![(0.0, 1.0), (1.0, 1.0)],
+            ),
+        ],
+        ..Figure::default()
+    })
+}
+
+/// Our force-displacement curve over the native one (compare.csv of `shellcrush compare`).
+pub fn compare_figure(t: &Table) -> Result<Figure, String> {
+    Ok(Figure {
+        title: "force-displacement: shellcrush vs Rockable".into(),
+        x_label: "displacement (mm)".into(),
+        y_label: "force (N)".into(),
+        series: vec![
+            line(
+                "Rockable",
+                t.points("displacement_m", "force_theirs_n", 1e3, 1.0)?,
+            ),
+            line(
+                "shellcrush",
+                t.points("displacement_m", "force_ours_n", 1e3, 1.0)?,
+            ),
+        ],
+        ..Figure::default()
+    })
+}
+
+/// Draws every figure the outputs of `dir` allow into `dir/plots`. Returns the files written and notes
+/// on what could not be drawn.
+pub fn plot_run(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>), String> {
+    let mut figures: Vec<(String, Figure)> = Vec::new();
+    let mut notes = Vec::new();
+    for test in ["urc", "shear"] {
+        let p = dir.join(format!("{test}.csv"));
+        if p.exists() {
+            figures.push((
+                format!("{test}_force_displacement"),
+                load_test(&Table::read(&p)?, test)?,
+            ));
+        }
+    }
+    if dir.join("oedometer.csv").exists() {
+        figures.extend(oedometer_figures(dir, &mut notes)?);
+    }
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        if let Some(stress) = name
+            .strip_prefix("gsd_")
+            .and_then(|s| s.strip_suffix(".csv"))
+        {
+            figures.push((
+                format!("grading_{stress}"),
+                grading(&Table::read(&p)?, stress)?,
+            ));
+        } else if let Some(stress) = name
+            .strip_prefix("orientation_")
+            .and_then(|s| s.strip_suffix(".csv"))
+        {
+            figures.push((
+                format!("orientation_{stress}"),
+                orientation(&Table::read(&p)?, stress)?,
+            ));
+        }
+    }
+    let compare = dir.join("compare").join("compare.csv");
+    if compare.exists() {
+        figures.push((
+            "compare_force_displacement".into(),
+            compare_figure(&Table::read(&compare)?)?,
+        ));
+    }
+    if figures.is_empty() {
+        return Err(format!(
+            "{}: no output to plot (urc.csv, shear.csv, oedometer.csv, gsd_*.csv, orientation_*.csv, compare/compare.csv)",
+            dir.display()
+        ));
+    }
+    let out = dir.join("plots");
+    crate::io::ensure_dir(&out).map_err(|e| e.to_string())?;
+    let mut written = Vec::new();
+    for (name, fig) in figures {
+        written.extend(fig.save(&out.join(name))?);
+    }
+    Ok((written, notes))
+}
