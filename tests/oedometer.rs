@@ -415,6 +415,8 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
         "oedometer_void_ratios",
         "grading_0.001MPa",
         "orientation_0.001MPa",
+        "link_strengths_weibull",
+        "link_strengths_weibull_linearised",
     ] {
         assert_figure(&dir.join("killed"), name);
     }

@@ -7,3 +7,4 @@ pub mod packing;
 pub mod prediction;
 pub mod sieving;
 pub mod void_ratio;
+pub mod weibull;

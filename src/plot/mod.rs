@@ -7,6 +7,7 @@
 //! | `oedometer.csv` (+ `prediction.csv`) | `oedometer_stress_strain` (log stress, as the paper), `oedometer_stress_strain_linear`, `oedometer_breakage`, `oedometer_void_ratios` (e and e* with the analytic model) |
 //! | `gsd_<stress>MPa.csv` | `grading_<stress>MPa`: the band between passing and retained, experimental sieves marked |
 //! | `orientation_<stress>MPa.csv` | `orientation_<stress>MPa`: pdf of \|cos alpha\| with the uniform (random) reference |
+//! | `link_strengths.csv` | `link_strengths_weibull`, `link_strengths_weibull_linearised`: the drawn f_I* (one sample per distinct draw) over their linearised Weibull fit |
 //! | `compare/compare.csv` | `compare_force_displacement` |
 
 pub mod figure;
@@ -255,6 +256,56 @@ fn orientation(t: &Table, stress: &str) -> Result<Figure, String> {
     })
 }
 
+/// The Weibull figures of a set of strengths (N): the empirical failure probability (Hazen's estimator)
+/// over the fitted law, and the linearised points over the fitted line. None with too few samples.
+pub fn weibull_figures(samples: &[f64], what: &str) -> Option<[Figure; 2]> {
+    use crate::analysis::weibull::{fit_linearised, linearised_points};
+    let fit = fit_linearised(samples)?;
+    let points = linearised_points(samples);
+    let label = format!(
+        "fit: m = {:.2}, x0 = {:.1} N (R2 {:.3})",
+        fit.modulus, fit.scale, fit.r_squared
+    );
+    let measured: Vec<(f64, f64)> = points
+        .iter()
+        .map(|&(lx, y)| (lx.exp(), 1.0 - (-y.exp()).exp()))
+        .collect();
+    let (lo, hi) = (measured[0].0, measured[measured.len() - 1].0);
+    let curve: Vec<(f64, f64)> = (0..=100)
+        .map(|k| lo * 0.9 + (hi * 1.1 - lo * 0.9) * k as f64 / 100.0)
+        .map(|x| (x, fit.cdf(x)))
+        .collect();
+    let ends = [points[0].0, points[points.len() - 1].0];
+    let line_pts = ends
+        .iter()
+        .map(|&lx| (lx, fit.modulus * (lx - fit.scale.ln())))
+        .collect();
+    let dots = |label: &str, p: Vec<(f64, f64)>| Series {
+        label: label.into(),
+        points: p,
+        style: Style::Points,
+    };
+    Some([
+        Figure {
+            title: format!("Weibull distribution of {what}"),
+            x_label: format!("{what} (N)"),
+            y_label: "failure probability".into(),
+            series: vec![
+                dots("samples (Hazen: Ps = 1 - (i - 1/2)/n)", measured),
+                line(&label, curve),
+            ],
+            ..Figure::default()
+        },
+        Figure {
+            title: format!("Weibull plot of {what}"),
+            x_label: format!("ln({what} / 1 N)"),
+            y_label: "ln(ln(1/Ps))".into(),
+            series: vec![dots("samples", points), line(&label, line_pts)],
+            ..Figure::default()
+        },
+    ])
+}
+
 /// Our force-displacement curve over the native one (compare.csv of `shellcrush compare`).
 pub fn compare_figure(t: &Table) -> Result<Figure, String> {
     Ok(Figure {
@@ -319,6 +370,23 @@ pub fn plot_run(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>), String> {
                 format!("orientation_{stress}"),
                 orientation(&Table::read(&p)?, stress)?,
             ));
+        }
+    }
+    let strengths = dir.join("link_strengths.csv");
+    if strengths.exists() {
+        // One sample per distinct draw: with a scatter per tube or interface, links share theirs.
+        let mut x = Table::read(&strengths)?.column("strength_normal_n")?;
+        x.sort_by(f64::total_cmp);
+        x.dedup();
+        match weibull_figures(&x, "f_I*") {
+            Some([cdf, lin]) if x.len() > 2 => {
+                figures.push(("link_strengths_weibull".into(), cdf));
+                figures.push(("link_strengths_weibull_linearised".into(), lin));
+            }
+            _ => notes.push(format!(
+                "{}: the links share one strength: no Weibull figure",
+                strengths.display()
+            )),
         }
     }
     let compare = dir.join("compare").join("compare.csv");
