@@ -16,7 +16,7 @@ use shellcrush::rockable::shape_file::{format_shapes, parse_shapes, read_shapes}
 use shellcrush::rockable::tokens::Tokens;
 use std::path::{Path, PathBuf};
 
-const URC_CASE: &str = "../shared/rockable/urc12-interface";
+const URC_CASE: &str = "data/rockable/urc12-interface";
 
 fn case(file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
