@@ -23,7 +23,8 @@ pub struct Cli {
     /// No progress output at all (no bar, no periodic log records).
     #[arg(long, global = true, conflicts_with = "verbose")]
     pub quiet: bool,
-    /// Periodic one-line log records every 10 s instead of a progress bar.
+    /// Periodic one-line log records every 10 s instead of a progress bar (deposit, oedometer; the
+    /// single-shell tests, a few seconds long, show no progress then).
     #[arg(long, global = true)]
     pub verbose: bool,
     #[command(subcommand)]
@@ -369,8 +370,10 @@ pub fn run() -> Result<(), String> {
         } => {
             let sample = Sample::read(&sample)?;
             let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-            let r =
-                rockable::export::export(&sample, &cfg, tmax, &out).map_err(|e| e.to_string())?;
+            let r = rockable::export::export(&sample, &cfg, tmax, &out).map_err(|e| e.to_string());
+            let status = r.as_ref().map(|_| None).map_err(String::clone);
+            recorded(&clock, &out, "export-rockable", &cfg, status)?;
+            let r = r?;
             for w in &r.warnings {
                 eprintln!("warning: {w}");
             }

@@ -100,9 +100,8 @@ fn urc_series_reads_back_in_vtk_with_its_counts_and_values() {
                 let lines = s["lines"].as_u64().unwrap();
                 assert_eq!(lines, s["arrays"]["kind"]["tuples"].as_u64().unwrap());
                 if k == 1 {
-                    // 48 intact links, and nothing else touches at t = 0 but the plates.
-                    assert!(lines >= 48, "{lines}");
-                    assert_eq!(s["arrays"]["kind"]["min"].as_f64(), Some(0.0));
+                    // The 48 links of the intact tube, none yielding.
+                    assert_eq!(s["arrays"]["kind"]["counts"]["0"], 48);
                     assert!(s["arrays"]["yield_value"]["max"].as_f64().unwrap() < 0.0);
                 }
             }

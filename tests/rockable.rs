@@ -338,7 +338,7 @@ fn malformed_files_are_refused_with_file_and_line() {
         None,
     );
     assert!(
-        e.contains("input.txt:") && e.contains("unknown keyword"),
+        e.contains("input.txt:") && e.contains("more records than it announces"),
         "{e}"
     );
     // An unknown keyword, with its line.
@@ -414,4 +414,37 @@ fn cli_import_error_is_one_line() {
         .output()
         .unwrap();
     assert_one_line_error(&out, &["input.txt:7:", "unknown keyword 'tmaxx'"]);
+}
+
+#[test]
+fn native_input_file_is_glued_by_its_set_up_command() {
+    // input.txt has no Interfaces block: `stickVerticesInClusters 0.0001` glues the cluster at loading.
+    let imp = import(&case("input.txt"), &ImportOptions::default()).unwrap();
+    assert_eq!((imp.report.interfaces_holding, imp.report.bonds), (12, 48));
+    assert!(imp.sample.state.broken_at.iter().all(|b| b.is_none()));
+    // Only the controlled plate moves; the other driven body is held still, as in the native code.
+    assert_eq!(imp.sample.walls[0].velocity, DVec3::ZERO);
+    assert_eq!(imp.sample.walls[1].velocity, DVec3::new(0.0, -0.01, 0.0));
+}
+
+#[test]
+fn exported_shapes_and_plates_are_recognised_without_the_exact_comments() {
+    let first = import(&case("conf0_initial"), &ImportOptions::default()).unwrap();
+    let dir = scratch("no-comments");
+    export(&first.sample, &first.config, None, &dir).unwrap();
+    let text = std::fs::read_to_string(dir.join("input.txt")).unwrap();
+    let stripped: String = text
+        .lines()
+        .filter(|l| !l.starts_with("# shellcrush"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(dir.join("input.txt"), stripped).unwrap();
+    let again = import(&dir.join("input.txt"), &ImportOptions::default()).unwrap();
+    // The tube inferred from the exported sector, the planes from the exported plates.
+    assert_eq!(again.sample.tube, first.sample.tube);
+    for (a, b) in first.sample.walls.iter().zip(&again.sample.walls) {
+        assert!(a.normal.abs_diff_eq(b.normal, 1e-15));
+        assert!((a.point - b.point).dot(a.normal).abs() < 1e-15);
+    }
+    assert_eq!(again.report.bonds, 48);
 }

@@ -146,6 +146,9 @@ impl Sample {
     /// Consistency of counts and values.
     pub fn check(&self) -> Result<(), String> {
         self.tube.validate("tube.")?;
+        if self.n_tubes == 0 {
+            return Err("n_tubes = 0: a sample holds at least one tube".into());
+        }
         let n = self.tube.n_circ * self.tube.n_axial;
         let expected = self.n_tubes * n;
         if self.state.bodies.len() != expected {

@@ -207,7 +207,12 @@ pub fn run(
             (p, sc, w, t, None)
         }
     };
-    let model = cfg.model();
+    // The reference strength of alpha follows the tube actually tested (the sample's, with --sample).
+    let tested = UrcConfig {
+        tube: sample.map_or_else(|| cfg.tube.clone(), |s| s.tube.clone()),
+        ..cfg.clone()
+    };
+    let model = tested.model();
     let p = &cfg.urc;
     let control = TestControl {
         velocity: p.plate_velocity,

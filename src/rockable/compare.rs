@@ -312,7 +312,12 @@ pub fn read_theirs_breakage(
     })?;
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().to_string();
-        if name.starts_with("conf") {
+        // The native snapshot names: conf<N>, conf<N>_initial, conf_final.
+        let tail = name.strip_prefix("conf").unwrap_or("x");
+        let digits = tail.trim_end_matches("_initial");
+        let snapshot =
+            tail == "_final" || (!digits.is_empty() && digits.chars().all(|c| c.is_ascii_digit()));
+        if snapshot {
             let c = read_conf(&e.path())?;
             snaps.push((c.number("t").unwrap_or(0.0), c.interfaces.len()));
         }

@@ -288,8 +288,19 @@ pub fn parse_conf(t: &mut Tokens) -> Result<RockableConf, RockableError> {
             let n = t.count("the number of interactions")?;
             conf.interactions = block(t, n, line, "Interactions", parse_interaction)?;
         } else if k == "Interfaces" {
+            if conf.number("ParamsInInterfaces").is_some_and(|v| v != 0.0) {
+                return Err(t.error_at(
+                    line,
+                    "ParamsInInterfaces 1 (bond parameters per interface) is not read: only ParamsInInterfaces 0, the laws of the group tables",
+                ));
+            }
             let n = t.count("the number of interfaces")?;
             conf.interfaces = block(t, n, line, "Interfaces", parse_interface)?;
+        } else if k.parse::<f64>().is_ok() {
+            return Err(t.error_at(
+                line,
+                format!("a record where a keyword is expected: the block before it has more records than it announces ('{k}')"),
+            ));
         } else {
             return Err(t.error_at(line, format!("unknown keyword '{k}'")));
         }

@@ -6,7 +6,8 @@
 //!   particle's position and orientation are the body's own, bit for bit;
 //! - `# shellcrush-tube {json}`, the exact tube, and `# shellcrush-wall {json}` for each wall of the
 //!   sample, which [`super::import`] reads back (numbers of the native records are written in shortest
-//!   round-trip form, so an export read back is the same sample);
+//!   round-trip form, so an exported sample without a cell reads back as the same sample; a cell's
+//!   mould is not imported);
 //! - the links of holding interfaces as `Interfaces` and relaxed vertex-vertex `Interactions` (broken
 //!   interfaces are left out);
 //! - the model's laws as the `StickedLinks` tables, with `mom0InnerBond 1e20` (unset it would be 0, the
@@ -112,6 +113,7 @@ fn surface(name: String, r: f64, vertices: Vec<[f64; 3]>, faces: Vec<Vec<usize>>
         position: None,
         orientation: None,
         mc_steps: None,
+        obb_options: Vec::new(),
     }
 }
 
@@ -162,6 +164,11 @@ pub fn export(
             strength.normal
         ));
     }
+    if sample.n_tubes == 0 {
+        return Err(RunError::Config(
+            "the sample has no tubes: nothing to export".into(),
+        ));
+    }
     let packing = sample_scene(sample, &mut strengths)?;
     let scene = packing.scene.clone();
     let link_law = params.link_law;
@@ -189,6 +196,7 @@ pub fn export(
         position: None,
         orientation: None,
         mc_steps: None,
+        obb_options: Vec::new(),
     }];
     let centre = scene.bodies.iter().map(|b| b.position).sum::<DVec3>() / scene.bodies.len() as f64;
     let reach = scene

@@ -57,7 +57,7 @@ pub struct ImportReport {
     pub tubes: usize,
     /// Sectors per tube.
     pub sectors_per_tube: usize,
-    /// Interfaces of the file (holding bonds), and their bonds.
+    /// Interfaces holding (from the `Interfaces` records and `stickVerticesInClusters`).
     pub interfaces_holding: usize,
     /// Bonds of the holding interfaces.
     pub bonds: usize,
@@ -219,6 +219,15 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
         Some(g) => g.map_err(|m| err(None, m))?,
         None => infer_geometry(sector_shape, per, density).map_err(shape_err)?,
     };
+    if geom.n_circ * geom.n_axial != per {
+        return Err(err(
+            None,
+            format!(
+                "clusters of {per} particles, but the tube has {} x {} sectors",
+                geom.n_circ, geom.n_axial
+            ),
+        ));
+    }
     if geom.density != density {
         return Err(err(
             None,
@@ -316,8 +325,34 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
     let our_vertex_at = |body: usize, w: DVec3| {
         (0..ours.len()).find(|&v| (world_vertex(body, v) - w).length() < tol)
     };
-    let mut holds = vec![false; scene.interfaces.len()];
-    let (mut bonds, mut max_gap) = (0usize, 0.0f64);
+    // `stickVerticesInClusters eps` is a set-up command: the native code glues, at loading, every pair
+    // of vertices of a cluster closer than eps (sphere surfaces). Applied here the same way, to the
+    // tube's links; the `Interfaces` records, if any, come on top.
+    let stick = conf.number("stickVerticesInClusters");
+    let mut holds: Vec<bool> = match stick {
+        Some(eps) => scene
+            .interfaces
+            .iter()
+            .map(|f| {
+                f.links.iter().all(|l| {
+                    let gap = (world_vertex(f.a as usize, l.va as usize)
+                        - world_vertex(f.b as usize, l.vb as usize))
+                    .length()
+                        - 2.0 * sector_shape.radius;
+                    gap <= eps
+                })
+            })
+            .collect(),
+        None => vec![false; scene.interfaces.len()],
+    };
+    let stuck = holds.iter().filter(|h| **h).count();
+    if stick.is_some() {
+        warnings.push(format!(
+            "stickVerticesInClusters: {stuck} of {} interfaces glued at loading, as the native code does",
+            holds.len()
+        ));
+    }
+    let mut max_gap = 0.0f64;
     for f in &conf.interfaces {
         let at = |m: String| err(Some(f.line), m);
         let (Some(bi), Some(bj)) = (body_of_particle(f.i), body_of_particle(f.j)) else {
@@ -334,7 +369,7 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
                 f.i, f.j
             )));
         };
-        if holds[k] {
+        if holds[k] && stick.is_none() {
             return Err(at(format!("interface {} {} is listed twice", f.i, f.j)));
         }
         let s = &scene.interfaces[k];
@@ -372,8 +407,14 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
             )));
         }
         holds[k] = true;
-        bonds += f.links.len();
     }
+    let bonds: usize = scene
+        .interfaces
+        .iter()
+        .zip(&holds)
+        .filter(|(_, h)| **h)
+        .map(|(f, _)| f.links.len())
+        .sum();
     let is_bond = |r: &super::conf_file::Interaction| {
         r.kind == 0
             && conf.interfaces.iter().any(|f| {
@@ -427,7 +468,7 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
         walls: n_driven,
         tubes: clusters.len(),
         sectors_per_tube: per,
-        interfaces_holding: conf.interfaces.len(),
+        interfaces_holding: holds.iter().filter(|h| **h).count(),
         bonds,
         interfaces_broken: holds.iter().filter(|h| !**h).count(),
         contacts_in_file,
@@ -749,6 +790,9 @@ fn assign_tube(
                 slots[slot] = k;
                 residual += d * d;
             }
+            if slots.contains(&usize::MAX) {
+                continue;
+            }
             if best.as_ref().is_none_or(|b| residual < b.0) {
                 best = Some((residual, slots));
             }
@@ -793,7 +837,9 @@ fn driven_walls<'s>(
             velocity[c.body].get_or_insert(DVec3::ZERO)[c.axis] = c.velocity;
         }
     } else if n_driven > 0 {
-        warnings.push("no drivingSystem.txt next to the configuration: driven bodies move at their recorded velocity".into());
+        warnings.push(
+            "no drivingSystem.txt next to the configuration: the driven bodies are held still, as the native code holds them".into(),
+        );
     }
     let centroid = free
         .iter()
@@ -857,7 +903,8 @@ fn driven_walls<'s>(
             },
             point: vert(0) + n * s.radius,
             normal: n,
-            velocity: vel.unwrap_or(v3(p.velocity)),
+            // As in the native code: controlled components move, everything else of a driven body is still.
+            velocity: vel.unwrap_or(DVec3::ZERO),
         };
         // An exported wall comes back exactly (any point of the plane is as good; the comment's is the
         // sample's own), provided it is the same plane.

@@ -2,7 +2,7 @@
 //!
 //! Keys read: `name`, `radius`, `isSurface`, `preCompDone y|n`, `nv` + vertices, `ne` + edges, `nf` + faces
 //! (count then vertex indices), `obb.extent|e1|e2|e3|center`, `volume`, `I/m`, `position`, `orientation`,
-//! `MCnstep`. Vertices are in the shape's frame: its origin is the centre of mass and its axes are
+//! `MCnstep`, `OBBtreeLevel`, `fibObbOption`. Vertices are in the shape's frame: its origin is the centre of mass and its axes are
 //! principal (the native code trusts this when `preCompDone y`); `I/m` holds the principal moments over
 //! the mass, m^2. Any other key is an error naming the line.
 
@@ -51,6 +51,9 @@ pub struct RockableShape {
     pub orientation: Option<[f64; 4]>,
     /// Monte-Carlo steps used for the mass properties (informative).
     pub mc_steps: Option<u64>,
+    /// `OBBtreeLevel` and `fibObbOption`, which the native code writes in every shape it saves
+    /// (informative, kept to be written back).
+    pub obb_options: Vec<(String, u64)>,
 }
 
 impl RockableShape {
@@ -69,6 +72,7 @@ impl RockableShape {
             position: None,
             orientation: None,
             mc_steps: None,
+            obb_options: Vec::new(),
         }
     }
 }
@@ -176,6 +180,10 @@ fn parse_block(t: &mut Tokens, open_line: usize) -> Result<RockableShape, Rockab
                 s.orientation = Some([w, x, y, t.number("orientation")?]);
             }
             "MCnstep" => s.mc_steps = Some(t.count("MCnstep")? as u64),
+            "OBBtreeLevel" | "fibObbOption" => {
+                let v = t.count(&key.text)? as u64;
+                s.obb_options.push((key.text.clone(), v));
+            }
             other => {
                 return Err(t.error_at(
                     line,
@@ -284,6 +292,9 @@ pub fn format_shapes(shapes: &[RockableShape]) -> String {
         }
         if let Some(n) = s.mc_steps {
             let _ = writeln!(o, "MCnstep {n}");
+        }
+        for (k, v) in &s.obb_options {
+            let _ = writeln!(o, "{k} {v}");
         }
         o.push_str(">\n");
     }

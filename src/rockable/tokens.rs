@@ -23,15 +23,18 @@ pub struct Tokens {
 }
 
 impl Tokens {
-    /// Splits `text` (the content of `path`) into tokens. Comments, from `#` to the end of the line, are
-    /// kept apart (see [`Tokens::comments`]).
+    /// Splits `text` (the content of `path`) into tokens. Comments (from `#` to the end of the line, and
+    /// lines starting with `/` or `!`) are kept apart (see [`Tokens::comments`]).
     pub fn new(path: &Path, text: &str) -> Self {
         let mut tokens = Vec::new();
         let mut comments = Vec::new();
         let mut last_line = 1;
         for (i, line) in text.lines().enumerate() {
             last_line = i + 1;
+            // `#` starts a comment anywhere; the native code also skips lines starting with `/` or `!`.
+            let trimmed = line.trim_start();
             let (body, comment) = match line.find('#') {
+                _ if trimmed.starts_with('/') || trimmed.starts_with('!') => ("", Some(trimmed)),
                 Some(k) => (&line[..k], Some(&line[k..])),
                 None => (line, None),
             };

@@ -40,6 +40,11 @@ def main():
                 "max": float(values.max()) if values.size else None,
                 "first": values.reshape(a.GetNumberOfTuples(), -1)[0].tolist() if values.size else None,
             }
+            if a.GetName() == "kind":
+                kinds = {}
+                for v in values.tolist():
+                    kinds[str(int(v))] = kinds.get(str(int(v)), 0) + 1
+                arrays["kind"]["counts"] = kinds
         bounds = data.GetBounds()
         out.append(
             {
