@@ -25,6 +25,7 @@ use crate::engine::link_law::LinkStrength;
 use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams};
 use crate::geometry::TubeGeometry;
+use crate::io::vtk::VtkSeries;
 use crate::io::{CellGeometry, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
 use crate::scene::StrengthModel;
@@ -130,6 +131,9 @@ pub struct DepositParams {
     pub rapier_rest_speed: f64,
     /// ...for this long, s.
     pub rapier_rest_time: f64,
+    /// ParaView snapshot (DIR/deposit.pvd, DIR/vtk) every this many steps of the DEM stage, and of the
+    /// final state (0: none). The Rapier stage is not drawn: its bodies live in Rapier.
+    pub vtk_every: u64,
 }
 
 impl Default for DepositParams {
@@ -144,6 +148,7 @@ impl Default for DepositParams {
             rapier_max_time: 10.0,
             rapier_rest_speed: 2e-3,
             rapier_rest_time: 0.05,
+            vtk_every: 0,
         }
     }
 }
@@ -427,9 +432,22 @@ pub fn run(
     let energy_scale =
         layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
     let check_steps = ((cfg.deposit.check_every / engine.dt()).ceil() as u64).max(1);
+    let vtk_every = cfg.deposit.vtk_every;
+    let mut vtk = match out {
+        Some(dir) if vtk_every > 0 => Some(VtkSeries::new(dir, "deposit", false)?),
+        _ => None,
+    };
+    if let Some(v) = &mut vtk {
+        v.snapshot(&engine)?;
+    }
     let (ke_ratio, ufr) = loop {
         for _ in 0..check_steps {
             engine.step();
+            if let Some(v) = &mut vtk
+                && engine.counters().steps % vtk_every == 0
+            {
+                v.snapshot(&engine)?;
+            }
         }
         let ke = engine.kinetic_energy() / energy_scale;
         let ufr = engine.unbalanced_force_ratio();
@@ -452,6 +470,11 @@ pub fn run(
         }
     };
     status.finish();
+    if let Some(v) = &mut vtk
+        && engine.counters().steps % vtk_every != 0
+    {
+        v.snapshot(&engine)?;
+    }
     let b = engine.bodies();
     let r = cfg.tube.sphere_radius;
     let mut top = 0.0f64;
