@@ -76,6 +76,17 @@ pub struct SectorMass {
     pub inertia_per_mass: DVec3,
 }
 
+impl SectorMass {
+    /// Gives every body of `scene` these mass properties at `density`, kg/m^3.
+    pub fn apply(&self, density: f64, scene: &mut Scene) {
+        let mass = density * self.volume;
+        for b in &mut scene.bodies {
+            b.mass = mass;
+            b.inertia = self.inertia_per_mass * mass;
+        }
+    }
+}
+
 /// A packing of tubes in a cell.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -204,11 +215,7 @@ impl Sample {
     /// Gives the scene's sectors the sample's mass properties, when it has its own.
     pub fn apply_sector_mass(&self, scene: &mut Scene) {
         if let Some(m) = &self.sector_mass {
-            let mass = self.tube.density * m.volume;
-            for b in &mut scene.bodies {
-                b.mass = mass;
-                b.inertia = m.inertia_per_mass * mass;
-            }
+            m.apply(self.tube.density, scene);
         }
     }
 }

@@ -248,8 +248,9 @@ fn track_file(dir: &Path, body: usize) -> Result<PathBuf, RockableError> {
     Err(t.error_at(t.line(), format!("no TrackBody of the driven body {body}")))
 }
 
-/// The native curve: travel and resisting force of the driven body.
-pub fn read_theirs(dir: &Path) -> Result<(Curve, PathBuf, usize, usize, f64), RockableError> {
+/// The native curve (travel and resisting force of the driven body), its TrackBody file and the time
+/// span of its records, s.
+pub fn read_theirs(dir: &Path) -> Result<(Curve, PathBuf, (f64, f64)), RockableError> {
     let (body, axis, sign) = driven_axis(dir)?;
     let path = track_file(dir, body)?;
     let text = std::fs::read_to_string(&path).map_err(|e| RockableError {
@@ -259,6 +260,7 @@ pub fn read_theirs(dir: &Path) -> Result<(Curve, PathBuf, usize, usize, f64), Ro
     })?;
     let mut c = Curve::default();
     let mut start = None;
+    let mut span: Option<(f64, f64)> = None;
     for (k, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
             continue;
@@ -282,6 +284,7 @@ pub fn read_theirs(dir: &Path) -> Result<(Curve, PathBuf, usize, usize, f64), Ro
                 ),
             });
         }
+        span = Some((span.map_or(v[0], |s| s.0), v[0]));
         let pos = v[1 + axis];
         let x0 = *start.get_or_insert(pos);
         c.displacement.push((pos - x0) * sign);
@@ -294,7 +297,7 @@ pub fn read_theirs(dir: &Path) -> Result<(Curve, PathBuf, usize, usize, f64), Ro
             message: "no records".into(),
         });
     }
-    Ok((c, path, body, axis, sign))
+    Ok((c, path, span.expect("records were read")))
 }
 
 /// Native breakage from the configuration snapshots (`conf*` files) of `dir`.
@@ -361,33 +364,9 @@ fn distance(ours: &Curve, theirs: &Curve, from: f64, to: f64, peak: f64) -> Curv
 pub fn compare(ours_dir: &Path, theirs_dir: &Path, out: &Path) -> Result<Comparison, String> {
     let (ours, breakage_ours) = read_ours(ours_dir)?;
     let ours = ours.monotonic();
-    let (theirs, track, _, _, _) = read_theirs(theirs_dir).map_err(|e| e.to_string())?;
+    let (theirs, track, (t0, t_end)) = read_theirs(theirs_dir).map_err(|e| e.to_string())?;
     let theirs = theirs.monotonic();
-    let t0 = std::fs::read_to_string(&track)
-        .ok()
-        .and_then(|t| {
-            t.split_whitespace()
-                .next()
-                .and_then(|x| x.parse::<f64>().ok())
-        })
-        .unwrap_or(0.0);
-    let (_, d_end) = (
-        theirs.displacement[0],
-        *theirs.displacement.last().expect("non-empty"),
-    );
-    let t_end = std::fs::read_to_string(&track)
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .rev()
-                .find(|l| !l.trim().is_empty())
-                .and_then(|l| {
-                    l.split_whitespace()
-                        .next()
-                        .and_then(|x| x.parse::<f64>().ok())
-                })
-        })
-        .unwrap_or(t0);
+    let d_end = *theirs.displacement.last().expect("non-empty");
     let speed = if t_end > t0 {
         d_end / (t_end - t0)
     } else {

@@ -438,7 +438,9 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
     let contacts_in_file = conf.interactions.iter().filter(|r| !is_bond(r)).count();
 
     let time = conf.number("t").unwrap_or(0.0);
-    sector_mass_into(&mut scene, sector_mass, density);
+    if let Some(m) = &sector_mass {
+        m.apply(density, &mut scene);
+    }
     scene.walls = walls.walls.iter().map(SampleWall::wall).collect();
     let engine = Engine::new(scene, params).map_err(|e| err(None, e.to_string()))?;
     let mut state = engine.state();
@@ -507,16 +509,6 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
         is_urc,
         report,
     })
-}
-
-fn sector_mass_into(scene: &mut Scene, m: Option<SectorMass>, density: f64) {
-    if let Some(m) = m {
-        let mass = density * m.volume;
-        for b in &mut scene.bodies {
-            b.mass = mass;
-            b.inertia = m.inertia_per_mass * mass;
-        }
-    }
 }
 
 /// The exact tube of a `# shellcrush-tube` comment, if the file has one.
