@@ -154,6 +154,13 @@ enum Command {
         #[arg(long)]
         max_peak_difference: Option<f64>,
     },
+    /// Calibrates the link parameters on measured single-shell tests (the paper's section 3): Weibull fits of
+    /// the URC strengths, k_I by a root finder on simulated URCs, alpha, f_II* from the shear failure force;
+    /// writes a parameter file that configs can include, and a report.
+    Calibrate(crate::calibrate::CalibrateArgs),
+    /// Runs a parameter sweep: one process per run, at most --jobs at a time, killed runs resumed on the
+    /// next call, a summary table and overlay plots; or writes a Slurm job array for it.
+    Batch(crate::batch::BatchArgs),
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
         /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
@@ -415,6 +422,8 @@ pub fn run() -> Result<(), String> {
                 ));
             }
         }
+        Command::Calibrate(args) => crate::calibrate::main(&args)?,
+        Command::Batch(args) => crate::batch::main(&args)?,
         Command::Predict {
             run,
             e0,

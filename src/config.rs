@@ -365,19 +365,105 @@ impl Model<'_> {
 #[error("{0}")]
 pub struct ConfigError(pub String);
 
-/// Reads a TOML config, or the defaults when `path` is None. Unknown keys are errors.
+/// Key of a config that names other TOML files to read first: `include = "params.toml"` or a list,
+/// relative to the including file. The including file's own keys override the included ones, table by
+/// table (so a calibrated `[links]` can be included and one key of it changed). Includes nest.
+pub const INCLUDE_KEY: &str = "include";
+
+/// Deepest chain of nested includes (a longer one is almost surely a cycle).
+const MAX_INCLUDE_DEPTH: usize = 8;
+
+/// Reads a TOML file as a table with its `include`s resolved and merged (see [`INCLUDE_KEY`]).
+pub fn read_table(path: &Path) -> Result<toml::Table, ConfigError> {
+    read_table_at(path, &mut Vec::new())
+}
+
+fn read_table_at(path: &Path, chain: &mut Vec<std::path::PathBuf>) -> Result<toml::Table, ConfigError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| located(path, &text, &e))?;
+    let Some(include) = table.remove(INCLUDE_KEY) else {
+        return Ok(table);
+    };
+    let names: Vec<String> = match include {
+        toml::Value::String(s) => vec![s],
+        toml::Value::Array(a) => a
+            .into_iter()
+            .map(|v| match v {
+                toml::Value::String(s) => Ok(s),
+                other => Err(other),
+            })
+            .collect::<Result<_, _>>()
+            .map_err(|v| {
+                ConfigError(format!(
+                    "{}: include = [...] must list file names, found {v}",
+                    path.display()
+                ))
+            })?,
+        other => {
+            return Err(ConfigError(format!(
+                "{}: include = {other} must be a file name or a list of them",
+                path.display()
+            )));
+        }
+    };
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    if chain.contains(&canonical) || chain.len() >= MAX_INCLUDE_DEPTH {
+        return Err(ConfigError(format!(
+            "{}: include cycle (or more than {MAX_INCLUDE_DEPTH} nested includes)",
+            path.display()
+        )));
+    }
+    chain.push(canonical);
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut merged = toml::Table::new();
+    for name in names {
+        let included = read_table_at(&dir.join(&name), chain)?;
+        merge_tables(&mut merged, included);
+    }
+    chain.pop();
+    merge_tables(&mut merged, table);
+    Ok(merged)
+}
+
+/// Merges `over` into `base`: tables merge key by key, any other value replaces the base's.
+pub fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_tables(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Builds a config from a table (unknown keys are errors); `origin` names the source in messages.
+pub fn from_table<T: DeserializeOwned>(table: toml::Table, origin: &str) -> Result<T, ConfigError> {
+    T::deserialize(toml::Value::Table(table))
+        .map_err(|e| ConfigError(format!("{origin}: {}", e.message().replace('\n', " "))))
+}
+
+fn located(path: &Path, text: &str, e: &toml::de::Error) -> ConfigError {
+    let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
+    let msg = e.message().replace('\n', " ");
+    match line {
+        Some(l) => ConfigError(format!("{}:{l}: {msg}", path.display())),
+        None => ConfigError(format!("{}: {msg}", path.display())),
+    }
+}
+
+/// Reads a TOML config, or the defaults when `path` is None. Unknown keys are errors. A file without
+/// `include` is parsed directly so that errors point at their line; with includes, errors name the file.
 pub fn load<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T, ConfigError> {
     let Some(path) = path else {
         return Ok(T::default());
     };
     let text = std::fs::read_to_string(path)
         .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
-    toml::from_str(&text).map_err(|e| {
-        let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
-        let msg = e.message().replace('\n', " ");
-        match line {
-            Some(l) => ConfigError(format!("{}:{l}: {msg}", path.display())),
-            None => ConfigError(format!("{}: {msg}", path.display())),
-        }
-    })
+    let table: toml::Table = toml::from_str(&text).map_err(|e| located(path, &text, &e))?;
+    if !table.contains_key(INCLUDE_KEY) {
+        return toml::from_str(&text).map_err(|e| located(path, &text, &e));
+    }
+    from_table(read_table(path)?, &format!("{} (with its includes)", path.display()))
 }

@@ -5,13 +5,16 @@
 //! - [`scene`]: bodies, interfaces and walls handed to the engine;
 //! - [`engine`]: the DEM loop (links, contacts, walls, neighbour lists, integration);
 //! - [`protocols`]: single-shell tests that drive the engine's walls and observe its state;
+//! - [`calibrate`]: model parameters from measured single-shell tests; [`batch`]: parameter sweeps;
 //! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`].
 
 // Validation writes `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod analysis;
+pub mod batch;
 pub mod bench;
+pub mod calibrate;
 pub mod cli;
 pub mod config;
 pub mod engine;
