@@ -5,6 +5,7 @@
 pub mod orientation;
 pub mod packing;
 pub mod prediction;
+pub mod roots;
 pub mod sieving;
 pub mod void_ratio;
 pub mod weibull;
