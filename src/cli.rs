@@ -158,6 +158,9 @@ enum Command {
     /// the URC strengths, k_I by a root finder on simulated URCs, alpha, f_II* from the shear failure force;
     /// writes a parameter file that configs can include, and a report.
     Calibrate(crate::calibrate::CalibrateArgs),
+    /// Writes synthetic URC results (peak force, displacement at peak) drawn from published statistics
+    /// (default: the paper's 51 shells, F_I = 122.5 +- 19.4 N), clearly labelled as synthetic.
+    SyntheticShells(crate::calibrate::synthetic::SyntheticArgs),
     /// Runs a parameter sweep: one process per run, at most --jobs at a time, killed runs resumed on the
     /// next call, a summary table and overlay plots; or writes a Slurm job array for it.
     Batch(crate::batch::BatchArgs),
@@ -423,6 +426,7 @@ pub fn run() -> Result<(), String> {
             }
         }
         Command::Calibrate(args) => crate::calibrate::main(&args)?,
+        Command::SyntheticShells(args) => crate::calibrate::synthetic::main(&args)?,
         Command::Batch(args) => crate::batch::main(&args)?,
         Command::Predict {
             run,

@@ -378,7 +378,10 @@ pub fn read_table(path: &Path) -> Result<toml::Table, ConfigError> {
     read_table_at(path, &mut Vec::new())
 }
 
-fn read_table_at(path: &Path, chain: &mut Vec<std::path::PathBuf>) -> Result<toml::Table, ConfigError> {
+fn read_table_at(
+    path: &Path,
+    chain: &mut Vec<std::path::PathBuf>,
+) -> Result<toml::Table, ConfigError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| located(path, &text, &e))?;
@@ -465,5 +468,68 @@ pub fn load<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T, Con
     if !table.contains_key(INCLUDE_KEY) {
         return toml::from_str(&text).map_err(|e| located(path, &text, &e));
     }
-    from_table(read_table(path)?, &format!("{} (with its includes)", path.display()))
+    from_table(
+        read_table(path)?,
+        &format!("{} (with its includes)", path.display()),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> std::path::PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("shellcrush-include-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[derive(Debug, Default, Deserialize, PartialEq)]
+    #[serde(deny_unknown_fields, default)]
+    struct Two {
+        links: LinkConfig,
+        engine: EngineConfig,
+    }
+
+    #[test]
+    fn includes_merge_table_by_table_and_the_includer_wins() {
+        let d = dir("merge");
+        std::fs::create_dir_all(d.join("cal")).unwrap();
+        std::fs::write(
+            d.join("cal/params.toml"),
+            "[links]\nk_normal = 1.2e7\nq = 3.0\n",
+        )
+        .unwrap();
+        std::fs::write(d.join("engine.toml"), "[engine]\nskin = 1e-4\n").unwrap();
+        std::fs::write(
+            d.join("run.toml"),
+            "include = [\"cal/params.toml\", \"engine.toml\"]\n[links]\nq = 2.5\n",
+        )
+        .unwrap();
+        let t: Two = load(Some(&d.join("run.toml"))).unwrap();
+        assert_eq!(t.links.k_normal, 1.2e7, "from the included file");
+        assert_eq!(t.links.q, 2.5, "the including file wins");
+        assert_eq!(t.engine.skin, 1e-4);
+        assert_eq!(t.links.k_tangential, LinkConfig::default().k_tangential);
+    }
+
+    #[test]
+    fn include_errors_name_the_file() {
+        let d = dir("errors");
+        std::fs::write(d.join("a.toml"), "include = \"b.toml\"\n").unwrap();
+        std::fs::write(d.join("b.toml"), "include = \"a.toml\"\n").unwrap();
+        let e = load::<Two>(Some(&d.join("a.toml"))).unwrap_err().0;
+        assert!(e.contains("include cycle"), "{e}");
+        std::fs::write(d.join("c.toml"), "include = \"missing.toml\"\n").unwrap();
+        let e = load::<Two>(Some(&d.join("c.toml"))).unwrap_err().0;
+        assert!(e.contains("missing.toml"), "{e}");
+        std::fs::write(d.join("d.toml"), "include = 3\n").unwrap();
+        let e = load::<Two>(Some(&d.join("d.toml"))).unwrap_err().0;
+        assert!(e.contains("must be a file name"), "{e}");
+        std::fs::write(d.join("p.toml"), "[links]\nk_nromal = 1.0\n").unwrap();
+        std::fs::write(d.join("e.toml"), "include = \"p.toml\"\n").unwrap();
+        let e = load::<Two>(Some(&d.join("e.toml"))).unwrap_err().0;
+        assert!(e.contains("k_nromal") && e.contains("e.toml"), "{e}");
+    }
 }

@@ -24,7 +24,11 @@ pub enum RootError {
     NotANumber(f64),
     /// Not converged within the evaluation budget; the best point so far.
     #[error("no convergence in {evaluations} evaluations (best x = {x:e}, f = {value:e})")]
-    NoConvergence { x: f64, value: f64, evaluations: usize },
+    NoConvergence {
+        x: f64,
+        value: f64,
+        evaluations: usize,
+    },
 }
 
 /// Brent's method on [a, b] (R. P. Brent, Algorithms for Minimization without Derivatives, 1973, ch. 4).
@@ -50,10 +54,18 @@ pub fn brent<E: From<RootError>>(
     let (mut a, mut b) = (a, b);
     let (mut fa, mut fb) = (eval(a)?, eval(b)?);
     if fa.abs() <= f_tol {
-        return Ok(Root { x: a, value: fa, evaluations: 2 });
+        return Ok(Root {
+            x: a,
+            value: fa,
+            evaluations: 2,
+        });
     }
     if fb.abs() <= f_tol {
-        return Ok(Root { x: b, value: fb, evaluations: 2 });
+        return Ok(Root {
+            x: b,
+            value: fb,
+            evaluations: 2,
+        });
     }
     if fa.signum() == fb.signum() {
         return Err(RootError::NotBracketed { a, b, fa, fb }.into());
@@ -77,10 +89,19 @@ pub fn brent<E: From<RootError>>(
         let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * x_tol;
         let m = 0.5 * (c - b);
         if m.abs() <= tol || fb.abs() <= f_tol {
-            return Ok(Root { x: b, value: fb, evaluations: n });
+            return Ok(Root {
+                x: b,
+                value: fb,
+                evaluations: n,
+            });
         }
         if n >= max_evaluations {
-            return Err(RootError::NoConvergence { x: b, value: fb, evaluations: n }.into());
+            return Err(RootError::NoConvergence {
+                x: b,
+                value: fb,
+                evaluations: n,
+            }
+            .into());
         }
         if e.abs() >= tol && fa.abs() > fb.abs() {
             let s = fb / fa;
@@ -155,7 +176,18 @@ mod tests {
     #[test]
     fn reports_the_budget() {
         // A triple root: interpolation converges slowly, so 4 evaluations cannot reach 1e-15.
-        let e = brent(ok(|x| (x - 0.123456789f64).powi(3)), 0.0, 1e6, 1e-15, 0.0, 4).unwrap_err();
-        assert!(matches!(e, RootError::NoConvergence { evaluations: 4, .. }), "{e}");
+        let e = brent(
+            ok(|x| (x - 0.123456789f64).powi(3)),
+            0.0,
+            1e6,
+            1e-15,
+            0.0,
+            4,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, RootError::NoConvergence { evaluations: 4, .. }),
+            "{e}"
+        );
     }
 }

@@ -179,7 +179,10 @@ impl WeibullLaw {
             ));
         }
         let cv = std_dev / mean;
-        let law = |m: f64| WeibullLaw { modulus: m, scale: 1.0 };
+        let law = |m: f64| WeibullLaw {
+            modulus: m,
+            scale: 1.0,
+        };
         let r = brent(
             |lm: f64| -> Result<f64, RootError> {
                 let l = law(lm.exp());
@@ -193,7 +196,10 @@ impl WeibullLaw {
         )
         .map_err(|e| format!("no Weibull law has the coefficient of variation {cv}: {e}"))?;
         let m = r.x.exp();
-        Ok(WeibullLaw { modulus: m, scale: mean / law(m).mean() })
+        Ok(WeibullLaw {
+            modulus: m,
+            scale: mean / law(m).mean(),
+        })
     }
 
     /// `n` draws from the law.
@@ -205,7 +211,10 @@ impl WeibullLaw {
 
 impl From<WeibullFit> for WeibullLaw {
     fn from(f: WeibullFit) -> Self {
-        WeibullLaw { modulus: f.modulus, scale: f.scale }
+        WeibullLaw {
+            modulus: f.modulus,
+            scale: f.scale,
+        }
     }
 }
 
@@ -234,10 +243,15 @@ struct Standardised {
 impl Standardised {
     fn new(samples: &[f64]) -> Result<Self, String> {
         if samples.len() < 2 {
-            return Err(format!("a Weibull fit needs at least 2 samples, got {}", samples.len()));
+            return Err(format!(
+                "a Weibull fit needs at least 2 samples, got {}",
+                samples.len()
+            ));
         }
         if let Some(bad) = samples.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-            return Err(format!("Weibull samples must be positive numbers, got {bad}"));
+            return Err(format!(
+                "Weibull samples must be positive numbers, got {bad}"
+            ));
         }
         let x_ref = samples.iter().copied().fold(0.0, f64::max);
         let y: Vec<f64> = samples.iter().map(|x| x / x_ref).collect();
@@ -288,7 +302,10 @@ impl Standardised {
 /// it), then x0 = mean(x^m)^(1/m). Intervals at `confidence` from the profile likelihood, which keeps
 /// its nominal coverage better than the Wald (Fisher information) interval at the sample sizes of shell
 /// tests.
-pub fn fit_maximum_likelihood(samples: &[f64], confidence: f64) -> Result<MaximumLikelihoodFit, String> {
+pub fn fit_maximum_likelihood(
+    samples: &[f64],
+    confidence: f64,
+) -> Result<MaximumLikelihoodFit, String> {
     if !(confidence > 0.0 && confidence < 1.0) {
         return Err(format!("confidence = {confidence} must be in (0, 1)"));
     }
@@ -311,9 +328,8 @@ pub fn fit_maximum_likelihood(samples: &[f64], confidence: f64) -> Result<Maximu
     let z = normal_quantile(0.5 + confidence / 2.0);
     let drop = z * z / 2.0;
     let profile_m = |mm: f64| s.log_likelihood(mm, s.scale_at(mm));
-    let profile_lambda = |ll: f64| -> Result<f64, String> {
-        Ok(s.log_likelihood(s.modulus_at(ll)?, ll))
-    };
+    let profile_lambda =
+        |ll: f64| -> Result<f64, String> { Ok(s.log_likelihood(s.modulus_at(ll)?, ll)) };
     let modulus_interval = (
         likelihood_bound(|v| Ok(profile_m(v)), m, l_max - drop, 0.5)?,
         likelihood_bound(|v| Ok(profile_m(v)), m, l_max - drop, 2.0)?,
@@ -324,7 +340,10 @@ pub fn fit_maximum_likelihood(samples: &[f64], confidence: f64) -> Result<Maximu
     );
     let n = s.n();
     Ok(MaximumLikelihoodFit {
-        law: WeibullLaw { modulus: m, scale: lambda * s.x_ref },
+        law: WeibullLaw {
+            modulus: m,
+            scale: lambda * s.x_ref,
+        },
         log_likelihood: l_max - n * s.x_ref.ln(),
         confidence,
         modulus_interval,
@@ -355,7 +374,9 @@ fn likelihood_bound(
         }
         far *= step;
     }
-    Err(format!("the Weibull likelihood does not fall to its confidence level beyond {at}"))
+    Err(format!(
+        "the Weibull likelihood does not fall to its confidence level beyond {at}"
+    ))
 }
 
 impl From<RootError> for String {
@@ -378,7 +399,10 @@ pub fn fit_distance(samples: &[f64], law: &WeibullLaw) -> FitDistance {
     let mut x = samples.to_vec();
     x.sort_by(f64::total_cmp);
     let n = x.len() as f64;
-    let f: Vec<f64> = x.iter().map(|v| law.cdf(*v).clamp(1e-300, 1.0 - 1e-16)).collect();
+    let f: Vec<f64> = x
+        .iter()
+        .map(|v| law.cdf(*v).clamp(1e-300, 1.0 - 1e-16))
+        .collect();
     let ks = f
         .iter()
         .enumerate()
@@ -410,7 +434,9 @@ pub fn parametric_bootstrap<T: Send>(
     (0..replicates)
         .into_par_iter()
         .filter_map(|r| {
-            let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut rng = rand::rngs::StdRng::seed_from_u64(
+                seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            );
             fit(&law.sample(n, &mut rng))
         })
         .collect()
@@ -484,16 +510,25 @@ mod likelihood_tests {
     #[test]
     fn moments_round_trip() {
         // m = 1: exponential law, mean = sd = x0.
-        let e = WeibullLaw { modulus: 1.0, scale: 3.0 };
+        let e = WeibullLaw {
+            modulus: 1.0,
+            scale: 3.0,
+        };
         assert!((e.mean() - 3.0).abs() < 1e-12 && (e.std_dev() - 3.0).abs() < 1e-11);
         let l = WeibullLaw::from_mean_and_std_dev(122.5, 19.4).unwrap();
-        assert!((l.mean() - 122.5).abs() < 1e-9 && (l.std_dev() - 19.4).abs() < 1e-9, "{l:?}");
+        assert!(
+            (l.mean() - 122.5).abs() < 1e-9 && (l.std_dev() - 19.4).abs() < 1e-9,
+            "{l:?}"
+        );
         assert!(l.modulus > 7.0 && l.modulus < 8.0, "{l:?}");
     }
 
     #[test]
     fn maximum_likelihood_solves_the_score_equations() {
-        let law = WeibullLaw { modulus: 7.2, scale: 130.0 };
+        let law = WeibullLaw {
+            modulus: 7.2,
+            scale: 130.0,
+        };
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
         let x = law.sample(51, &mut rng);
         let f = fit_maximum_likelihood(&x, 0.95).unwrap();
@@ -506,7 +541,9 @@ mod likelihood_tests {
         assert!(dm.abs() < 1e-8 && dl.abs() < 1e-8, "{dm} {dl}");
         // The likelihood at the interval ends is lower by chi2_1(0.95)/2 = 1.92.
         let ll = |m: f64, l: f64| {
-            x.iter().map(|v| m.ln() - l.ln() + (m - 1.0) * (v / l).ln() - (v / l).powf(m)).sum::<f64>()
+            x.iter()
+                .map(|v| m.ln() - l.ln() + (m - 1.0) * (v / l).ln() - (v / l).powf(m))
+                .sum::<f64>()
         };
         assert!((ll(m, l) - f.log_likelihood).abs() < 1e-8);
         let (m_lo, m_hi) = f.modulus_interval;
@@ -516,7 +553,10 @@ mod likelihood_tests {
             ll(mm, lam)
         };
         for b in [m_lo, m_hi] {
-            assert!((f.log_likelihood - profile(b) - 1.920_729_4).abs() < 1e-5, "{b}");
+            assert!(
+                (f.log_likelihood - profile(b) - 1.920_729_4).abs() < 1e-5,
+                "{b}"
+            );
         }
     }
 
@@ -525,7 +565,10 @@ mod likelihood_tests {
     /// 4 standard errors of a 300-trial proportion wide on each side.
     #[test]
     fn intervals_cover_the_true_parameters() {
-        let truth = WeibullLaw { modulus: 7.2, scale: 130.7 };
+        let truth = WeibullLaw {
+            modulus: 7.2,
+            scale: 130.7,
+        };
         let trials = 300;
         let mut covered = [0usize; 4];
         for t in 0..trials {
@@ -540,11 +583,16 @@ mod likelihood_tests {
             let (mut ms, mut ss): (Vec<f64>, Vec<f64>) =
                 boot.iter().map(|b| (b.modulus, b.scale)).unzip();
             // Basic (reflected) bootstrap interval: 2 theta - q_hi .. 2 theta - q_lo.
-            let basic = |v: &mut [f64], th: f64| (2.0 * th - quantile(v, 0.975), 2.0 * th - quantile(v, 0.025));
+            let basic = |v: &mut [f64], th: f64| {
+                (2.0 * th - quantile(v, 0.975), 2.0 * th - quantile(v, 0.025))
+            };
             covered[2] += inside(basic(&mut ms, reg.modulus), truth.modulus);
             covered[3] += inside(basic(&mut ss, reg.scale), truth.scale);
         }
-        for (what, c) in ["MLE m", "MLE x0", "regression m", "regression x0"].iter().zip(covered) {
+        for (what, c) in ["MLE m", "MLE x0", "regression m", "regression x0"]
+            .iter()
+            .zip(covered)
+        {
             let rate = c as f64 / trials as f64;
             assert!((0.90..=0.99).contains(&rate), "{what}: coverage {rate}");
         }
@@ -552,22 +600,45 @@ mod likelihood_tests {
 
     #[test]
     fn large_samples_recover_the_law() {
-        let truth = WeibullLaw { modulus: 7.2, scale: 92.4 };
+        let truth = WeibullLaw {
+            modulus: 7.2,
+            scale: 92.4,
+        };
         let mut rng = rand::rngs::StdRng::seed_from_u64(11);
         let x = truth.sample(20_000, &mut rng);
         let f = fit_maximum_likelihood(&x, 0.95).unwrap();
-        assert!((f.law.modulus - 7.2).abs() < 0.1 && (f.law.scale - 92.4).abs() < 0.2, "{f:?}");
+        assert!(
+            (f.law.modulus - 7.2).abs() < 0.1 && (f.law.scale - 92.4).abs() < 0.2,
+            "{f:?}"
+        );
         let d = fit_distance(&x, &truth);
-        assert!(d.kolmogorov_smirnov < 0.015 && d.anderson_darling < 2.5, "{d:?}");
-        let wrong = WeibullLaw { modulus: 4.0, scale: 92.4 };
+        assert!(
+            d.kolmogorov_smirnov < 0.015 && d.anderson_darling < 2.5,
+            "{d:?}"
+        );
+        let wrong = WeibullLaw {
+            modulus: 4.0,
+            scale: 92.4,
+        };
         let dw = fit_distance(&x, &wrong);
-        assert!(dw.kolmogorov_smirnov > 0.05 && dw.anderson_darling > 50.0, "{dw:?}");
+        assert!(
+            dw.kolmogorov_smirnov > 0.05 && dw.anderson_darling > 50.0,
+            "{dw:?}"
+        );
     }
 
     #[test]
     fn bad_samples_are_refused() {
         assert!(fit_maximum_likelihood(&[1.0], 0.95).is_err());
-        assert!(fit_maximum_likelihood(&[1.0, -2.0, 3.0], 0.95).unwrap_err().contains("positive"));
-        assert!(fit_maximum_likelihood(&[2.0, 2.0, 2.0], 0.95).unwrap_err().contains("equal"));
+        assert!(
+            fit_maximum_likelihood(&[1.0, -2.0, 3.0], 0.95)
+                .unwrap_err()
+                .contains("positive")
+        );
+        assert!(
+            fit_maximum_likelihood(&[2.0, 2.0, 2.0], 0.95)
+                .unwrap_err()
+                .contains("equal")
+        );
     }
 }

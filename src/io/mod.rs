@@ -83,6 +83,17 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), Out
     std::fs::rename(&tmp, path).map_err(wrap(path))
 }
 
+/// Writes `text` to `path` atomically (temporary file, then rename).
+pub fn write_text_atomic(path: &Path, text: &str) -> Result<(), OutputError> {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    let tmp = path.with_file_name(name);
+    let mut f = File::create(&tmp).map_err(wrap(&tmp))?;
+    f.write_all(text.as_bytes()).map_err(wrap(&tmp))?;
+    f.sync_all().map_err(wrap(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(wrap(path))
+}
+
 pub mod sample;
 pub use sample::{CellGeometry, Sample};
 

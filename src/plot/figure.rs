@@ -48,6 +48,18 @@ pub struct Figure {
     pub series: Vec<Series>,
     /// Vertical marker lines at these abscissas (e.g. the experimental sieves), with their legend.
     pub markers: Option<(String, Vec<f64>)>,
+    /// Corner of the legend.
+    pub legend: Legend,
+}
+
+/// Corner of a figure's legend.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Legend {
+    /// Upper right (the default).
+    #[default]
+    UpperRight,
+    /// Lower right, for curves rising to the upper right.
+    LowerRight,
 }
 
 const COLOURS: [RGBColor; 6] = [
@@ -237,7 +249,10 @@ impl Figure {
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(match self.legend {
+                Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            })
             .border_style(BLACK)
             .background_style(WHITE.mix(0.85))
             .label_font(("sans-serif", 14))

@@ -12,7 +12,7 @@
 
 pub mod figure;
 
-pub use figure::{Figure, Series, Style};
+pub use figure::{Figure, Legend, Series, Style};
 
 use std::path::{Path, PathBuf};
 
@@ -257,50 +257,58 @@ fn orientation(t: &Table, stress: &str) -> Result<Figure, String> {
 }
 
 /// The Weibull figures of a set of strengths (N): the empirical failure probability (Hazen's estimator)
-/// over the fitted law, and the linearised points over the fitted line. None with too few samples.
-pub fn weibull_figures(samples: &[f64], what: &str) -> Option<[Figure; 2]> {
-    use crate::analysis::weibull::{fit_linearised, linearised_points};
-    let fit = fit_linearised(samples)?;
+/// over each fitted law of `fits` (legend, law), and the linearised points over each fitted line. None
+/// with fewer than two positive samples.
+pub fn weibull_figures(
+    samples: &[f64],
+    what: &str,
+    fits: &[(String, crate::analysis::weibull::WeibullLaw)],
+) -> Option<[Figure; 2]> {
+    use crate::analysis::weibull::linearised_points;
     let points = linearised_points(samples);
-    let label = format!(
-        "fit: m = {:.2}, x0 = {:.1} N (R2 {:.3})",
-        fit.modulus, fit.scale, fit.r_squared
-    );
+    if points.len() < 2 {
+        return None;
+    }
     let measured: Vec<(f64, f64)> = points
         .iter()
         .map(|&(lx, y)| (lx.exp(), 1.0 - (-y.exp()).exp()))
         .collect();
     let (lo, hi) = (measured[0].0, measured[measured.len() - 1].0);
-    let curve: Vec<(f64, f64)> = (0..=100)
-        .map(|k| lo * 0.9 + (hi * 1.1 - lo * 0.9) * k as f64 / 100.0)
-        .map(|x| (x, fit.cdf(x)))
-        .collect();
     let ends = [points[0].0, points[points.len() - 1].0];
-    let line_pts = ends
-        .iter()
-        .map(|&lx| (lx, fit.modulus * (lx - fit.scale.ln())))
-        .collect();
     let dots = |label: &str, p: Vec<(f64, f64)>| Series {
         label: label.into(),
         points: p,
         style: Style::Points,
     };
+    let mut cdf = vec![dots("samples (Hazen: Ps = 1 - (i - 1/2)/n)", measured)];
+    let mut lin = vec![dots("samples", points)];
+    for (label, law) in fits {
+        let curve = (0..=100)
+            .map(|k| lo * 0.9 + (hi * 1.1 - lo * 0.9) * k as f64 / 100.0)
+            .map(|x| (x, law.cdf(x)))
+            .collect();
+        cdf.push(line(label, curve));
+        let l = ends
+            .iter()
+            .map(|&lx| (lx, law.modulus * (lx - law.scale.ln())))
+            .collect();
+        lin.push(line(label, l));
+    }
     Some([
         Figure {
             title: format!("Weibull distribution of {what}"),
             x_label: format!("{what} (N)"),
             y_label: "failure probability".into(),
-            series: vec![
-                dots("samples (Hazen: Ps = 1 - (i - 1/2)/n)", measured),
-                line(&label, curve),
-            ],
+            series: cdf,
+            legend: Legend::LowerRight,
             ..Figure::default()
         },
         Figure {
             title: format!("Weibull plot of {what}"),
             x_label: format!("ln({what} / 1 N)"),
             y_label: "ln(ln(1/Ps))".into(),
-            series: vec![dots("samples", points), line(&label, line_pts)],
+            series: lin,
+            legend: Legend::LowerRight,
             ..Figure::default()
         },
     ])
@@ -378,7 +386,14 @@ pub fn plot_run(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>), String> {
         let mut x = Table::read(&strengths)?.column("strength_normal_n")?;
         x.sort_by(f64::total_cmp);
         x.dedup();
-        match weibull_figures(&x, "f_I*") {
+        let fit = crate::analysis::weibull::fit_linearised(&x).map(|f| {
+            let label = format!(
+                "fit: m = {:.2}, x0 = {:.1} N (R2 {:.3})",
+                f.modulus, f.scale, f.r_squared
+            );
+            vec![(label, f.into())]
+        });
+        match fit.and_then(|fits| weibull_figures(&x, "f_I*", &fits)) {
             Some([cdf, lin]) if x.len() > 2 => {
                 figures.push(("link_strengths_weibull".into(), cdf));
                 figures.push(("link_strengths_weibull_linearised".into(), lin));
