@@ -579,7 +579,7 @@ mod likelihood_tests {
             covered[0] += inside(f.modulus_interval, truth.modulus);
             covered[1] += inside(f.scale_interval, truth.scale);
             let reg: WeibullLaw = fit_linearised(&x).unwrap().into();
-            let boot = parametric_bootstrap(&reg, x.len(), 400, t, |s| fit_linearised(s));
+            let boot = parametric_bootstrap(&reg, x.len(), 400, t, fit_linearised);
             let (mut ms, mut ss): (Vec<f64>, Vec<f64>) =
                 boot.iter().map(|b| (b.modulus, b.scale)).unzip();
             // Basic (reflected) bootstrap interval: 2 theta - q_hi .. 2 theta - q_lo.

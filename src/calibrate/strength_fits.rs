@@ -67,7 +67,7 @@ pub fn fit_strengths(
     let line =
         fit_linearised(x).ok_or("the linearised Weibull fit needs two distinct strengths")?;
     let reg_law: WeibullLaw = line.into();
-    let boot = parametric_bootstrap(&reg_law, x.len(), replicates, seed, |s| fit_linearised(s));
+    let boot = parametric_bootstrap(&reg_law, x.len(), replicates, seed, fit_linearised);
     let (mut ms, mut ss): (Vec<f64>, Vec<f64>) = boot.iter().map(|b| (b.modulus, b.scale)).unzip();
     let tail = (1.0 - confidence) / 2.0;
     let basic = |v: &mut [f64], est: f64| {
