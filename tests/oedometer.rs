@@ -271,6 +271,44 @@ fn resumed_run_equals_uninterrupted_run_bit_for_bit() {
     );
 }
 
+/// A finished run taken further by appending a phase continues from its last checkpoint and ends where
+/// a run with the longer phase list from the start ends, bit for bit; any other change is refused.
+#[test]
+fn a_finished_run_extended_by_a_phase_equals_the_longer_run() {
+    let (sample, _) = sample20();
+    let short = quick_oedometer();
+    let mut long = short.clone();
+    long.oedometer.phases.push(Phase::Load {
+        until_strain: Some(0.03),
+        until_stress: None,
+    });
+    let (a, b) = (scratch("long"), scratch("extended"));
+    let sa = oedometer::run(&long, sample, &a, &RunOptions::default()).unwrap();
+    oedometer::run(&short, sample, &b, &RunOptions::default()).unwrap();
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    let finished = oedometer::run(&short, sample, &b, &resume)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        finished.contains("already finished") && finished.contains("append a phase"),
+        "{finished}"
+    );
+    let mut other = long.clone();
+    other.oedometer.output_every = 200;
+    let changed = oedometer::run(&other, sample, &b, &resume)
+        .unwrap_err()
+        .to_string();
+    assert!(changed.contains("config differs"), "{changed}");
+    let sb = oedometer::run(&long, sample, &b, &resume).unwrap();
+    assert_eq!(sb.steps, sa.steps);
+    let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
+    assert_eq!(read(&a, "oedometer.csv"), read(&b, "oedometer.csv"));
+    assert_eq!(read(&a, "checkpoint.json"), read(&b, "checkpoint.json"));
+}
+
 fn oedometer_cli(name: &str, sample: &Path, toml: &str) -> Output {
     run_in(
         &scratch(name),

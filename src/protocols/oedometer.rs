@@ -202,6 +202,18 @@ struct Progress {
     unload_records: Vec<UnloadRecord>,
 }
 
+/// Whether a run of `cfg` may continue one written with `old`: the same config, or the same with phases
+/// appended to `[oedometer] phases` (to take a finished run further without redoing it).
+fn extends(cfg: &OedometerConfig, old: &OedometerConfig) -> bool {
+    let n = old.oedometer.phases.len();
+    if cfg.oedometer.phases.len() < n || cfg.oedometer.phases[..n] != old.oedometer.phases[..] {
+        return false;
+    }
+    let mut prefix = cfg.clone();
+    prefix.oedometer.phases.truncate(n);
+    prefix == *old
+}
+
 /// Checkpoint file: config, protocol state and engine state.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -481,9 +493,9 @@ pub fn run(
     let csv_path = out.join("oedometer.csv");
     let (mut progress, mut csv) = if opts.resume {
         let cp = read_checkpoint(&checkpoint_path)?;
-        if cp.config != *cfg {
+        if !extends(cfg, &cp.config) {
             return Err(RunError::Config(format!(
-                "{}: the config differs from the one the checkpoint was written with; resume with the same config",
+                "{}: the config differs from the one the checkpoint was written with; resume with the same config (or the same with phases appended)",
                 checkpoint_path.display()
             )));
         }
@@ -497,8 +509,16 @@ pub fn run(
         }
         if cp.progress.phase >= o.phases.len() {
             return Err(RunError::Config(format!(
-                "{}: this run has already finished; nothing to resume",
+                "{}: this run has already finished; nothing to resume (append a phase to [oedometer] phases to continue it)",
                 checkpoint_path.display()
+            )));
+        }
+        if cp.progress.phase == cp.config.oedometer.phases.len()
+            && matches!(o.phases[cp.progress.phase], Phase::Unload { .. })
+        {
+            return Err(RunError::Config(format!(
+                "oedometer.phases[{}]: a finished run cannot be extended by an unload (its reversal was not recorded); append a load or hold phase first",
+                cp.progress.phase
             )));
         }
         engine.restore(&cp.state)?;
@@ -631,12 +651,13 @@ pub fn run(
         };
         if done {
             progress.phase += 1;
-            if progress.phase == o.phases.len() {
-                break;
-            }
+            // Set even after the last phase: a run extended by appended phases starts from here.
             progress.phase_start_stress = stress_top;
             progress.phase_start_time = engine.time();
             progress.servo_stress = stress_top;
+            if progress.phase == o.phases.len() {
+                break;
+            }
             if let Phase::Unload { .. } = o.phases[progress.phase] {
                 let virgin = history
                     .iter()
