@@ -1,0 +1,113 @@
+//! One step of a run: a `shellcrush` command on a config table, in its own directory. A run of
+//! `command = "deposit+oedometer"` has two (the deposit, then the oedometer on its sample), the others one.
+
+use crate::config::from_table;
+use crate::protocols::{deposit, oedometer, shear, urc};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The command of a stage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Protocol {
+    /// `shellcrush deposit`.
+    Deposit,
+    /// `shellcrush oedometer` (resumable from its checkpoint).
+    Oedometer,
+    /// `shellcrush urc`.
+    Urc,
+    /// `shellcrush shear`.
+    Shear,
+}
+
+impl Protocol {
+    /// The subcommand's name (also the key prefix of its parameters in a two-stage run).
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::Deposit => "deposit",
+            Protocol::Oedometer => "oedometer",
+            Protocol::Urc => "urc",
+            Protocol::Shear => "shear",
+        }
+    }
+
+    /// The config type's defaults as TOML (what a missing table of a config stands for).
+    pub fn defaults(self) -> Result<toml::Table, String> {
+        let t = match self {
+            Protocol::Deposit => toml::Table::try_from(deposit::DepositConfig::default()),
+            Protocol::Oedometer => toml::Table::try_from(oedometer::OedometerConfig::default()),
+            Protocol::Urc => toml::Table::try_from(urc::UrcConfig::default()),
+            Protocol::Shear => toml::Table::try_from(shear::ShearConfig::default()),
+        };
+        t.map_err(|e| format!("the defaults of {} as TOML: {e}", self.name()))
+    }
+
+    /// Checks that `table` is a valid config of this command, as far as it can be without running it:
+    /// unknown keys and wrong types everywhere, and the deposit's own checks.
+    pub fn check(self, table: &toml::Table, origin: &str) -> Result<(), String> {
+        let table = table.clone();
+        let e = |e: crate::config::ConfigError| e.to_string();
+        match self {
+            Protocol::Deposit => from_table::<deposit::DepositConfig>(table, origin)
+                .map_err(e)?
+                .validate()
+                .map(|_| ())
+                .map_err(|m| format!("{origin}: {m}")),
+            Protocol::Oedometer => from_table::<oedometer::OedometerConfig>(table, origin)
+                .map(|_| ())
+                .map_err(e),
+            Protocol::Urc => from_table::<urc::UrcConfig>(table, origin)
+                .map(|_| ())
+                .map_err(e),
+            Protocol::Shear => from_table::<shear::ShearConfig>(table, origin)
+                .map(|_| ())
+                .map_err(e),
+        }
+    }
+}
+
+/// A stage of a run, resolved.
+#[derive(Clone, Debug)]
+pub struct Stage {
+    /// Its command.
+    pub protocol: Protocol,
+    /// Output directory of the command (config.toml, stdout.log and stderr.log are written there too).
+    pub dir: PathBuf,
+    /// The config: the base config with the run's parameters set.
+    pub table: toml::Table,
+    /// `--sample` of the command, if any.
+    pub sample: Option<PathBuf>,
+}
+
+/// File name of a stage's config in its directory.
+pub const CONFIG_FILE: &str = "config.toml";
+
+impl Stage {
+    /// The config file of the stage.
+    pub fn config_path(&self) -> PathBuf {
+        self.dir.join(CONFIG_FILE)
+    }
+
+    /// Whether starting the stage again continues it: an oedometer with a checkpoint.
+    pub fn resumable(&self) -> bool {
+        self.protocol == Protocol::Oedometer && self.dir.join("checkpoint.json").exists()
+    }
+
+    /// The child process of the stage: `exe --threads T --verbose|--quiet COMMAND config.toml
+    /// [--sample S] --out DIR [--resume]`.
+    pub fn command(&self, exe: &Path, threads: usize, quiet: bool, resume: bool) -> Command {
+        let mut c = Command::new(exe);
+        c.arg("--threads")
+            .arg(threads.to_string())
+            .arg(if quiet { "--quiet" } else { "--verbose" })
+            .arg(self.protocol.name())
+            .arg(self.config_path());
+        if let Some(s) = &self.sample {
+            c.arg("--sample").arg(s);
+        }
+        c.arg("--out").arg(&self.dir);
+        if resume {
+            c.arg("--resume");
+        }
+        c
+    }
+}
