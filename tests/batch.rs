@@ -149,7 +149,10 @@ fn deposit_and_oedometer_keys_go_to_their_stage() {
     );
     let plan = Plan::new(&dir.join("sweep.toml"), None).unwrap();
     let run = &plan.runs[1];
-    assert_eq!(run.id, "r001-orientation-vertical_mu-0.15");
+    assert_eq!(
+        run.id, "r001-orientation-vertical",
+        "the one-value parameter names no run"
+    );
     let [d, o] = &run.stages[..] else {
         panic!("two stages")
     };
@@ -502,4 +505,48 @@ fn which(program: &str) -> Option<PathBuf> {
             .map(|d| d.join(program))
             .find(|p| p.is_file())
     })
+}
+
+#[test]
+fn shipped_sweeps_resolve() {
+    // The configs tree copied next to a stand-in for the 200-tube sample (a fresh clone has none; the
+    // checks before a run read no sample).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("shipped");
+    std::fs::create_dir_all(dir.join("configs/sweeps")).unwrap();
+    std::fs::create_dir_all(dir.join("out/deposit-200")).unwrap();
+    std::fs::write(dir.join("out/deposit-200/sample.json"), "{}").unwrap();
+    for sub in ["configs", "configs/sweeps"] {
+        for e in std::fs::read_dir(root.join(sub)).unwrap().flatten() {
+            if e.path().extension().is_some_and(|x| x == "toml") {
+                std::fs::copy(e.path(), dir.join(sub).join(e.file_name())).unwrap();
+            }
+        }
+    }
+    let runs = |name: &str| {
+        let plan = Plan::new(&dir.join("configs/sweeps").join(name), None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        plan.runs.iter().map(|r| r.id.clone()).collect::<Vec<_>>()
+    };
+    assert_eq!(
+        runs("strength-ratio-200.toml"),
+        [
+            "r000-strength_ratio-0.34",
+            "r001-strength_ratio-1.0",
+            "r002-strength_ratio-1.7"
+        ]
+    );
+    assert_eq!(runs("friction-200.toml").len(), 9);
+    assert_eq!(
+        runs("strength-normal-200.toml")[4],
+        "r004-strength_normal-230.0"
+    );
+    assert_eq!(
+        runs("packing-200.toml")[1],
+        "r001-mu-0.08_orientation-vertical"
+    );
+    assert_eq!(
+        runs("quick-orientation-20.toml"),
+        ["r000-orientation-random", "r001-orientation-vertical"]
+    );
 }

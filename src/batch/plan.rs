@@ -113,7 +113,12 @@ impl Plan {
             .map_err(|e| format!("{origin}: combine = \"zip\": {e}"))?;
         let out = out.map_or_else(|| default_out(sweep), Path::to_path_buf);
         let keys: Vec<String> = swept.iter().map(|s| s.key.clone()).collect();
-        let names = short_names(&keys);
+        // A parameter with one value is a fixed setting of every run: it names no run.
+        let names: Vec<Option<String>> = short_names(&keys)
+            .into_iter()
+            .zip(&swept)
+            .map(|(n, s)| (s.values.len() > 1).then_some(n))
+            .collect();
         let width = (combos.len().saturating_sub(1)).to_string().len().max(3);
         let mut runs = Vec::with_capacity(combos.len());
         for (i, combo) in combos.iter().enumerate() {
@@ -394,13 +399,18 @@ fn short_names(keys: &[String]) -> Vec<String> {
         .collect()
 }
 
-/// `name-value` pairs joined by `_`, with characters unfit for a file name replaced.
-fn label(names: &[String], parameters: &[(String, toml::Value)]) -> String {
-    let text: String = names
+/// `name-value` pairs of the named (varied) parameters joined by `_`, with characters unfit for a file
+/// name replaced; `base` when none varies.
+fn label(names: &[Option<String>], parameters: &[(String, toml::Value)]) -> String {
+    let pairs: Vec<String> = names
         .iter()
         .zip(parameters)
-        .map(|(n, (_, v))| format!("{n}-{}", value_text(v)))
-        .collect::<Vec<_>>()
+        .filter_map(|(n, (_, v))| n.as_ref().map(|n| format!("{n}-{}", value_text(v))))
+        .collect();
+    if pairs.is_empty() {
+        return "base".into();
+    }
+    let text: String = pairs
         .join("_")
         .chars()
         .map(|c| {
@@ -459,9 +469,11 @@ mod tests {
             ("b".to_string(), toml::Value::from("mostly vertical")),
         ];
         assert_eq!(
-            label(&["mu".into(), "orientation".into()], &p),
+            label(&[Some("mu".into()), Some("orientation".into())], &p),
             "mu-0.3_orientation-mostly_vertical"
         );
+        assert_eq!(label(&[None, Some("o".into())], &p), "o-mostly_vertical");
+        assert_eq!(label(&[None, None], &p), "base");
     }
 
     #[test]
