@@ -200,3 +200,26 @@ fn bench_prints_its_performance_lines_and_json() {
     assert_eq!(records[2]["bonds"], "broken");
     assert_eq!(records[2]["links"], 0);
 }
+
+/// A reader that goes away (`shellcrush urc | head -1`) ends the program quietly, without a panic.
+#[test]
+fn a_closed_stdout_ends_the_run_without_a_panic() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let dir = scratch("pipe");
+    let mut child = bin()
+        .args(["--quiet", "urc", "--out"])
+        .arg(dir.join("out"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("urc: peak force"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -297,19 +297,10 @@ impl Standardised {
     }
 }
 
-/// Maximum-likelihood fit of a two-parameter Weibull law. m solves the profile score equation
-/// sum(x^m ln x) / sum(x^m) - 1/m - mean(ln x) = 0 (increasing in m, so Brent on a bracket always finds
-/// it), then x0 = mean(x^m)^(1/m). Intervals at `confidence` from the profile likelihood, which keeps
-/// its nominal coverage better than the Wald (Fisher information) interval at the sample sizes of shell
-/// tests.
-pub fn fit_maximum_likelihood(
-    samples: &[f64],
-    confidence: f64,
-) -> Result<MaximumLikelihoodFit, String> {
-    if !(confidence > 0.0 && confidence < 1.0) {
-        return Err(format!("confidence = {confidence} must be in (0, 1)"));
-    }
-    let s = Standardised::new(samples)?;
+/// The maximum-likelihood modulus of standardised samples: the root of the profile score
+/// sum(y^m ln y) / sum(y^m) - 1/m - mean(ln y), which increases in m.
+fn likelihood_modulus(s: &Standardised) -> Result<f64, String> {
+    const M_MAX: f64 = 1e3;
     let mean_ln = s.ln_y.iter().sum::<f64>() / s.n();
     let score = |m: f64| -> Result<f64, RootError> {
         let (mut sw, mut swl) = (0.0, 0.0);
@@ -320,9 +311,40 @@ pub fn fit_maximum_likelihood(
         }
         Ok(swl / sw - 1.0 / m - mean_ln)
     };
-    let m = brent(score, 1e-2, 1e3, 1e-12, 0.0, 300)
+    if score(M_MAX)? < 0.0 {
+        return Err(format!(
+            "the Weibull samples scatter too little for a fit (modulus above {M_MAX}): check their units and values"
+        ));
+    }
+    Ok(brent(score, 1e-2, M_MAX, 1e-12, 0.0, 300)
         .map_err(|e| format!("Weibull maximum likelihood: {e}"))?
-        .x;
+        .x)
+}
+
+/// The maximum-likelihood law alone, without intervals (for bootstraps).
+pub fn maximum_likelihood_law(samples: &[f64]) -> Result<WeibullLaw, String> {
+    let s = Standardised::new(samples)?;
+    let m = likelihood_modulus(&s)?;
+    Ok(WeibullLaw {
+        modulus: m,
+        scale: s.scale_at(m) * s.x_ref,
+    })
+}
+
+/// Maximum-likelihood fit of a two-parameter Weibull law. m solves the profile score equation
+/// sum(x^m ln x) / sum(x^m) - 1/m - mean(ln x) = 0 (increasing in m, so Brent finds it on a bracket
+/// unless the samples scatter so little that m > 1000, an error), then x0 = mean(x^m)^(1/m). Intervals at
+/// `confidence` from the profile likelihood, which keeps its nominal coverage better than the Wald
+/// (Fisher information) interval at the sample sizes of shell tests.
+pub fn fit_maximum_likelihood(
+    samples: &[f64],
+    confidence: f64,
+) -> Result<MaximumLikelihoodFit, String> {
+    if !(confidence > 0.0 && confidence < 1.0) {
+        return Err(format!("confidence = {confidence} must be in (0, 1)"));
+    }
+    let s = Standardised::new(samples)?;
+    let m = likelihood_modulus(&s)?;
     let lambda = s.scale_at(m);
     let l_max = s.log_likelihood(m, lambda);
     let z = normal_quantile(0.5 + confidence / 2.0);
@@ -399,10 +421,13 @@ pub fn fit_distance(samples: &[f64], law: &WeibullLaw) -> FitDistance {
     let mut x = samples.to_vec();
     x.sort_by(f64::total_cmp);
     let n = x.len() as f64;
-    let f: Vec<f64> = x
+    // ln F and ln(1 - F) = -t from t = (x/x0)^m directly: 1 - F computed as a difference would stop
+    // at 1e-16 and cap the weight of a far upper outlier.
+    let t: Vec<f64> = x
         .iter()
-        .map(|v| law.cdf(*v).clamp(1e-300, 1.0 - 1e-16))
+        .map(|v| (v / law.scale).powf(law.modulus))
         .collect();
+    let f: Vec<f64> = t.iter().map(|t| -(-t).exp_m1()).collect();
     let ks = f
         .iter()
         .enumerate()
@@ -410,7 +435,7 @@ pub fn fit_distance(samples: &[f64], law: &WeibullLaw) -> FitDistance {
         .fold(0.0, f64::max);
     let k = f.len();
     let ad: f64 = (0..k)
-        .map(|i| (2.0 * i as f64 + 1.0) * (f[i].ln() + (1.0 - f[k - 1 - i]).ln()))
+        .map(|i| (2.0 * i as f64 + 1.0) * (f[i].max(f64::MIN_POSITIVE).ln() - t[k - 1 - i]))
         .sum::<f64>();
     FitDistance {
         kolmogorov_smirnov: ks,
@@ -440,6 +465,38 @@ pub fn parametric_bootstrap<T: Send>(
             fit(&law.sample(n, &mut rng))
         })
         .collect()
+}
+
+/// The basic bootstrap interval of a positive estimate `est` at `confidence` from its bootstrap
+/// replicates `v`, taken on the log scale: (est^2 / q_hi, est^2 / q_lo). For the Weibull modulus the
+/// ratio estimate / truth is a pivot (its law is free of the parameters), their difference is not: at 5
+/// to 8 samples the raw-scale interval 2 est - q goes negative.
+pub fn basic_interval(v: &mut [f64], est: f64, confidence: f64) -> (f64, f64) {
+    let tail = (1.0 - confidence) / 2.0;
+    (
+        est * est / quantile(v, 1.0 - tail),
+        est * est / quantile(v, tail),
+    )
+}
+
+/// The bootstrap interval of the scale of `est` from replicates `boot` (each refitted from a sample of
+/// `est`): m ln(x0_hat / x0) is a pivot (its law depends on neither parameter, since ln x = ln x0 + W/m
+/// with W standard), so its replicate quantiles q give x0 in (x0_hat exp(-q_hi / m_hat),
+/// x0_hat exp(-q_lo / m_hat)), exact up to the Monte-Carlo error at any sample size.
+pub fn pivotal_scale_interval(
+    boot: &[WeibullLaw],
+    est: &WeibullLaw,
+    confidence: f64,
+) -> (f64, f64) {
+    let tail = (1.0 - confidence) / 2.0;
+    let mut p: Vec<f64> = boot
+        .iter()
+        .map(|b| b.modulus * (b.scale / est.scale).ln())
+        .collect();
+    (
+        est.scale * (-quantile(&mut p, 1.0 - tail) / est.modulus).exp(),
+        est.scale * (-quantile(&mut p, tail) / est.modulus).exp(),
+    )
 }
 
 /// The `p`-quantile of `v` (linear interpolation between order statistics); `v` is sorted in place.
@@ -579,20 +636,45 @@ mod likelihood_tests {
             covered[0] += inside(f.modulus_interval, truth.modulus);
             covered[1] += inside(f.scale_interval, truth.scale);
             let reg: WeibullLaw = fit_linearised(&x).unwrap().into();
-            let boot = parametric_bootstrap(&reg, x.len(), 400, t, fit_linearised);
-            let (mut ms, mut ss): (Vec<f64>, Vec<f64>) =
-                boot.iter().map(|b| (b.modulus, b.scale)).unzip();
-            // Basic (reflected) bootstrap interval: 2 theta - q_hi .. 2 theta - q_lo.
-            let basic = |v: &mut [f64], th: f64| {
-                (2.0 * th - quantile(v, 0.975), 2.0 * th - quantile(v, 0.025))
-            };
-            covered[2] += inside(basic(&mut ms, reg.modulus), truth.modulus);
-            covered[3] += inside(basic(&mut ss, reg.scale), truth.scale);
+            let boot: Vec<WeibullLaw> =
+                parametric_bootstrap(&reg, x.len(), 400, t, |s| fit_linearised(s).map(Into::into));
+            let mut ms: Vec<f64> = boot.iter().map(|b| b.modulus).collect();
+            covered[2] += inside(basic_interval(&mut ms, reg.modulus, 0.95), truth.modulus);
+            covered[3] += inside(pivotal_scale_interval(&boot, &reg, 0.95), truth.scale);
         }
         for (what, c) in ["MLE m", "MLE x0", "regression m", "regression x0"]
             .iter()
             .zip(covered)
         {
+            let rate = c as f64 / trials as f64;
+            assert!((0.90..=0.99).contains(&rate), "{what}: coverage {rate}");
+        }
+    }
+
+    /// At the fewest shells a calibration accepts (5), the regression's bootstrap intervals keep their
+    /// coverage (raw-scale basic intervals cover about 87 % there, and the one of m goes negative).
+    #[test]
+    fn regression_intervals_hold_at_five_samples() {
+        let truth = WeibullLaw {
+            modulus: 7.2,
+            scale: 130.7,
+        };
+        let trials = 300;
+        let mut covered = [0usize; 2];
+        for t in 0..trials {
+            let mut rng = rand::rngs::StdRng::seed_from_u64(5000 + t);
+            let x = truth.sample(5, &mut rng);
+            let reg: WeibullLaw = fit_linearised(&x).unwrap().into();
+            let boot: Vec<WeibullLaw> =
+                parametric_bootstrap(&reg, 5, 400, t, |s| fit_linearised(s).map(Into::into));
+            let mut ms: Vec<f64> = boot.iter().map(|b| b.modulus).collect();
+            let (lo, hi) = basic_interval(&mut ms, reg.modulus, 0.95);
+            assert!(lo > 0.0);
+            covered[0] += (lo <= 7.2 && 7.2 <= hi) as usize;
+            let (lo, hi) = pivotal_scale_interval(&boot, &reg, 0.95);
+            covered[1] += (lo <= 130.7 && 130.7 <= hi) as usize;
+        }
+        for (what, c) in ["m", "x0"].iter().zip(covered) {
             let rate = c as f64 / trials as f64;
             assert!((0.90..=0.99).contains(&rate), "{what}: coverage {rate}");
         }

@@ -57,8 +57,8 @@ pub struct CalibrateParams {
     pub max_urc_runs: usize,
     /// k_II / k_I written to the parameter file (the paper: 1).
     pub tangential_stiffness_ratio: f64,
-    /// How the oedometer draws f_I* from the calibrated law: "cluster" (one draw per shell, as the URC
-    /// measures whole shells; the default), "interface" or "link".
+    /// How the oedometer draws f_I* from the calibrated law; only "cluster" (one draw per shell) is
+    /// consistent with a law fitted to whole-shell strengths, and only it is accepted.
     pub strength_scatter: StrengthScatter,
 }
 
@@ -159,6 +159,11 @@ impl CalibrationConfig {
             c.tangential_stiffness_ratio,
             "k_II/k_I",
         )?;
+        if c.strength_scatter != StrengthScatter::Cluster {
+            return Err(
+                "calibrate.strength_scatter must be \"cluster\": the law fitted to whole-shell strengths holds for one draw per shell; with a draw per interface or link the weakest of them would set each shell's strength, below and narrower than measured".into(),
+            );
+        }
         if self.urc.stop_fragments == 0 {
             return Err("urc.stop_fragments = 0 runs every URC to max_displacement; the calibration needs only primary breakage: use 2".into());
         }

@@ -120,7 +120,7 @@ pub fn parameters_toml(cal: &Calibration, config_path: &Path) -> String {
     );
     let _ = writeln!(
         w,
-        "weibull_modulus = {:?}  # m of F_I ({} fit); mean f_I* = {:.2} N",
+        "weibull_modulus = {:?}  # m of F_I ({} fit); mean of this f_I* law {:.2} N",
         c.strength_normal_modulus,
         method_name(c.weibull_fit),
         c.strength_normal_mean
@@ -332,7 +332,7 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
     let r = &f.regression;
     let _ = writeln!(
         w,
-        "| linearised regression (the paper's) | {:.3} {} | {:.2} {} | least squares of ln(ln(1/Ps)) on ln x, R2 = {:.4}; intervals: basic parametric bootstrap, {} replicates, seed {} |",
+        "| linearised regression (the paper's) | {:.3} {} | {:.2} {} | least squares of ln(ln(1/Ps)) on ln x, R2 = {:.4}; intervals: parametric bootstrap, {} replicates, seed {}, of the pivots m_hat/m and m ln(x0_hat/x0) |",
         r.law.modulus,
         interval(r.modulus_interval, 3),
         r.law.scale,
@@ -424,7 +424,7 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
     let _ = writeln!(w, "## 5. Checks\n");
     let _ = writeln!(
         w,
-        "- URC at k_I = {:.4e} N/m and the mean f_I* = {:.2} N: peak {:.2} N vs mean measured {:.2} N ({:+.2} %), stiffness {:.4e} N/m vs target ({:+.2} %).",
+        "- URC at k_I = {:.4e} N/m and f_I* = mean measured F_I / alpha = {:.2} N: peak {:.2} N vs mean measured {:.2} N ({:+.2} %), stiffness {:.4e} N/m vs target ({:+.2} %).",
         v.links.k_normal,
         v.links.strength_normal,
         v.peak_force_n,
@@ -499,7 +499,7 @@ pub fn print(cal: &Calibration) {
         c.strength_tangential
     );
     println!(
-        "  checks: URC peak {:.2} N at the mean f_I* (measured mean {:.2} N); shear failure {:.1} N (measured {} N)",
+        "  checks: URC peak {:.2} N at f_I* = mean F_I / alpha (measured mean {:.2} N); shear failure {:.1} N (measured {} N)",
         cal.verification.peak_force_n, f.mean, cal.shear.peak_force_n, cal.shear.measured_force_n
     );
 }

@@ -115,8 +115,9 @@ impl StiffnessSearch {
 }
 
 /// Finds k_I such that the simulated shell stiffness equals `target` within `tolerance`: Brent's method
-/// on ln(K_sim / K_target) as a function of ln k_I, bracketed first by secant-like steps from the
-/// starting k_I (K is close to proportional to k_I, so one or two steps bracket it). Strengths stay at
+/// on ln(K_sim / K_target) as a function of ln k_I, bracketed first by secant steps from the starting
+/// k_I (K is close to proportional to k_I, so one or two steps bracket it); a target the stiffness
+/// cannot reach (K levelling off as k_I grows) is an error saying so. Strengths stay at
 /// `links`' (the stiffness does not depend on them while the links are linear).
 pub fn find_link_stiffness(
     cfg: &CalibrationConfig,
@@ -126,10 +127,11 @@ pub fn find_link_stiffness(
 ) -> Result<StiffnessSearch, String> {
     let tol = cfg.calibrate.stiffness_tolerance;
     let budget = cfg.calibrate.max_urc_runs;
-    let mut runs: Vec<UrcTrial> = Vec::new();
-    // Memoised: Brent re-evaluates its bracket ends, each one a whole simulation.
-    let eval = |lnk: f64, runs: &mut Vec<UrcTrial>| -> Result<f64, String> {
-        if let Some(r) = runs.iter().find(|r| r.links.k_normal.ln() == lnk) {
+    // Runs with the ln k_I each was asked for: Brent re-evaluates its bracket ends, each one a whole
+    // simulation, and ln(exp(x)) need not give x back.
+    let mut runs: Vec<(f64, UrcTrial)> = Vec::new();
+    let eval = |lnk: f64, runs: &mut Vec<(f64, UrcTrial)>| -> Result<f64, String> {
+        if let Some((_, r)) = runs.iter().find(|(x, _)| *x == lnk) {
             return Ok((r.stiffness_n_per_m / target).ln());
         }
         if runs.len() >= budget {
@@ -144,18 +146,30 @@ pub fn find_link_stiffness(
         let dir = out.join(format!("run-{:02}", runs.len()));
         let r = run_urc(cfg, links, &dir)?;
         let v = (r.stiffness_n_per_m / target).ln();
-        runs.push(r);
+        runs.push((lnk, r));
         Ok(v)
     };
     let f_tol = (1.0 + tol).ln();
     let (mut a, mut fa) = (start.k_normal.ln(), eval(start.k_normal.ln(), &mut runs)?);
     if fa.abs() > f_tol {
-        // Step past the root: with K proportional to k the step -fa lands on it; 1.3 x overshoots.
-        let mut b = a - 1.3 * fa;
+        // Secant steps in (ln k, ln K), 20 % past the estimated root so that it gets bracketed; the
+        // first assumes K proportional to k_I. Links in series with the plate contacts make K grow
+        // less than k_I, and not at all once the contacts dominate: then the target is out of reach.
+        let mut slope = 1.0;
+        let mut b = a - 1.2 * fa / slope;
         let mut fb = eval(b, &mut runs)?;
-        while fb.signum() == fa.signum() {
+        while fb.abs() > f_tol && fb.signum() == fa.signum() {
+            slope = (fb - fa) / (b - a);
+            if !(slope > 0.2) {
+                return Err(format!(
+                    "the simulated shell stiffness hardly follows k_I (d ln K / d ln k_I = {slope:.3} between k_I = {:.3e} and {:.3e} N/m, K = {:.3e} N/m): the target {target:.3e} N/m is out of reach of this cluster and its contacts",
+                    a.exp(),
+                    b.exp(),
+                    (fb.exp()) * target
+                ));
+            }
             (a, fa) = (b, fb);
-            b = a - 1.3 * fa.signum() * fa.abs().max(0.05);
+            b = a - 1.2 * fa / slope;
             fb = eval(b, &mut runs)?;
         }
         if fb.abs() > f_tol {
@@ -171,6 +185,7 @@ pub fn find_link_stiffness(
             .map_err(|e| e.to_string())?;
         }
     }
+    let runs: Vec<UrcTrial> = runs.into_iter().map(|(_, r)| r).collect();
     let solution = (0..runs.len())
         .min_by(|&i, &j| {
             let d = |k: usize| (runs[k].stiffness_n_per_m / target).ln().abs();

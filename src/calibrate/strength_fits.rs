@@ -1,8 +1,8 @@
 //! The Weibull statistics of measured shell strengths: both fits, their intervals and goodness of fit.
 
 use crate::analysis::weibull::{
-    FitDistance, MaximumLikelihoodFit, WeibullLaw, fit_distance, fit_linearised,
-    fit_maximum_likelihood, parametric_bootstrap, quantile,
+    FitDistance, MaximumLikelihoodFit, WeibullLaw, basic_interval, fit_distance, fit_linearised,
+    fit_maximum_likelihood, maximum_likelihood_law, parametric_bootstrap, pivotal_scale_interval,
 };
 use serde::Serialize;
 
@@ -17,9 +17,9 @@ pub struct RegressionFit {
     pub law: WeibullLaw,
     /// Coefficient of determination of the line.
     pub r_squared: f64,
-    /// Interval of m: basic bootstrap (2 m - q_hi, 2 m - q_lo of the refitted moduli).
+    /// Interval of m: basic bootstrap on the log scale (m^2 / q_hi, m^2 / q_lo of the refitted moduli).
     pub modulus_interval: (f64, f64),
-    /// Interval of x0, likewise.
+    /// Interval of x0: bootstrap of the pivot m ln(x0_hat / x0).
     pub scale_interval: (f64, f64),
 }
 
@@ -29,9 +29,9 @@ pub struct RegressionFit {
 pub struct GoodnessOfFit {
     /// Distances of the data to the fitted law.
     pub distance: FitDistance,
-    /// Share of bootstrap replicates with a larger Kolmogorov-Smirnov distance.
+    /// (Replicates with a distance at least as large + 1) / (replicates + 1), Kolmogorov-Smirnov.
     pub kolmogorov_smirnov_p_value: f64,
-    /// Share of bootstrap replicates with a larger Anderson-Darling statistic.
+    /// The same for Anderson-Darling.
     pub anderson_darling_p_value: f64,
 }
 
@@ -67,29 +67,30 @@ pub fn fit_strengths(
     let line =
         fit_linearised(x).ok_or("the linearised Weibull fit needs two distinct strengths")?;
     let reg_law: WeibullLaw = line.into();
-    let boot = parametric_bootstrap(&reg_law, x.len(), replicates, seed, fit_linearised);
-    let (mut ms, mut ss): (Vec<f64>, Vec<f64>) = boot.iter().map(|b| (b.modulus, b.scale)).unzip();
-    let tail = (1.0 - confidence) / 2.0;
-    let basic = |v: &mut [f64], est: f64| {
-        (
-            2.0 * est - quantile(v, 1.0 - tail),
-            2.0 * est - quantile(v, tail),
-        )
-    };
+    let boot: Vec<WeibullLaw> = parametric_bootstrap(&reg_law, x.len(), replicates, seed, |s| {
+        fit_linearised(s).map(Into::into)
+    });
+    let mut moduli: Vec<f64> = boot.iter().map(|b| b.modulus).collect();
     let regression = RegressionFit {
         law: reg_law,
         r_squared: line.r_squared,
-        modulus_interval: basic(&mut ms, reg_law.modulus),
-        scale_interval: basic(&mut ss, reg_law.scale),
+        modulus_interval: basic_interval(&mut moduli, reg_law.modulus, confidence),
+        scale_interval: pivotal_scale_interval(&boot, &reg_law, confidence),
     };
     let distance = fit_distance(x, &mle.law);
     let null = parametric_bootstrap(&mle.law, x.len(), replicates, seed ^ 0xD15, |s| {
-        fit_maximum_likelihood(s, confidence)
-            .ok()
-            .map(|f| fit_distance(s, &f.law))
+        maximum_likelihood_law(s).ok().map(|l| fit_distance(s, &l))
     });
+    if null.len() < replicates {
+        return Err(format!(
+            "{} of {replicates} goodness-of-fit bootstrap replicates could not be fitted",
+            replicates - null.len()
+        ));
+    }
+    // (k + 1) / (N + 1): the data set counts as one draw of the null, so p is never 0.
     let share = |pick: fn(&FitDistance) -> f64| {
-        null.iter().filter(|d| pick(d) >= pick(&distance)).count() as f64 / null.len() as f64
+        (null.iter().filter(|d| pick(d) >= pick(&distance)).count() + 1) as f64
+            / (null.len() + 1) as f64
     };
     let n = x.len();
     let mean = x.iter().sum::<f64>() / n as f64;

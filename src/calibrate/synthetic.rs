@@ -61,7 +61,7 @@ pub fn synthetic_csv(a: &SyntheticArgs) -> Result<String, String> {
     );
     let _ = writeln!(
         w,
-        "# Peak forces drawn from the Weibull law with the paper's mean {} N and standard deviation {} N",
+        "# Peak forces drawn from the Weibull law of mean {} N and standard deviation {} N (the paper's: 122.5, 19.4)",
         a.mean_force, a.sd_force
     );
     let _ = writeln!(
@@ -71,8 +71,15 @@ pub fn synthetic_csv(a: &SyntheticArgs) -> Result<String, String> {
     );
     let _ = writeln!(
         w,
-        "# and standard deviation {:e} m. Seed {}. Redraw: shellcrush synthetic-shells --count {} --seed {} --out FILE",
-        a.sd_displacement, a.seed, a.count, a.seed
+        "# and standard deviation {:e} m. Seed {}. Redraw: shellcrush synthetic-shells --count {} --mean-force {} --sd-force {} --mean-displacement {:e} --sd-displacement {:e} --seed {} --out FILE",
+        a.sd_displacement,
+        a.seed,
+        a.count,
+        a.mean_force,
+        a.sd_force,
+        a.mean_displacement,
+        a.sd_displacement,
+        a.seed
     );
     let _ = writeln!(w, "shell,peak_force_n,displacement_at_peak_m");
     for (i, f) in forces.iter().enumerate() {
