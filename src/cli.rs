@@ -164,6 +164,10 @@ enum Command {
     /// Runs a parameter sweep: one process per run, at most --jobs at a time, killed runs resumed on the
     /// next call, a summary table and overlay plots; or writes a Slurm job array for it.
     Batch(crate::batch::BatchArgs),
+    /// Renders a sample into a 3D binary image (TIFF stack or JSON header + raw data) with optional
+    /// imperfections (noise, blur, dents, wall-thickness variation, shells cut by the box removed), and
+    /// writes the truth CSV of its shells.
+    Voxelize(crate::xray::VoxelizeArgs),
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
         /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
@@ -428,6 +432,7 @@ pub fn run() -> Result<(), String> {
         Command::Calibrate(args) => crate::calibrate::main(&args)?,
         Command::SyntheticShells(args) => crate::calibrate::synthetic::main(&args)?,
         Command::Batch(args) => crate::batch::main(&args)?,
+        Command::Voxelize(args) => crate::xray::voxelize_main(&args)?,
         Command::Predict {
             run,
             e0,

@@ -25,3 +25,4 @@ pub mod plot;
 pub mod protocols;
 pub mod rockable;
 pub mod scene;
+pub mod xray;
