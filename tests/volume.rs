@@ -106,13 +106,19 @@ fn bad_images_give_clear_errors() {
     // Header dims that do not match the data.
     write_header(&json, [7, 5, 4], "u8", None);
     let e = read_raw(&json).unwrap_err();
-    assert!(e.contains("expected 140 bytes") && e.contains("found 105"), "{e}");
+    assert!(
+        e.contains("expected 140 bytes") && e.contains("found 105"),
+        "{e}"
+    );
     // Truncated data.
     write_header(&json, [7, 5, 3], "u8", None);
     let raw = std::fs::read(dir.join("img.raw")).unwrap();
     std::fs::write(dir.join("img.raw"), &raw[..100]).unwrap();
     let e = read_raw(&json).unwrap_err();
-    assert!(e.contains("expected 105 bytes") && e.contains("found 100"), "{e}");
+    assert!(
+        e.contains("expected 105 bytes") && e.contains("found 100"),
+        "{e}"
+    );
     // Unknown dtype.
     write_header(&json, [7, 5, 3], "f32", None);
     let e = read_raw(&json).unwrap_err();
@@ -238,7 +244,8 @@ fn one_tube_matches_the_analytic_solid_volume() {
     let err = relative(v.solid_volume(), analytic);
     assert!(err < 0.01, "voxel volume off by {err}");
     assert_eq!(truth.len(), 1);
-    let expected_axis = DQuat::from_axis_angle(DVec3::new(1.0, 0.3, 0.0).normalize(), 0.7) * DVec3::Z;
+    let expected_axis =
+        DQuat::from_axis_angle(DVec3::new(1.0, 0.3, 0.0).normalize(), 0.7) * DVec3::Z;
     assert!(truth[0].axis.dot(expected_axis).abs() > 1.0 - 1e-12);
     assert!((truth[0].centre - DVec3::new(0.001, -0.002, 0.015)).length() < 1e-12);
     assert!(truth[0].kept && !truth[0].cut);
@@ -246,7 +253,9 @@ fn one_tube_matches_the_analytic_solid_volume() {
     let [nx, ny, nz] = v.dims;
     let face_solid = (0..nz)
         .flat_map(|k| (0..ny).flat_map(move |j| (0..nx).map(move |i| (i, j, k))))
-        .filter(|&(i, j, k)| i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1)
+        .filter(|&(i, j, k)| {
+            i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1
+        })
         .any(|(i, j, k)| v.get(i, j, k));
     assert!(!face_solid);
 }
@@ -331,8 +340,14 @@ fn noise_blur_and_dents_change_the_volume_as_expected() {
     let removed = clean.solid_volume() - dented.solid_volume();
     let ball = 4.0 / 3.0 * std::f64::consts::PI * rho.powi(3);
     let per_dent = removed / dents as f64 / ball;
-    assert!(per_dent > 0.3 && per_dent < 0.6, "a dent removes {per_dent} of its ball");
-    assert!(dented.data().iter().zip(clean.data()).all(|(d, c)| d <= c), "dents only remove");
+    assert!(
+        per_dent > 0.3 && per_dent < 0.6,
+        "a dent removes {per_dent} of its ball"
+    );
+    assert!(
+        dented.data().iter().zip(clean.data()).all(|(d, c)| d <= c),
+        "dents only remove"
+    );
 }
 
 #[test]
@@ -390,7 +405,11 @@ fn voxelize_command_writes_the_image_and_the_truth() {
         .arg("voxelize")
         .arg(&sample)
         .args(["--voxel", "4e-4", "--remove-cut", "--noise", "0.001"])
-        .args(["--box=-0.015,-0.015,-0.015,0.05,0.015,0.015", "--bits", "16"])
+        .args([
+            "--box=-0.015,-0.015,-0.015,0.05,0.015,0.015",
+            "--bits",
+            "16",
+        ])
         .arg("--out")
         .arg(&out)
         .output()
@@ -401,16 +420,28 @@ fn voxelize_command_writes_the_image_and_the_truth() {
     assert_eq!(v.voxel_size, 4e-4);
     let truth = std::fs::read_to_string(dir.join("img_truth.csv")).unwrap();
     let rows: Vec<&str> = truth.lines().collect();
-    assert_eq!(rows[0], "tube,x_m,y_m,z_m,axis_x,axis_y,axis_z,radius_factor,cut,kept");
+    assert_eq!(
+        rows[0],
+        "tube,x_m,y_m,z_m,axis_x,axis_y,axis_z,radius_factor,cut,kept"
+    );
     assert_eq!(rows.len(), 4);
     let fields = |row: &str| -> Vec<f64> { row.split(',').map(|x| x.parse().unwrap()).collect() };
     let (t0, t1, t2) = (fields(rows[1]), fields(rows[2]), fields(rows[3]));
     let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
     // tube, centre, axis, radius factor, cut, kept.
-    assert!(close(&t0, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0]), "{t0:?}");
-    assert!(close(&t1[..4], &[1.0, 0.025, 0.0, 0.0]) && close(&t1[7..], &[1.0, 0.0, 1.0]), "{t1:?}");
+    assert!(
+        close(&t0, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0]),
+        "{t0:?}"
+    );
+    assert!(
+        close(&t1[..4], &[1.0, 0.025, 0.0, 0.0]) && close(&t1[7..], &[1.0, 0.0, 1.0]),
+        "{t1:?}"
+    );
     assert!(t1[4].abs() > 1.0 - 1e-12, "lying along x: {t1:?}");
-    assert!(close(&t2[..1], &[2.0]) && close(&t2[7..], &[1.0, 1.0, 0.0]), "{t2:?}");
+    assert!(
+        close(&t2[..1], &[2.0]) && close(&t2[7..], &[1.0, 1.0, 0.0]),
+        "{t2:?}"
+    );
     // One-line errors for a bad output name and a missing sample.
     let bad = bin()
         .arg("voxelize")

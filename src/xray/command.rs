@@ -1,6 +1,8 @@
 //! `shellcrush voxelize`: a sample rendered into a binary volume, and its truth CSV.
 
-use super::{Imperfections, TiffBits, TubeTruth, VolumeFormat, VoxelizeOptions, voxelize, write_volume};
+use super::{
+    Imperfections, TiffBits, TubeTruth, VolumeFormat, VoxelizeOptions, voxelize, write_volume,
+};
 use crate::io::Sample;
 use crate::math::DVec3;
 use std::path::{Path, PathBuf};
@@ -63,7 +65,16 @@ pub fn write_truth(path: &Path, truth: &[TubeTruth]) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("cannot write truth CSV {}: {e}", path.display());
     let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
     w.write_record([
-        "tube", "x_m", "y_m", "z_m", "axis_x", "axis_y", "axis_z", "radius_factor", "cut", "kept",
+        "tube",
+        "x_m",
+        "y_m",
+        "z_m",
+        "axis_x",
+        "axis_y",
+        "axis_z",
+        "radius_factor",
+        "cut",
+        "kept",
     ])
     .map_err(|e| err(&e))?;
     for t in truth {
@@ -108,9 +119,7 @@ pub fn voxelize_main(args: &VoxelizeArgs) -> Result<(), String> {
             noise: args.noise,
             blur_sigma: args.blur,
             dents: args.dents,
-            dent_radius: args
-                .dent_radius
-                .unwrap_or(sample.tube.wall_thickness / 2.0),
+            dent_radius: args.dent_radius.unwrap_or(sample.tube.wall_thickness / 2.0),
             thickness_sd: args.thickness_variation,
         },
         seed: args.seed,

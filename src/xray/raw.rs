@@ -119,7 +119,14 @@ pub fn read_raw(path: &Path) -> Result<BinaryVolume, String> {
     // Slice by slice, so a u16 volume never sits in memory as grey values.
     let mut reader = BufReader::new(file);
     let mut buf = vec![0u8; volume.slice_len() * bytes_per_voxel];
-    let mut grey16 = vec![0u16; if bytes_per_voxel == 2 { volume.slice_len() } else { 0 }];
+    let mut grey16 = vec![
+        0u16;
+        if bytes_per_voxel == 2 {
+            volume.slice_len()
+        } else {
+            0
+        }
+    ];
     for k in 0..nz {
         reader
             .read_exact(&mut buf)

@@ -58,7 +58,9 @@ pub fn write_tiff(volume: &BinaryVolume, path: &Path, bits: TiffBits) -> Result<
         let slice = volume.slice(k);
         match bits {
             TiffBits::Eight => {
-                let mut img = enc.new_image::<colortype::Gray8>(w, h).map_err(|e| err(&e))?;
+                let mut img = enc
+                    .new_image::<colortype::Gray8>(w, h)
+                    .map_err(|e| err(&e))?;
                 if k == 0 {
                     img.encoder()
                         .write_tag(Tag::ImageDescription, description.as_str())
@@ -143,7 +145,10 @@ pub fn read_tiff(path: &Path, opts: &TiffReadOptions) -> Result<BinaryVolume, St
         nz += 1;
     }
     drop(dec);
-    let (voxel_size, origin) = match (opts.voxel_size, description.as_deref().and_then(parse_description)) {
+    let (voxel_size, origin) = match (
+        opts.voxel_size,
+        description.as_deref().and_then(parse_description),
+    ) {
         (Some(v), found) => (v, found.map_or(DVec3::ZERO, |f| f.1)),
         (None, Some(found)) => found,
         (None, None) => {

@@ -158,7 +158,9 @@ pub fn voxelize(
 ) -> Result<(BinaryVolume, Vec<TubeTruth>), String> {
     opts.validate()?;
     let geom = &sample.tube;
-    let body = geom.sector_body().map_err(|e| format!("sample tube: {e}"))?;
+    let body = geom
+        .sector_body()
+        .map_err(|e| format!("sample tube: {e}"))?;
     let axis_in_body = body.body_to_reference.inverse() * DVec3::Z;
     let per_tube = geom.n_circ * geom.n_axial;
     let im = &opts.imperfections;
@@ -185,7 +187,11 @@ pub fn voxelize(
                     .map(|v| b.position + rot * *v)
                     .collect();
                 let lo = vertices.iter().copied().fold(DVec3::INFINITY, DVec3::min) - radius;
-                let hi = vertices.iter().copied().fold(DVec3::NEG_INFINITY, DVec3::max) + radius;
+                let hi = vertices
+                    .iter()
+                    .copied()
+                    .fold(DVec3::NEG_INFINITY, DVec3::max)
+                    + radius;
                 let shape = SpheroPolyhedron {
                     vertices,
                     edges: body.shape.edges.clone(),
@@ -254,9 +260,7 @@ pub fn voxelize(
             let s = rng.random_range(-0.5..0.5) * geom.length;
             let outer = geom.outer_radius() + body.shape.radius * (truth.radius_factor - 1.0);
             dents.push(Dent {
-                centre: truth.centre
-                    + s * truth.axis
-                    + outer * (theta.cos() * u + theta.sin() * v),
+                centre: truth.centre + s * truth.axis + outer * (theta.cos() * u + theta.sin() * v),
                 radius: im.dent_radius,
             });
         }
@@ -423,9 +427,8 @@ fn add_noise(volume: &mut BinaryVolume, p: f64, seed: u64) {
         .enumerate()
         .for_each(|(slab, data)| {
             // Distinct from the shell stream (seed itself) and from one another.
-            let mut rng = StdRng::seed_from_u64(
-                seed ^ (slab as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-            );
+            let mut rng =
+                StdRng::seed_from_u64(seed ^ (slab as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             for v in data {
                 if rng.random::<f64>() < p {
                     *v ^= 1;
