@@ -25,6 +25,10 @@ use rayon::prelude::*;
 
 /// z slices per parallel task: fixed, so the per-slab random streams do not depend on the threads.
 pub const SLAB: usize = 8;
+/// Largest blur sigma, voxels: a 1000^2-voxel slice then blurs in windows of at most 38 slices of f32.
+pub const MAX_BLUR_SIGMA: f64 = 5.0;
+/// Slabs blurred at once, at most: bounds the f32 windows in memory whatever the core count.
+pub const BLUR_WAVE: usize = 8;
 
 /// Imperfections added to a rendered image.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -122,9 +126,10 @@ impl VoxelizeOptions {
         if !(0.0..1.0).contains(&im.noise) {
             return Err(format!("--noise {} must be in [0, 1)", im.noise));
         }
-        if !(im.blur_sigma.is_finite() && im.blur_sigma >= 0.0) {
+        // The cap keeps the blur windows (slab + 6 sigma slices of f32) within the memory budget.
+        if !(im.blur_sigma.is_finite() && (0.0..=MAX_BLUR_SIGMA).contains(&im.blur_sigma)) {
             return Err(format!(
-                "--blur {} must be a non-negative sigma in voxels",
+                "--blur {} must be a sigma in voxels between 0 and {MAX_BLUR_SIGMA}",
                 im.blur_sigma
             ));
         }
@@ -373,7 +378,7 @@ fn convolve_line(
 
 /// Gaussian blur of `sigma` voxels then threshold at 0.5, slab by slab: each slab blurs in x and y the
 /// slices it needs (its own and the kernel's margin) as f32, then in z, so memory stays one extra byte
-/// per voxel plus a window per thread.
+/// per voxel plus at most [`BLUR_WAVE`] windows.
 fn blur_threshold(volume: &mut BinaryVolume, sigma: f64) {
     let kernel = gaussian_kernel(sigma);
     let half = kernel.len() / 2;
@@ -381,40 +386,45 @@ fn blur_threshold(volume: &mut BinaryVolume, sigma: f64) {
     let slice = nx * ny;
     let src = &*volume;
     let mut out = vec![0u8; src.data().len()];
-    out.par_chunks_mut(slice * SLAB)
-        .enumerate()
-        .for_each(|(slab, dst)| {
-            let k0 = slab * SLAB;
-            let k1 = (k0 + SLAB).min(nz);
-            let (w0, w1) = (k0.saturating_sub(half), (k1 + half).min(nz));
-            let mut window = vec![0f32; (w1 - w0) * slice];
-            let mut tmp = vec![0f32; slice];
-            for k in w0..w1 {
-                let plane = &mut window[(k - w0) * slice..(k - w0 + 1) * slice];
-                for (p, &v) in tmp.iter_mut().zip(src.slice(k)) {
-                    *p = v as f32;
-                }
-                for j in 0..ny {
-                    convolve_line(&tmp, plane, j * nx, 1, nx, &kernel);
-                }
-                tmp.copy_from_slice(plane);
-                for i in 0..nx {
-                    convolve_line(&tmp, plane, i, nx, ny, &kernel);
-                }
-            }
-            for k in k0..k1 {
-                for c in 0..slice {
-                    let mut acc = 0.0f32;
-                    for (q, &w) in kernel.iter().enumerate() {
-                        let kk = k + q;
-                        if kk >= half && kk - half < nz {
-                            acc += w * window[(kk - half - w0) * slice + c];
-                        }
+    // Waves of BLUR_WAVE slabs: each running slab holds an f32 window, so on many cores an unbounded
+    // number of them would exceed the memory budget (64 windows of 1000^2 slices at sigma 2: 5 GB).
+    for (wave, slabs) in out.chunks_mut(slice * SLAB * BLUR_WAVE).enumerate() {
+        slabs
+            .par_chunks_mut(slice * SLAB)
+            .enumerate()
+            .for_each(|(s, dst)| {
+                let k0 = (wave * BLUR_WAVE + s) * SLAB;
+                let k1 = (k0 + SLAB).min(nz);
+                let (w0, w1) = (k0.saturating_sub(half), (k1 + half).min(nz));
+                let mut window = vec![0f32; (w1 - w0) * slice];
+                let mut tmp = vec![0f32; slice];
+                for k in w0..w1 {
+                    let plane = &mut window[(k - w0) * slice..(k - w0 + 1) * slice];
+                    for (p, &v) in tmp.iter_mut().zip(src.slice(k)) {
+                        *p = v as f32;
                     }
-                    dst[(k - k0) * slice + c] = (acc >= 0.5) as u8;
+                    for j in 0..ny {
+                        convolve_line(&tmp, plane, j * nx, 1, nx, &kernel);
+                    }
+                    tmp.copy_from_slice(plane);
+                    for i in 0..nx {
+                        convolve_line(&tmp, plane, i, nx, ny, &kernel);
+                    }
                 }
-            }
-        });
+                for k in k0..k1 {
+                    for c in 0..slice {
+                        let mut acc = 0.0f32;
+                        for (q, &w) in kernel.iter().enumerate() {
+                            let kk = k + q;
+                            if kk >= half && kk - half < nz {
+                                acc += w * window[(kk - half - w0) * slice + c];
+                            }
+                        }
+                        dst[(k - k0) * slice + c] = (acc >= 0.5) as u8;
+                    }
+                }
+            });
+    }
     volume.replace_data(out);
 }
 
