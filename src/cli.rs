@@ -326,10 +326,16 @@ pub fn run() -> Result<(), String> {
             if let Some((slope, _)) = s.breakage_slope {
                 println!("  slope of b vs strain in phase II: {slope:.3}");
             }
+            let (min, max) = (s.min_modified_void_ratio, s.max_modified_void_ratio);
+            let peak = if max.1.is_nan() {
+                "no maximum after it yet".to_string()
+            } else {
+                format!("max e* = {:.4} at strain {:.4} after it", max.1, max.0)
+            };
             println!(
-                "  max e* = {:.4} at strain {:.4}; outputs: {}",
-                s.max_modified_void_ratio.1,
-                s.max_modified_void_ratio.0,
+                "  min e* = {:.4} at strain {:.4}, {peak}; outputs: {}",
+                min.1,
+                min.0,
                 out.display()
             );
             draw_plots(&out)?;

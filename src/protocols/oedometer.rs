@@ -21,6 +21,7 @@ use crate::analysis::orientation::abs_cos_pdf;
 use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes, measure};
 use crate::analysis::prediction::fit_breakage_slope;
 use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
+use crate::analysis::void_ratio::modified_void_ratio_extremes;
 use crate::config::{
     ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
     positive,
@@ -266,7 +267,10 @@ pub struct OedometerSummary {
     pub final_breakage_ratio: f64,
     /// Slope and intercept of b vs strain in phase II (0.05 <= b <= 0.8), if enough points.
     pub breakage_slope: Option<(f64, f64)>,
-    /// Strain at the maximum of e* and that maximum.
+    /// Strain at the minimum of e* (the end of rearrangement) and that minimum.
+    pub min_modified_void_ratio: (f64, f64),
+    /// Strain at the maximum of e* after its minimum (the paper's maximum of e*) and that maximum; null
+    /// while e* has not risen after its minimum.
     pub max_modified_void_ratio: (f64, f64),
     /// Unload phases with their moduli (unload secant vs virgin tangent).
     pub unloads: Vec<UnloadRecord>,
@@ -780,13 +784,8 @@ pub fn run(
     let rows = read_series(&csv_path)?;
     let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
     let bs: Vec<f64> = rows.iter().map(|r| r.2).collect();
-    let max_estar = rows
-        .iter()
-        .map(|r| (r.0, r.3))
-        .fold(
-            (f64::NAN, f64::NEG_INFINITY),
-            |a, b| if b.1 > a.1 { b } else { a },
-        );
+    let curve: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.3)).collect();
+    let (min_estar, max_estar) = modified_void_ratio_extremes(&curve);
     let final_height = engine.walls()[TOP].position.z - cell.bottom;
     let final_state = measure(
         &engine,
@@ -803,6 +802,7 @@ pub fn run(
         max_stress_pa: progress.max_stress,
         final_breakage_ratio: final_state.breakage_ratio,
         breakage_slope: fit_breakage_slope(&strains, &bs, 0.05, 0.8),
+        min_modified_void_ratio: min_estar,
         max_modified_void_ratio: max_estar,
         unloads: progress.unload_records.clone(),
         stress_levels_reached: o
