@@ -271,8 +271,9 @@ fn resumed_run_equals_uninterrupted_run_bit_for_bit() {
     );
 }
 
-/// A finished run taken further by appending a phase continues from its last checkpoint and ends where
-/// a run with the longer phase list from the start ends, bit for bit; any other change is refused.
+/// A finished run resumed as it is changes nothing; taken further by appending a phase it continues from
+/// its last checkpoint and ends where a run with the longer phase list from the start ends, bit for bit;
+/// any other change is refused.
 #[test]
 fn a_finished_run_extended_by_a_phase_equals_the_longer_run() {
     let (sample, _) = sample20();
@@ -289,13 +290,15 @@ fn a_finished_run_extended_by_a_phase_equals_the_longer_run() {
         resume: true,
         ..RunOptions::default()
     };
-    let finished = oedometer::run(&short, sample, &b, &resume)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        finished.contains("already finished") && finished.contains("append a phase"),
-        "{finished}"
-    );
+    // Resuming the finished run changes nothing but rewrites its summary (a run killed between its
+    // final checkpoint and its summary is completed that way).
+    let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
+    let (csv, cp) = (read(&b, "oedometer.csv"), read(&b, "checkpoint.json"));
+    std::fs::remove_file(b.join("summary.json")).unwrap();
+    let again = oedometer::run(&short, sample, &b, &resume).unwrap();
+    assert!(b.join("summary.json").exists() && !again.interrupted);
+    assert_eq!(read(&b, "oedometer.csv"), csv);
+    assert_eq!(read(&b, "checkpoint.json"), cp);
     let mut other = long.clone();
     other.oedometer.output_every = 200;
     let changed = oedometer::run(&other, sample, &b, &resume)
@@ -304,7 +307,6 @@ fn a_finished_run_extended_by_a_phase_equals_the_longer_run() {
     assert!(changed.contains("config differs"), "{changed}");
     let sb = oedometer::run(&long, sample, &b, &resume).unwrap();
     assert_eq!(sb.steps, sa.steps);
-    let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
     assert_eq!(read(&a, "oedometer.csv"), read(&b, "oedometer.csv"));
     assert_eq!(read(&a, "checkpoint.json"), read(&b, "checkpoint.json"));
 }

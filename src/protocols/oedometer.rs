@@ -511,13 +511,11 @@ pub fn run(
                 sample.n_tubes
             )));
         }
-        if cp.progress.phase >= o.phases.len() {
-            return Err(RunError::Config(format!(
-                "{}: this run has already finished; nothing to resume (append a phase to [oedometer] phases to continue it)",
-                checkpoint_path.display()
-            )));
-        }
-        if cp.progress.phase == cp.config.oedometer.phases.len()
+        // A finished run (phase past the last one) resumes to nothing: its summary and figures are
+        // written again from the final checkpoint, so that a run killed between that checkpoint and
+        // its summary is completed. Appended phases continue it.
+        if cp.progress.phase < o.phases.len()
+            && cp.progress.phase == cp.config.oedometer.phases.len()
             && matches!(o.phases[cp.progress.phase], Phase::Unload { .. })
         {
             return Err(RunError::Config(format!(
@@ -597,7 +595,7 @@ pub fn run(
             engine.request_neighbour_rebuild();
             Ok(())
         };
-    loop {
+    while progress.phase < o.phases.len() {
         let height = engine.walls()[TOP].position.z - cell.bottom;
         let strain = (h0 / height).ln();
         let stress_top = engine.walls()[TOP].force.z / area;
