@@ -207,9 +207,14 @@ impl StrengthModel {
     }
 }
 
+/// Links per interface: the paper glues adjacent sectors by the 4 vertex pairs of their common face.
+pub const LINKS_PER_INTERFACE: usize = 4;
+
 /// Error building a tube whose sectors do not touch as they should.
 #[derive(Debug, thiserror::Error)]
-#[error("sectors {a} and {b} of a tube share {found} touching vertex pairs, expected 4")]
+#[error(
+    "sectors {a} and {b} of a tube share {found} touching vertex pairs, expected {LINKS_PER_INTERFACE}"
+)]
 pub struct GlueError {
     a: usize,
     b: usize,
@@ -317,7 +322,7 @@ impl Scene {
                 }
             }
         }
-        if links.len() != 4 {
+        if links.len() != LINKS_PER_INTERFACE {
             return Err(GlueError {
                 a,
                 b,

@@ -37,6 +37,17 @@ fn shells_csv(dir: &Path, rows: &str) {
     .unwrap();
 }
 
+/// Runs `shellcrush calibrate` on `reduced(dir, extra)` with outputs in DIR/out.
+fn calibrate_cli(dir: &Path, extra: &str) -> std::process::Output {
+    bin()
+        .arg("calibrate")
+        .arg(reduced(dir, extra))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap()
+}
+
 const TEN_SHELLS: &str = "1,101,1.6e-4\n2,115,1.9e-4\n3,122,1.8e-4\n4,96,1.5e-4\n5,131,2.1e-4\n6,140,2.0e-4\n7,109,1.7e-4\n8,125,1.9e-4\n9,118,1.8e-4\n10,88,1.4e-4\n";
 
 #[test]
@@ -177,13 +188,7 @@ fn bad_measurements_give_one_line_errors_naming_the_row_or_column() {
     for (name, csv, needles) in cases {
         let dir = scratch(name);
         std::fs::write(dir.join("shells.csv"), csv).unwrap();
-        let out = bin()
-            .arg("calibrate")
-            .arg(reduced(&dir, ""))
-            .arg("--out")
-            .arg(dir.join("out"))
-            .output()
-            .unwrap();
+        let out = calibrate_cli(&dir, "");
         assert_one_line_error(&out, needles);
     }
     // Without displacements the stiffness is unknown unless given.
@@ -193,24 +198,12 @@ fn bad_measurements_give_one_line_errors_naming_the_row_or_column() {
         "peak_force_n\n100\n110\n120\n130\n140\n",
     )
     .unwrap();
-    let out = bin()
-        .arg("calibrate")
-        .arg(reduced(&dir, ""))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let out = calibrate_cli(&dir, "");
     assert_one_line_error(
         &out,
         &["displacement_at_peak_m", "calibrate.target_stiffness"],
     );
     // An unknown key names itself.
-    let out = bin()
-        .arg("calibrate")
-        .arg(reduced(&dir, "[calibrate]\nstifness_tolerance = 0.01\n"))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let out = calibrate_cli(&dir, "[calibrate]\nstifness_tolerance = 0.01\n");
     assert_one_line_error(&out, &["stifness_tolerance"]);
 }

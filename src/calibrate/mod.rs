@@ -19,6 +19,7 @@ pub mod synthetic;
 use crate::config::{ConfigError, from_table, read_table};
 use crate::engine::link_law::scaled_link_stiffness;
 use crate::io::run_record::RunClock;
+use crate::scene::LINKS_PER_INTERFACE;
 use clap::Args;
 use config::{CalibrationConfig, WeibullMethod};
 use measurements::UrcMeasurements;
@@ -26,9 +27,6 @@ use serde::Serialize;
 use shell_tests::{ShearCheck, StiffnessSearch, TrialLinks, UrcTrial};
 use std::path::{Path, PathBuf};
 use strength_fits::StrengthFits;
-
-/// Links per interface (the paper: 4 vertex-vertex links between adjacent sectors).
-pub const LINKS_PER_INTERFACE: usize = 4;
 
 /// `shellcrush calibrate` arguments.
 #[derive(Args, Debug)]
@@ -97,9 +95,12 @@ pub fn load(path: &Path) -> Result<CalibrationConfig, String> {
     Ok(cfg)
 }
 
-/// Runs the whole calibration into `out`.
-pub fn calibrate(cfg: &CalibrationConfig, out: &Path) -> Result<Calibration, String> {
-    let meas = UrcMeasurements::read(&cfg.measurements.urc_csv)?;
+/// Runs the whole calibration on `meas` (read from `cfg.measurements.urc_csv`) into `out`.
+pub fn calibrate(
+    cfg: &CalibrationConfig,
+    meas: &UrcMeasurements,
+    out: &Path,
+) -> Result<Calibration, String> {
     let c = &cfg.calibrate;
     let fits = strength_fits::fit_strengths(
         &meas.peak_force_n,
@@ -187,15 +188,15 @@ pub fn calibrate(cfg: &CalibrationConfig, out: &Path) -> Result<Calibration, Str
 pub fn main(args: &CalibrateArgs) -> Result<(), String> {
     let clock = RunClock::start();
     let cfg = load(&args.config)?;
-    let cal = calibrate(&cfg, &args.out);
-    let steps = cal.as_ref().ok().map(|c| {
+    let cal = UrcMeasurements::read(&cfg.measurements.urc_csv)
+        .and_then(|meas| Ok((calibrate(&cfg, &meas, &args.out)?, meas)));
+    let steps = cal.as_ref().ok().map(|(c, _)| {
         let runs = &c.stiffness_search.runs;
         runs.iter().map(|r| r.steps).sum::<u64>() + c.verification.steps + c.shear.steps
     });
     let outcome = cal.as_ref().map(|_| ()).map_err(String::as_str);
     clock.write(&args.out, "calibrate", &cfg, steps, outcome)?;
-    let cal = cal?;
-    let meas = UrcMeasurements::read(&cfg.measurements.urc_csv)?;
+    let (cal, meas) = cal?;
     let files = report::write(&cal, &meas, &args.config, &args.out)?;
     report::print(&cal);
     println!("  outputs: {}", files.join(", "));

@@ -1,10 +1,11 @@
 //! What a calibration writes: the parameter file, the report with its figures, calibration.json.
 
+use super::Calibration;
 use super::measurements::{UrcMeasurements, std_dev};
-use super::{Calibration, LINKS_PER_INTERFACE};
 use crate::analysis::weibull::WeibullLaw;
 use crate::io::run_record::{program_version, utc_iso8601};
 use crate::plot::{Figure, Legend, Series, Style, Table, weibull_figures};
+use crate::scene::LINKS_PER_INTERFACE;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -157,31 +158,22 @@ fn method_name(m: super::config::WeibullMethod) -> &'static str {
 
 fn figures_of(cal: &Calibration, meas: &UrcMeasurements) -> Result<Vec<(String, Figure)>, String> {
     let f = &cal.peak_force;
+    // Both fits, with their scales divided by `scale` (1 for F_I, alpha for f_I*).
     let fits = |scale: f64| {
-        vec![
-            (
-                format!(
-                    "regression: m = {:.2}, x0 = {:.1} N",
-                    f.regression.law.modulus,
-                    f.regression.law.scale / scale
-                ),
-                WeibullLaw {
-                    scale: f.regression.law.scale / scale,
-                    ..f.regression.law
-                },
-            ),
-            (
-                format!(
-                    "maximum likelihood: m = {:.2}, x0 = {:.1} N",
-                    f.maximum_likelihood.law.modulus,
-                    f.maximum_likelihood.law.scale / scale
-                ),
-                WeibullLaw {
-                    scale: f.maximum_likelihood.law.scale / scale,
-                    ..f.maximum_likelihood.law
-                },
-            ),
+        [
+            ("regression", f.regression.law),
+            ("maximum likelihood", f.maximum_likelihood.law),
         ]
+        .map(|(name, law)| {
+            let law = WeibullLaw {
+                scale: law.scale / scale,
+                ..law
+            };
+            (
+                format!("{name}: m = {:.2}, x0 = {:.1} N", law.modulus, law.scale),
+                law,
+            )
+        })
     };
     let mut out = Vec::new();
     let x = &meas.peak_force_n;
