@@ -31,6 +31,13 @@ pub enum RootError {
     },
 }
 
+/// For callers whose errors are one-line strings.
+impl From<RootError> for String {
+    fn from(e: RootError) -> Self {
+        e.to_string()
+    }
+}
+
 /// Brent's method on [a, b] (R. P. Brent, Algorithms for Minimization without Derivatives, 1973, ch. 4).
 /// Stops when |f(x)| <= `f_tol` or the bracket is narrower than `x_tol`, after at most `max_evaluations`
 /// evaluations of `f`. `f` may fail (a simulation that cannot run): its error is returned as is.

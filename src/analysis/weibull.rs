@@ -401,12 +401,6 @@ fn likelihood_bound(
     ))
 }
 
-impl From<RootError> for String {
-    fn from(e: RootError) -> Self {
-        e.to_string()
-    }
-}
-
 /// Goodness of fit of a law to samples: the Kolmogorov-Smirnov distance D and the Anderson-Darling A^2.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct FitDistance {
