@@ -168,6 +168,10 @@ enum Command {
     /// imperfections (noise, blur, dents, wall-thickness variation, shells cut by the box removed), and
     /// writes the truth CSV of its shells.
     Voxelize(crate::xray::VoxelizeArgs),
+    /// Finds the shells of a 3D binary image (the paper's 3DShellFinder): writes their centres, axes and
+    /// errors, the |cos alpha| pdf and the number density; with --truth, the comparison with a rendered
+    /// image's truth.
+    FindShells(crate::xray::FindShellsArgs),
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
         /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
@@ -439,6 +443,7 @@ pub fn run() -> Result<(), String> {
         Command::SyntheticShells(args) => crate::calibrate::synthetic::main(&args)?,
         Command::Batch(args) => crate::batch::main(&args)?,
         Command::Voxelize(args) => crate::xray::voxelize_main(&args)?,
+        Command::FindShells(args) => crate::xray::find_shells_main(&args)?,
         Command::Predict {
             run,
             e0,

@@ -1,11 +1,13 @@
-//! X-ray images of shell packings (the paper's section 4): 3D binary volumes, their files, and rendering
-//! a sample into one with known truth (`shellcrush voxelize`).
+//! X-ray images of shell packings (the paper's section 4): 3D binary volumes, their files, rendering
+//! a sample into one with known truth (`shellcrush voxelize`), and finding the shells in one
+//! (`shellcrush find-shells`, [`find`]).
 //!
 //! Files: a multi-page TIFF stack (`.tif`/`.tiff`, [`tiff_stack`]) or a JSON header with raw data
 //! (`.json` + `.raw`, [`raw`]); [`read_volume`] and [`write_volume`] choose by the extension.
 
 pub mod binarize;
 pub mod command;
+pub mod find;
 pub mod raw;
 pub mod tiff_stack;
 pub mod volume;
@@ -13,6 +15,7 @@ pub mod voxelize;
 
 pub use binarize::Binarizer;
 pub use command::{VoxelizeArgs, voxelize_main};
+pub use find::{FindShellsArgs, find_shells_main};
 pub use raw::{RawHeader, read_raw, write_raw};
 pub use tiff_stack::{TiffBits, TiffReadOptions, read_tiff, write_tiff};
 pub use volume::BinaryVolume;

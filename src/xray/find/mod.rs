@@ -1,0 +1,189 @@
+//! Shell detection in a binary image: the paper's 3DShellFinder (section 4.1).
+//!
+//! The search, stage by stage ([`find_shells`]):
+//! 1. [`CoarseGrid`]: the image reduced to cells of about a third of the wall, and the distance from
+//!    every void cell to the nearest solid one;
+//! 2. [`find_seeds`]: hollow centres (void cells at about R_in from solid), each with an axis from the
+//!    sphere probe, best first, near-duplicates on one axis suppressed;
+//! 3. [`fit_wall`]: each seed's pose fitted to the inner wall and end faces in the full image, in
+//!    parallel over seeds;
+//! 4. the paper's error E of the fitted pose with the [`SearchTube`], and acceptance at E <= max_error;
+//! 5. masking: accepted shells in order of E, a shell whose centre lies within R_in of an accepted one
+//!    (inside its hollow: two real shells cannot be so close) is a duplicate.
+//!
+//! Every parallel stage collects in input order and the sequential stages sort with total orders, so
+//! the detections do not depend on the thread count.
+
+pub mod coarse_grid;
+pub mod command;
+pub mod compare;
+pub mod config;
+pub mod search_tube;
+pub mod seeds;
+pub mod wall_fit;
+pub mod zone;
+
+pub use coarse_grid::CoarseGrid;
+pub use command::{FindShellsArgs, find_shells_main};
+pub use config::{FindConfig, SearchTubeConfig, SeedConfig, ShellShape, ZoneConfig};
+pub use search_tube::{PoseError, SearchTube};
+pub use seeds::{Seed, SeedCounts, find_seeds};
+pub use wall_fit::{WallFit, fit_wall};
+pub use zone::Zone;
+
+use crate::math::DVec3;
+use crate::xray::BinaryVolume;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// One detected shell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Detection {
+    /// Centre, m.
+    pub centre: DVec3,
+    /// Unit axis, with a non-negative z component (a shell's axis has no sense).
+    pub axis: DVec3,
+    /// The paper's error E of this pose.
+    pub error: f64,
+    /// Search points in the zone of interest.
+    pub n_zoi: usize,
+}
+
+/// Wall time of each stage, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct FindTimings {
+    /// Coarse grid and distance transform.
+    pub coarse_grid_s: f64,
+    /// Hollow centres, sphere probes and suppression.
+    pub seeds_s: f64,
+    /// Wall fits and errors.
+    pub fits_s: f64,
+    /// Acceptance and masking.
+    pub masking_s: f64,
+}
+
+/// Counts of every stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct FindCounts {
+    /// The global search.
+    pub seeds: SeedCounts,
+    /// Seeds whose wall fit converged.
+    pub fitted: usize,
+    /// Of those, with E <= max_error and enough points in the zone.
+    pub accepted: usize,
+    /// Accepted fits dropped as duplicates of a better one.
+    pub duplicates: usize,
+    /// Shells detected.
+    pub detected: usize,
+}
+
+/// The result of a search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FindResult {
+    /// Detected shells, in order of increasing error.
+    pub detections: Vec<Detection>,
+    /// The zone of interest.
+    pub zone: Zone,
+    /// Voxels per coarse cell side.
+    pub coarse_factor: usize,
+    /// Counts.
+    pub counts: FindCounts,
+    /// Stage times.
+    pub timings: FindTimings,
+}
+
+/// Finds the shells of `volume`.
+pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult, String> {
+    cfg.validate()?;
+    let zone = Zone::new(&cfg.zone, volume)?;
+    let shell = &cfg.shell;
+    let coarse_cell = cfg.seeds.coarse_cell.unwrap_or(shell.wall_thickness / 3.0);
+    let factor = ((coarse_cell / volume.voxel_size).round() as usize).max(1);
+    if shell.wall_thickness < 2.0 * volume.voxel_size {
+        return Err(format!(
+            "the wall ({} m) is thinner than two voxels ({} m): the image is too coarse to find shells in",
+            shell.wall_thickness, volume.voxel_size
+        ));
+    }
+    let mut timings = FindTimings::default();
+    let t = Instant::now();
+    let grid = CoarseGrid::new(volume, factor);
+    timings.coarse_grid_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let (seeds, seed_counts) = find_seeds(
+        volume,
+        &grid,
+        shell,
+        cfg.seeds.sphere_points,
+        cfg.seeds.min_sphere_score,
+    );
+    timings.seeds_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let tube = SearchTube::new(
+        cfg.ring_radii(),
+        cfg.search.points_around,
+        cfg.search.points_along,
+        cfg.search_length(),
+    );
+    let fits: Vec<Detection> = seeds
+        .par_iter()
+        .filter_map(|s| {
+            let fit = fit_wall(volume, shell, s.centre, s.axis, cfg.seeds.fit_passes)?;
+            let e = tube.error(volume, &zone, fit.centre, fit.axis);
+            let axis = if fit.axis.z < 0.0 {
+                -fit.axis
+            } else {
+                fit.axis
+            };
+            Some(Detection {
+                centre: fit.centre,
+                axis,
+                error: e.error,
+                n_zoi: e.n_zoi,
+            })
+        })
+        .collect();
+    timings.fits_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let min_zoi = (cfg.search.min_zone_fraction * tube.points.len() as f64).ceil() as usize;
+    let mut accepted: Vec<Detection> = fits
+        .iter()
+        .filter(|d| d.error <= cfg.search.max_error && d.n_zoi >= min_zoi)
+        .copied()
+        .collect();
+    let n_accepted = accepted.len();
+    accepted.sort_by(|a, b| {
+        a.error
+            .total_cmp(&b.error)
+            .then(a.centre.x.total_cmp(&b.centre.x))
+            .then(a.centre.y.total_cmp(&b.centre.y))
+            .then(a.centre.z.total_cmp(&b.centre.z))
+    });
+    let mut detections: Vec<Detection> = Vec::new();
+    for d in accepted {
+        if detections
+            .iter()
+            .all(|o| (o.centre - d.centre).length() >= shell.inner_radius())
+        {
+            detections.push(d);
+        }
+    }
+    timings.masking_s = t.elapsed().as_secs_f64();
+    let counts = FindCounts {
+        seeds: seed_counts,
+        fitted: fits.len(),
+        accepted: n_accepted,
+        duplicates: n_accepted - detections.len(),
+        detected: detections.len(),
+    };
+    Ok(FindResult {
+        detections,
+        zone,
+        coarse_factor: factor,
+        counts,
+        timings,
+    })
+}

@@ -1,0 +1,283 @@
+//! Local refinement of a candidate: the pose of the shell fitted to its wall in the full-resolution
+//! image.
+//!
+//! The paper's error E is a count, flat over a few voxels around the best pose (the search rings sit
+//! well inside the wall), so minimising it alone places a shell anywhere on that plateau. The pose is
+//! fitted to the wall instead, and E then judges it:
+//! 1. rays from the axis estimate, at stations along it, find the inner wall (the first run of solid):
+//!    the inner surface belongs to the shell alone, since no neighbour can enter its hollow;
+//! 2. a circle fitted to each station's inner points (algebraic fit, outliers beyond three median
+//!    deviations dropped) gives a point of the axis;
+//! 3. a line fitted through those points gives the axis and the centre across it;
+//! 4. lines parallel to the axis through the middle of the wall find the two end faces, which place the
+//!    centre along it.
+//!
+//! Runs of at least a quarter of the wall thickness count as solid or void, so isolated noise voxels
+//! neither start nor end a wall.
+
+use super::ShellShape;
+use crate::math::{DMat3, DVec3, symmetric_eigen};
+use crate::xray::BinaryVolume;
+use crate::xray::find::zone::voxel_at;
+
+/// Stations along the axis for the circle fits.
+const STATIONS: usize = 7;
+/// Rays per station.
+const RAYS: usize = 32;
+/// Lines parallel to the axis for the end faces.
+const END_LINES: usize = 16;
+
+/// A fitted pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallFit {
+    /// Centre, m.
+    pub centre: DVec3,
+    /// Unit axis.
+    pub axis: DVec3,
+    /// Mean inner radius of the fitted circles, m.
+    pub inner_radius: f64,
+}
+
+/// What a step found along a sampled line: solid, void, or out of the image.
+fn sample(volume: &BinaryVolume, p: DVec3) -> Option<bool> {
+    voxel_at(volume, p).map(|[i, j, k]| volume.get(i, j, k))
+}
+
+/// Marches from `start` along unit `dir` in steps of `step` up to `reach`, and returns the distance at
+/// which the first run of at least `run` samples of state `want` begins (mid-way between the last
+/// sample of the other state and the run's first). None when no such run is met, or when the line
+/// leaves the image first.
+fn first_run(
+    volume: &BinaryVolume,
+    start: DVec3,
+    dir: DVec3,
+    step: f64,
+    reach: f64,
+    run: usize,
+    want: bool,
+) -> Option<f64> {
+    let n = (reach / step).ceil() as usize;
+    let mut count = 0usize;
+    for m in 0..=n {
+        let s = m as f64 * step;
+        let v = sample(volume, start + s * dir)?;
+        if v == want {
+            count += 1;
+            if count >= run {
+                let first = m + 1 - run;
+                return Some((first as f64 - 0.5).max(0.0) * step);
+            }
+        } else {
+            count = 0;
+        }
+    }
+    None
+}
+
+/// Algebraic (Kasa) circle fit of 2D points: centre and radius, None when singular.
+fn fit_circle(points: &[(f64, f64)]) -> Option<((f64, f64), f64)> {
+    // x^2 + y^2 = 2 a x + 2 b y + c, least squares in (a, b, c).
+    let mut m = DMat3::ZERO;
+    let mut rhs = DVec3::ZERO;
+    for &(x, y) in points {
+        let row = DVec3::new(2.0 * x, 2.0 * y, 1.0);
+        m += DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+        rhs += row * (x * x + y * y);
+    }
+    if m.determinant().abs() < 1e-30 {
+        return None;
+    }
+    let s = m.inverse() * rhs;
+    let r2 = s.z + s.x * s.x + s.y * s.y;
+    (r2 > 0.0).then(|| ((s.x, s.y), r2.sqrt()))
+}
+
+/// Circle fit that drops points farther than three median absolute deviations (and a voxel) from the
+/// first fit, then refits.
+fn robust_circle(points: &[(f64, f64)], voxel: f64) -> Option<((f64, f64), f64)> {
+    let ((a, b), r) = fit_circle(points)?;
+    let res: Vec<f64> = points
+        .iter()
+        .map(|&(x, y)| (((x - a).powi(2) + (y - b).powi(2)).sqrt() - r).abs())
+        .collect();
+    let mad = median(&res);
+    let keep: Vec<(f64, f64)> = points
+        .iter()
+        .zip(&res)
+        .filter(|&(_, &e)| e <= (3.0 * mad).max(voxel))
+        .map(|(&p, _)| p)
+        .collect();
+    if keep.len() < points.len() / 2 {
+        return None;
+    }
+    fit_circle(&keep)
+}
+
+/// Median of a non-empty slice.
+pub(crate) fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// One pass: circles, axis line, end faces. None when too few rays or stations succeed.
+fn fit_pass(
+    volume: &BinaryVolume,
+    shell: &ShellShape,
+    centre: DVec3,
+    axis: DVec3,
+) -> Option<WallFit> {
+    let h = volume.voxel_size;
+    let step = 0.5 * h;
+    let t = shell.wall_thickness;
+    let run = ((0.25 * t / step).ceil() as usize).max(2);
+    let (u, v) = axis.any_orthonormal_pair();
+    let r_start = 0.3 * shell.inner_radius();
+    let reach = shell.outer_radius() + t - r_start;
+    let mut axis_points: Vec<DVec3> = Vec::with_capacity(STATIONS);
+    let mut radii: Vec<f64> = Vec::with_capacity(STATIONS);
+    for k in 0..STATIONS {
+        let s = shell.length * 0.35 * (2.0 * k as f64 / (STATIONS - 1) as f64 - 1.0);
+        let q = centre + s * axis;
+        let points: Vec<(f64, f64)> = (0..RAYS)
+            .filter_map(|j| {
+                let th = std::f64::consts::TAU * j as f64 / RAYS as f64;
+                let (c, sn) = (th.cos(), th.sin());
+                let dir = c * u + sn * v;
+                let r =
+                    r_start + first_run(volume, q + r_start * dir, dir, step, reach, run, true)?;
+                Some((r * c, r * sn))
+            })
+            .collect();
+        if points.len() < RAYS / 2 {
+            continue;
+        }
+        if let Some(((a, b), r)) = robust_circle(&points, h) {
+            axis_points.push(q + a * u + b * v);
+            radii.push(r);
+        }
+    }
+    if axis_points.len() < 3 {
+        return None;
+    }
+    let mean = axis_points.iter().sum::<DVec3>() / axis_points.len() as f64;
+    let mut cov = DMat3::ZERO;
+    for p in &axis_points {
+        let d = *p - mean;
+        cov += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+    }
+    let (_, vecs) = symmetric_eigen(cov);
+    let mut new_axis = vecs.z_axis.normalize();
+    if new_axis.dot(axis) < 0.0 {
+        new_axis = -new_axis;
+    }
+    let inner = radii.iter().sum::<f64>() / radii.len() as f64;
+    let centre = mean + along_offset(volume, shell, mean, new_axis, inner, step, run);
+    Some(WallFit {
+        centre,
+        axis: new_axis,
+        inner_radius: inner,
+    })
+}
+
+/// Shift of `centre` along `axis` that centres it between the two end faces, found on lines through the
+/// middle of the wall (`inner` + t/2). A neighbour against one end lengthens that end's lines, so the
+/// ends are taken as medians, and when they are farther apart than the length the end closer to its
+/// expected place is trusted. Zero when no line finds both ends.
+fn along_offset(
+    volume: &BinaryVolume,
+    shell: &ShellShape,
+    centre: DVec3,
+    axis: DVec3,
+    inner: f64,
+    step: f64,
+    run: usize,
+) -> DVec3 {
+    let (u, v) = axis.any_orthonormal_pair();
+    let r_mid = inner + 0.5 * shell.wall_thickness;
+    let reach = shell.length;
+    let (mut plus, mut minus) = (Vec::new(), Vec::new());
+    for j in 0..END_LINES {
+        let th = std::f64::consts::TAU * (j as f64 + 0.5) / END_LINES as f64;
+        let p = centre + r_mid * (th.cos() * u + th.sin() * v);
+        if let Some(s) = first_run(volume, p, axis, step, reach, run, false) {
+            plus.push(s);
+        }
+        if let Some(s) = first_run(volume, p, -axis, step, reach, run, false) {
+            minus.push(s);
+        }
+    }
+    let half = shell.length / 2.0;
+    let shift = match (plus.is_empty(), minus.is_empty()) {
+        (false, false) => {
+            let (p, m) = (median(&plus), median(&minus));
+            if p + m <= shell.length + 0.5 * shell.wall_thickness {
+                0.5 * (p - m)
+            } else if (p - half).abs() < (m - half).abs() {
+                p - half
+            } else {
+                half - m
+            }
+        }
+        (false, true) => median(&plus) - half,
+        (true, false) => half - median(&minus),
+        (true, true) => 0.0,
+    };
+    shift * axis
+}
+
+/// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes; None when a pass fails or
+/// the fit wanders off by more than an outer radius.
+pub fn fit_wall(
+    volume: &BinaryVolume,
+    shell: &ShellShape,
+    centre: DVec3,
+    axis: DVec3,
+    passes: usize,
+) -> Option<WallFit> {
+    let mut fit = WallFit {
+        centre,
+        axis,
+        inner_radius: shell.inner_radius(),
+    };
+    for _ in 0..passes {
+        fit = fit_pass(volume, shell, fit.centre, fit.axis)?;
+        if (fit.centre - centre).length() > shell.outer_radius() + shell.length / 2.0 {
+            return None;
+        }
+    }
+    Some(fit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_fit_recovers_centre_and_radius() {
+        let pts: Vec<(f64, f64)> = (0..20)
+            .map(|k| {
+                let t = k as f64 * 0.3;
+                (1.0 + 2.0 * t.cos(), -0.5 + 2.0 * t.sin())
+            })
+            .collect();
+        let ((a, b), r) = fit_circle(&pts).unwrap();
+        assert!((a - 1.0).abs() < 1e-9 && (b + 0.5).abs() < 1e-9 && (r - 2.0).abs() < 1e-9);
+        // One wild point is dropped by the robust fit.
+        let mut bad = pts.clone();
+        bad[3] = (6.0, 6.0);
+        let ((a, b), r) = robust_circle(&bad, 0.01).unwrap();
+        assert!((a - 1.0).abs() < 1e-9 && (b + 0.5).abs() < 1e-9 && (r - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn median_of_odd_and_even() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+}
