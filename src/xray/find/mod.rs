@@ -8,8 +8,9 @@
 //! 3. [`fit_wall`]: each seed's pose fitted to the inner wall and end faces in the full image, in
 //!    parallel over seeds;
 //! 4. the paper's error E of the fitted pose with the [`SearchTube`], and acceptance at E <= max_error;
-//! 5. masking: accepted shells in order of E, a shell whose centre lies within R_in of an accepted one
-//!    (inside its hollow: two real shells cannot be so close) is a duplicate.
+//! 5. masking: accepted shells in order of E; one whose search points fall inside the wall of an
+//!    already accepted shell (more than [`MAX_OVERLAP_FRACTION`] of them, either way round) is a
+//!    duplicate: real shells touch but do not interpenetrate.
 //!
 //! Every parallel stage collects in input order and the sequential stages sort with total orders, so
 //! the detections do not depend on the thread count.
@@ -35,6 +36,39 @@ use crate::math::DVec3;
 use crate::xray::BinaryVolume;
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// Largest fraction of one shell's search points that may lie in another's wall: above it the two are
+/// the same shell (or a fit straddling two). Touching shells share none, within the fit errors.
+pub const MAX_OVERLAP_FRACTION: f64 = 0.1;
+
+/// Fraction of the search points of `a` in the wall of `b`, or of `b` in that of `a`, the larger.
+pub fn overlap_fraction(
+    shell: &ShellShape,
+    tube: &SearchTube,
+    a: &Detection,
+    b: &Detection,
+) -> f64 {
+    if (a.centre - b.centre).length() > shell.outer_diameter.hypot(shell.length) {
+        return 0.0;
+    }
+    let inside = |p: &Detection, q: &Detection| {
+        let (u, v) = p.axis.any_orthonormal_pair();
+        let n = tube
+            .points
+            .iter()
+            .filter(|t| {
+                let d = p.centre + t.x * u + t.y * v + t.z * p.axis - q.centre;
+                let along = d.dot(q.axis);
+                let radial = (d - along * q.axis).length();
+                along.abs() <= shell.length / 2.0
+                    && radial >= shell.inner_radius()
+                    && radial <= shell.outer_radius()
+            })
+            .count();
+        n as f64 / tube.points.len() as f64
+    };
+    inside(a, b).max(inside(b, a))
+}
 
 /// One detected shell.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,7 +200,7 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
     for d in accepted {
         if detections
             .iter()
-            .all(|o| (o.centre - d.centre).length() >= shell.inner_radius())
+            .all(|o| overlap_fraction(shell, &tube, o, &d) <= MAX_OVERLAP_FRACTION)
         {
             detections.push(d);
         }

@@ -45,8 +45,9 @@ fn sample(volume: &BinaryVolume, p: DVec3) -> Option<bool> {
 
 /// Marches from `start` along unit `dir` in steps of `step` up to `reach`, and returns the distance at
 /// which the first run of at least `run` samples of state `want` begins (mid-way between the last
-/// sample of the other state and the run's first). None when no such run is met, or when the line
-/// leaves the image first.
+/// sample of the other state and the run's first). Outside the image the samples are `outside`, or the
+/// march gives up when that is None. None when no such run is met.
+#[allow(clippy::too_many_arguments)] // one marching routine for rays and end lines
 fn first_run(
     volume: &BinaryVolume,
     start: DVec3,
@@ -55,12 +56,13 @@ fn first_run(
     reach: f64,
     run: usize,
     want: bool,
+    outside: Option<bool>,
 ) -> Option<f64> {
     let n = (reach / step).ceil() as usize;
     let mut count = 0usize;
     for m in 0..=n {
         let s = m as f64 * step;
-        let v = sample(volume, start + s * dir)?;
+        let v = sample(volume, start + s * dir).or(outside)?;
         if v == want {
             count += 1;
             if count >= run {
@@ -149,8 +151,8 @@ fn fit_pass(
                 let th = std::f64::consts::TAU * j as f64 / RAYS as f64;
                 let (c, sn) = (th.cos(), th.sin());
                 let dir = c * u + sn * v;
-                let r =
-                    r_start + first_run(volume, q + r_start * dir, dir, step, reach, run, true)?;
+                let r = r_start
+                    + first_run(volume, q + r_start * dir, dir, step, reach, run, true, None)?;
                 Some((r * c, r * sn))
             })
             .collect();
@@ -186,9 +188,12 @@ fn fit_pass(
 }
 
 /// Shift of `centre` along `axis` that centres it between the two end faces, found on lines through the
-/// middle of the wall (`inner` + t/2). A neighbour against one end lengthens that end's lines, so the
-/// ends are taken as medians, and when they are farther apart than the length the end closer to its
-/// expected place is trusted. Zero when no line finds both ends.
+/// middle of the wall (`inner` + t/2) out to twice the length. The ends are medians over the lines, so a
+/// neighbour against part of an end does not move it. When the wall runs on for longer than a shell (a
+/// neighbour end to end on the same axis: a column), the shell is taken flush with whichever end gives
+/// the smaller shift, so a seed at the junction of two shells moves into one of them rather than
+/// staying between them. Outside the image counts as void, so a shell on the image's floor (a deposit
+/// imaged with a thin margin) has its end there. Zero when no line finds an end.
 fn along_offset(
     volume: &BinaryVolume,
     shell: &ShellShape,
@@ -200,15 +205,15 @@ fn along_offset(
 ) -> DVec3 {
     let (u, v) = axis.any_orthonormal_pair();
     let r_mid = inner + 0.5 * shell.wall_thickness;
-    let reach = shell.length;
+    let reach = 2.0 * shell.length;
     let (mut plus, mut minus) = (Vec::new(), Vec::new());
     for j in 0..END_LINES {
         let th = std::f64::consts::TAU * (j as f64 + 0.5) / END_LINES as f64;
         let p = centre + r_mid * (th.cos() * u + th.sin() * v);
-        if let Some(s) = first_run(volume, p, axis, step, reach, run, false) {
+        if let Some(s) = first_run(volume, p, axis, step, reach, run, false, Some(false)) {
             plus.push(s);
         }
-        if let Some(s) = first_run(volume, p, -axis, step, reach, run, false) {
+        if let Some(s) = first_run(volume, p, -axis, step, reach, run, false, Some(false)) {
             minus.push(s);
         }
     }
@@ -218,10 +223,13 @@ fn along_offset(
             let (p, m) = (median(&plus), median(&minus));
             if p + m <= shell.length + 0.5 * shell.wall_thickness {
                 0.5 * (p - m)
-            } else if (p - half).abs() < (m - half).abs() {
-                p - half
             } else {
-                half - m
+                let (to_plus, to_minus) = (p - half, half - m);
+                if to_plus.abs() < to_minus.abs() {
+                    to_plus
+                } else {
+                    to_minus
+                }
             }
         }
         (false, true) => median(&plus) - half,
