@@ -4,11 +4,8 @@
 
 mod common;
 use common::{assert_one_line_error, assert_success, bin};
-use shellcrush::engine::EngineState;
-use shellcrush::engine::state::BodyState;
 use shellcrush::geometry::{SpheroPolyhedron, TubeGeometry};
 use shellcrush::io::Sample;
-use shellcrush::io::sample::{SAMPLE_FORMAT, SAMPLE_VERSION};
 use shellcrush::math::{DQuat, DVec3};
 use shellcrush::xray::{
     BinaryVolume, Imperfections, TiffBits, TiffReadOptions, VoxelizeOptions, read_raw, read_tiff,
@@ -163,42 +160,7 @@ fn bad_images_give_clear_errors() {
 /// A sample of default tubes (D = H = 20 mm, t = 2.4 mm, 12 sectors) at the given centres and rotations
 /// of their axis from z.
 fn sample_of(poses: &[(DVec3, DQuat)]) -> Sample {
-    let tube = TubeGeometry::default();
-    let body = tube.sector_body().unwrap();
-    let placements = tube.placements(&body, 0.0);
-    let bodies = poses
-        .iter()
-        .flat_map(|&(c, q)| {
-            placements.iter().map(move |p| BodyState {
-                position: c + q * p.position,
-                orientation: (q * p.orientation).normalize(),
-                velocity: DVec3::ZERO,
-                angular_momentum: DVec3::ZERO,
-                force: DVec3::ZERO,
-                torque: DVec3::ZERO,
-            })
-        })
-        .collect();
-    Sample {
-        format: SAMPLE_FORMAT.into(),
-        version: SAMPLE_VERSION,
-        tube,
-        cell: None,
-        walls: Vec::new(),
-        sector_mass: None,
-        n_tubes: poses.len(),
-        provenance: serde_json::Value::Null,
-        state: EngineState {
-            time: 0.0,
-            steps: 0,
-            bodies,
-            broken_at: Vec::new(),
-            links: Vec::new(),
-            contacts: Vec::new(),
-            walls: Vec::new(),
-            wall_contacts: Vec::new(),
-        },
-    }
+    common::sample_of(&TubeGeometry::default(), poses)
 }
 
 fn one_tube() -> Sample {

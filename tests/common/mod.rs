@@ -3,6 +3,12 @@
 // Each test crate uses its own subset of the helpers.
 #![allow(dead_code)]
 
+use shellcrush::engine::EngineState;
+use shellcrush::engine::state::BodyState;
+use shellcrush::geometry::TubeGeometry;
+use shellcrush::io::Sample;
+use shellcrush::io::sample::{SAMPLE_FORMAT, SAMPLE_VERSION};
+use shellcrush::math::{DQuat, DVec3};
 use std::ffi::OsStr;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -89,4 +95,45 @@ pub fn assert_figure(dir: &Path, name: &str) {
     let plots = dir.join("plots");
     assert_png(&plots.join(format!("{name}.png")), (900, 600));
     assert_svg(&plots.join(format!("{name}.svg")), (900, 600));
+}
+
+/// A sample of rigid tubes of `tube` at `poses` (centre, rotation of the tube frame), links and contacts
+/// empty: what `voxelize` and `import-shells` need.
+pub fn sample_of(tube: &TubeGeometry, poses: &[(DVec3, DQuat)]) -> Sample {
+    let tube = tube.clone();
+    let body = tube.sector_body().unwrap();
+    let placements = tube.placements(&body, 0.0);
+    let bodies = poses
+        .iter()
+        .flat_map(|&(c, q)| {
+            placements.iter().map(move |p| BodyState {
+                position: c + q * p.position,
+                orientation: (q * p.orientation).normalize(),
+                velocity: DVec3::ZERO,
+                angular_momentum: DVec3::ZERO,
+                force: DVec3::ZERO,
+                torque: DVec3::ZERO,
+            })
+        })
+        .collect();
+    Sample {
+        format: SAMPLE_FORMAT.into(),
+        version: SAMPLE_VERSION,
+        tube,
+        cell: None,
+        walls: Vec::new(),
+        sector_mass: None,
+        n_tubes: poses.len(),
+        provenance: serde_json::Value::Null,
+        state: EngineState {
+            time: 0.0,
+            steps: 0,
+            bodies,
+            broken_at: Vec::new(),
+            links: Vec::new(),
+            contacts: Vec::new(),
+            walls: Vec::new(),
+            wall_contacts: Vec::new(),
+        },
+    }
 }

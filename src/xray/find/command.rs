@@ -124,6 +124,8 @@ pub fn find_shells_main(args: &FindShellsArgs) -> Result<(), String> {
     }
     crate::io::write_text_atomic(&args.out.join("orientation_pdf.csv"), &text)
         .map_err(|e| e.to_string())?;
+    let plots = args.out.join("plots");
+    crate::io::ensure_dir(&plots).map_err(|e| e.to_string())?;
     let mut series = vec![Series {
         label: "detected".into(),
         points: pdf.clone(),
@@ -146,7 +148,7 @@ pub fn find_shells_main(args: &FindShellsArgs) -> Result<(), String> {
         series,
         ..Figure::default()
     }
-    .save(&args.out.join("orientation_pdf"))?;
+    .save(&plots.join("orientation_pdf"))?;
     if let Some((m, _)) = &comparison {
         write_matches(&args.out.join("matches.csv"), m)?;
     }
