@@ -809,6 +809,22 @@ impl Engine {
     /// the mean magnitude of the interaction forces carried (links and active contacts). Before Cundall
     /// damping; 0 when nothing is carried and nothing moves. A static packing tends to 0.
     pub fn unbalanced_force_ratio(&self) -> f64 {
+        match self.unbalanced_forces() {
+            None => 0.0,
+            Some((_, _, 0)) => f64::INFINITY,
+            Some((mean_net, sum, count)) => mean_net / (sum / count as f64),
+        }
+    }
+
+    /// Mean over free bodies of |resultant of gravity, links and contacts| (N, 0 without free bodies):
+    /// the unbalanced force of [`Self::unbalanced_force_ratio`] before it is scaled.
+    pub fn mean_unbalanced_force(&self) -> f64 {
+        self.unbalanced_forces().map_or(0.0, |(f, _, _)| f)
+    }
+
+    /// (mean |resultant| over free bodies, sum of the magnitudes of the interaction forces carried,
+    /// their number); None without free bodies.
+    fn unbalanced_forces(&self) -> Option<(f64, f64, usize)> {
         let b = &self.bodies;
         let mut net: Vec<DVec3> = b.mass.iter().map(|&m| self.params.gravity * m).collect();
         let (mut sum, mut count) = (0.0, 0usize);
@@ -830,11 +846,11 @@ impl Engine {
             carry(None, c.body, c.force);
         }
         let free: Vec<usize> = (0..b.len()).filter(|&i| !b.driven[i]).collect();
-        if free.is_empty() || count == 0 {
-            return if free.is_empty() { 0.0 } else { f64::INFINITY };
+        if free.is_empty() {
+            return None;
         }
         let mean_net = free.iter().map(|&i| net[i].length()).sum::<f64>() / free.len() as f64;
-        mean_net / (sum / count as f64)
+        Some((mean_net, sum, count))
     }
 
     /// Fragment label of every body: bodies joined by holding interfaces share a label (the smallest

@@ -343,12 +343,11 @@ pub fn run(
 ) -> Result<(Sample, DepositSummary), RunError> {
     let params = cfg.validate().map_err(RunError::Config)?;
     let started = Instant::now();
-    let (mut poses, reach) = initial_poses(cfg)?;
-    let radius = cfg.cell.diameter / 2.0;
+    let (poses, reach) = initial_poses(cfg)?;
     let top_node = poses.iter().map(|p| p.1.z).fold(0.0, f64::max);
     let lid = cfg.cell.lid.then_some(top_node + reach + cfg.cell.gap);
     let mut rng = StdRng::seed_from_u64(cfg.packing.seed ^ 0x0053_4841_4b45);
-    let shake: Vec<DVec3> = (0..poses.len())
+    let velocities: Vec<DVec3> = (0..poses.len())
         .map(|_| {
             let z: f64 = rand::Rng::random_range(&mut rng, -1.0..=1.0);
             let a: f64 = rand::Rng::random_range(&mut rng, 0.0..std::f64::consts::TAU);
@@ -356,14 +355,98 @@ pub fn run(
             DVec3::new(s * a.cos(), s * a.sin(), z) * cfg.packing.shaking_speed
         })
         .collect();
+    let settled = settle_poses(
+        &SettleInput {
+            tube: &cfg.tube,
+            params,
+            contact: &cfg.contact,
+            settle: &cfg.deposit,
+            cell: Cell {
+                radius: cfg.cell.diameter / 2.0,
+                bottom: 0.0,
+                lid,
+            },
+            poses,
+            velocities,
+            section: "deposit",
+            provenance: serde_json::json!({ "command": "deposit", "config": cfg, "program_version": env!("CARGO_PKG_VERSION") }),
+        },
+        out,
+        progress,
+        started,
+    )?;
+    if let Some(dir) = out {
+        ensure_dir(dir)?;
+        settled.sample.write(&dir.join("sample.json"))?;
+        write_json_atomic(&dir.join("summary.json"), &settled.summary)?;
+    }
+    Ok((settled.sample, settled.summary))
+}
+
+/// Tubes at given poses to settle in a cell: the part of a deposit after the placement, shared by
+/// `deposit` (grid poses, shaking velocities) and `import-shells` (detected poses, at rest).
+pub struct SettleInput<'a> {
+    /// Tube geometry.
+    pub tube: &'a TubeGeometry,
+    /// Engine parameters of the DEM stage; their gravity is also Rapier's (zero: no gravity, and the
+    /// criterion's scales use 9.81 m/s^2, see [`settle_poses`]).
+    pub params: EngineParams,
+    /// Contact laws (Rapier takes the frictions).
+    pub contact: &'a ContactsConfig,
+    /// Settling settings: engine, criterion, Rapier settings, ParaView snapshots.
+    pub settle: &'a DepositParams,
+    /// The cell: radius, bottom and optional lid; every tube must start inside it.
+    pub cell: Cell,
+    /// (rotation, translation) of every tube from its own frame (TubeGeometry's: axis z, centre at the origin).
+    pub poses: Vec<(DQuat, DVec3)>,
+    /// Initial velocity of every tube, m/s.
+    pub velocities: Vec<DVec3>,
+    /// Config section of `settle` (named in errors) and name of the ParaView series (`DIR/NAME.pvd`).
+    pub section: &'a str,
+    /// The sample's provenance.
+    pub provenance: serde_json::Value,
+}
+
+/// What [`settle_poses`] produced.
+pub struct Settled {
+    /// The sample in static equilibrium (cell top at the packing's top).
+    pub sample: Sample,
+    /// Packing statistics and how the settling went.
+    pub summary: DepositSummary,
+}
+
+/// Settles tubes from given poses: Rapier (with `settle.engine = rapier`), then the DEM engine with
+/// unbreakable links until the equilibrium criterion holds. With zero gravity the kinetic energy scale
+/// uses g = 9.81 m/s^2 and the unbalanced force ratio is taken over the weight of a sector at that g
+/// (the interaction forces that normally scale it vanish when the tubes come apart).
+pub fn settle_poses(
+    input: &SettleInput,
+    out: Option<&Path>,
+    progress: bool,
+    started: Instant,
+) -> Result<Settled, RunError> {
+    let SettleInput {
+        tube,
+        params,
+        contact,
+        settle: d,
+        cell: rapier_cell,
+        ..
+    } = input;
+    let radius = rapier_cell.radius;
+    let bottom = rapier_cell.bottom;
+    let lid = rapier_cell.lid;
+    let mut poses = input.poses.clone();
+    let gravity = params.gravity.length();
+    let g_scale = if gravity > 0.0 { gravity } else { 9.81 };
     let mut status = StatusLine::new(progress, None, "{spinner} {msg}", "");
     let mut rapier = None;
-    let mut initial_velocity = shake.clone();
-    if cfg.deposit.engine == DepositEngine::Rapier {
-        let model = RigidTubeModel::new(&cfg.tube, 0.0).map_err(RunError::Config)?;
+    let mut initial_velocity = input.velocities.clone();
+    if d.engine == DepositEngine::Rapier {
+        let model = RigidTubeModel::new(tube, 0.0).map_err(RunError::Config)?;
         let initial: Vec<TubePose> = poses
             .iter()
-            .zip(&shake)
+            .zip(&input.velocities)
             .map(|(&(q, x), &v)| TubePose {
                 position: x,
                 orientation: q,
@@ -371,10 +454,9 @@ pub fn run(
                 angular_velocity: DVec3::ZERO,
             })
             .collect();
-        let d = &cfg.deposit;
         let rp = RapierSettleParams {
-            friction: cfg.contact.sector.mu,
-            wall_friction: cfg.contact.wall.mu,
+            friction: contact.sector.mu,
+            wall_friction: contact.wall.mu,
             dt: d.rapier_dt,
             gravity: params.gravity,
             max_time: d.rapier_max_time,
@@ -382,14 +464,9 @@ pub fn run(
             rest_time: d.rapier_rest_time,
             ..RapierSettleParams::default()
         };
-        let cell = Cell {
-            radius,
-            bottom: 0.0,
-            lid,
-        };
-        let report = rapier_settle::settle(&model, &cell, &initial, &rp, &mut |t, ke| {
+        let report = rapier_settle::settle(&model, rapier_cell, &initial, &rp, &mut |t, ke| {
             status.update(
-                format!("rapier deposit: t = {t:.3} s, kinetic energy {ke:.3e} J"),
+                format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
                 None,
             );
         })
@@ -411,14 +488,14 @@ pub fn run(
         normal: f64::INFINITY,
         tangential: f64::INFINITY,
     });
-    let PackingScene { mut scene, layout } = tube_scene(&cfg.tube, &poses, &mut unbreakable)?;
+    let PackingScene { mut scene, layout } = tube_scene(tube, &poses, &mut unbreakable)?;
     let n = layout.sectors_per_tube();
     for (i, b) in scene.bodies.iter_mut().enumerate() {
         b.velocity = initial_velocity[i / n];
     }
     scene
         .walls
-        .push(Wall::plane("bottom", DVec3::ZERO, DVec3::Z));
+        .push(Wall::plane("bottom", DVec3::Z * bottom, DVec3::Z));
     scene
         .walls
         .push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius));
@@ -429,12 +506,12 @@ pub fn run(
     }
     let mut engine = Engine::new(scene, params.clone())?;
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
-    let energy_scale =
-        layout.n_tubes as f64 * tube_mass * params.gravity.length() * cfg.tube.outer_diameter;
-    let check_steps = ((cfg.deposit.check_every / engine.dt()).ceil() as u64).max(1);
-    let vtk_every = cfg.deposit.vtk_every;
+    let energy_scale = layout.n_tubes as f64 * tube_mass * g_scale * tube.outer_diameter;
+    let sector_weight = tube_mass / n as f64 * g_scale;
+    let check_steps = ((d.check_every / engine.dt()).ceil() as u64).max(1);
+    let vtk_every = d.vtk_every;
     let mut vtk = match out {
-        Some(dir) if vtk_every > 0 => Some(VtkSeries::new(dir, "deposit", false)?),
+        Some(dir) if vtk_every > 0 => Some(VtkSeries::new(dir, input.section, false)?),
         _ => None,
     };
     if let Some(v) = &mut vtk {
@@ -450,22 +527,27 @@ pub fn run(
             }
         }
         let ke = engine.kinetic_energy() / energy_scale;
-        let ufr = engine.unbalanced_force_ratio();
+        let ufr = if gravity > 0.0 {
+            engine.unbalanced_force_ratio()
+        } else {
+            engine.mean_unbalanced_force() / sector_weight
+        };
         status.update(
             format!(
-                "DEM deposit: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
+                "DEM settle: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
                 engine.time()
             ),
             None,
         );
-        if ke < cfg.deposit.kinetic_energy_ratio && ufr < cfg.deposit.unbalanced_force_ratio {
+        if ke < d.kinetic_energy_ratio && ufr < d.unbalanced_force_ratio {
             break (ke, ufr);
         }
-        if engine.time() >= cfg.deposit.max_time {
+        if engine.time() >= d.max_time {
             status.finish();
             return Err(RunError::Config(format!(
-                "deposit did not reach equilibrium within deposit.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise deposit.max_time or engine.cundall_damping",
-                cfg.deposit.max_time
+                "the packing did not reach equilibrium within {}.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise {0}.max_time or engine.cundall_damping",
+                input.section,
+                d.max_time
             )));
         }
     };
@@ -476,8 +558,8 @@ pub fn run(
         v.snapshot(&engine)?;
     }
     let b = engine.bodies();
-    let r = cfg.tube.sphere_radius;
-    let mut top = 0.0f64;
+    let r = tube.sphere_radius;
+    let mut top = bottom;
     for i in 0..b.len() {
         for v in &engine.shapes()[b.shape[i] as usize].vertices {
             top = top.max((b.position[i] + b.orientation[i] * *v).z + r);
@@ -485,7 +567,7 @@ pub fn run(
     }
     let cell = CellGeometry {
         radius,
-        bottom: 0.0,
+        bottom,
         top,
     };
     let mut state = engine.state();
@@ -494,21 +576,21 @@ pub fn run(
     let sample = Sample {
         format: crate::io::sample::SAMPLE_FORMAT.into(),
         version: crate::io::sample::SAMPLE_VERSION,
-        tube: cfg.tube.clone(),
+        tube: (*tube).clone(),
         cell: Some(cell),
         walls: Vec::new(),
         sector_mass: None,
         n_tubes: layout.n_tubes,
-        provenance: serde_json::json!({ "command": "deposit", "config": cfg, "program_version": env!("CARGO_PKG_VERSION") }),
+        provenance: input.provenance.clone(),
         state,
     };
     let axes = intact_tube_axes(&engine, &layout);
     let volume = cell.volume_to(top);
     let summary = DepositSummary {
-        engine: cfg.deposit.engine,
+        engine: d.engine,
         n_tubes: layout.n_tubes,
         cell_radius_m: radius,
-        height_m: top,
+        height_m: top - bottom,
         number_density_per_m3: layout.n_tubes as f64 / volume,
         packing: measure(&engine, &layout, volume),
         tube_void_ratio: layout.tube_void_ratio(),
@@ -522,10 +604,5 @@ pub fn run(
         unbalanced_force_ratio: ufr,
         wall_time_s: started.elapsed().as_secs_f64(),
     };
-    if let Some(dir) = out {
-        ensure_dir(dir)?;
-        sample.write(&dir.join("sample.json"))?;
-        write_json_atomic(&dir.join("summary.json"), &summary)?;
-    }
-    Ok((sample, summary))
+    Ok(Settled { sample, summary })
 }
