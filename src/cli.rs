@@ -168,6 +168,9 @@ enum Command {
     /// imperfections (noise, blur, dents, wall-thickness variation, shells cut by the box removed), and
     /// writes the truth CSV of its shells.
     Voxelize(crate::xray::VoxelizeArgs),
+    /// A sample from detected shells (the CSV of `find-shells`, or voxelize's truth CSV): tubes at the
+    /// detected poses, small overlaps resolved, ready for `oedometer`.
+    ImportShells(crate::xray::ImportShellsArgs),
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
         /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
@@ -439,6 +442,7 @@ pub fn run() -> Result<(), String> {
         Command::SyntheticShells(args) => crate::calibrate::synthetic::main(&args)?,
         Command::Batch(args) => crate::batch::main(&args)?,
         Command::Voxelize(args) => crate::xray::voxelize_main(&args)?,
+        Command::ImportShells(args) => crate::xray::import_shells_main(&args)?,
         Command::Predict {
             run,
             e0,

@@ -6,6 +6,7 @@
 
 pub mod binarize;
 pub mod command;
+pub mod import;
 pub mod raw;
 pub mod tiff_stack;
 pub mod volume;
@@ -13,6 +14,7 @@ pub mod voxelize;
 
 pub use binarize::Binarizer;
 pub use command::{VoxelizeArgs, voxelize_main};
+pub use import::{ImportShellsArgs, import_shells_main};
 pub use raw::{RawHeader, read_raw, write_raw};
 pub use tiff_stack::{TiffBits, TiffReadOptions, read_tiff, write_tiff};
 pub use volume::BinaryVolume;

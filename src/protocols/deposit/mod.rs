@@ -131,6 +131,8 @@ pub struct DepositParams {
     pub rapier_rest_speed: f64,
     /// ...for this long, s.
     pub rapier_rest_time: f64,
+    /// Rapier: linear and angular damping rate of the tubes, 1/s (0: none, the deposit's default).
+    pub rapier_damping: f64,
     /// ParaView snapshot (DIR/deposit.pvd, DIR/vtk) every this many steps of the DEM stage, and of the
     /// final state (0: none). The Rapier stage is not drawn: its bodies live in Rapier.
     pub vtk_every: u64,
@@ -148,6 +150,7 @@ impl Default for DepositParams {
             rapier_max_time: 10.0,
             rapier_rest_speed: 2e-3,
             rapier_rest_time: 0.05,
+            rapier_damping: 0.0,
             vtk_every: 0,
         }
     }
@@ -237,6 +240,7 @@ impl DepositConfig {
         positive("deposit.rapier_max_time", d.rapier_max_time, "s")?;
         positive("deposit.rapier_rest_speed", d.rapier_rest_speed, "m/s")?;
         non_negative("deposit.rapier_rest_time", d.rapier_rest_time, "s")?;
+        non_negative("deposit.rapier_damping", d.rapier_damping, "1/s")?;
         if !(params.gravity.length() > 0.0) {
             return Err("engine.gravity must not be zero for a deposit".into());
         }
@@ -366,6 +370,7 @@ pub fn run(
                 bottom: 0.0,
                 lid,
             },
+            wall_tolerance: 0.0,
             poses,
             velocities,
             section: "deposit",
@@ -395,8 +400,12 @@ pub struct SettleInput<'a> {
     pub contact: &'a ContactsConfig,
     /// Settling settings: engine, criterion, Rapier settings, ParaView snapshots.
     pub settle: &'a DepositParams,
-    /// The cell: radius, bottom and optional lid; every tube must start inside it.
+    /// The cell: radius, bottom and optional lid; every tube must start inside it, within `wall_tolerance`.
     pub cell: Cell,
+    /// How far a tube may start beyond the cell's walls, m (0 for a deposit; an imported packing's tubes
+    /// may rest on its walls with the small overlaps of a static packing). Rapier's cell is widened by it,
+    /// the DEM engine's walls are the true ones.
+    pub wall_tolerance: f64,
     /// (rotation, translation) of every tube from its own frame (TubeGeometry's: axis z, centre at the origin).
     pub poses: Vec<(DQuat, DVec3)>,
     /// Initial velocity of every tube, m/s.
@@ -430,12 +439,12 @@ pub fn settle_poses(
         params,
         contact,
         settle: d,
-        cell: rapier_cell,
+        cell,
         ..
     } = input;
-    let radius = rapier_cell.radius;
-    let bottom = rapier_cell.bottom;
-    let lid = rapier_cell.lid;
+    let radius = cell.radius;
+    let bottom = cell.bottom;
+    let lid = cell.lid;
     let mut poses = input.poses.clone();
     let gravity = params.gravity.length();
     let g_scale = if gravity > 0.0 { gravity } else { 9.81 };
@@ -462,9 +471,16 @@ pub fn settle_poses(
             max_time: d.rapier_max_time,
             rest_speed: d.rapier_rest_speed,
             rest_time: d.rapier_rest_time,
+            damping: d.rapier_damping,
             ..RapierSettleParams::default()
         };
-        let report = rapier_settle::settle(&model, rapier_cell, &initial, &rp, &mut |t, ke| {
+        let tol = input.wall_tolerance;
+        let widened = Cell {
+            radius: radius + tol,
+            bottom: bottom - tol,
+            lid: lid.map(|z| z + tol),
+        };
+        let report = rapier_settle::settle(&model, &widened, &initial, &rp, &mut |t, ke| {
             status.update(
                 format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
                 None,
@@ -546,8 +562,7 @@ pub fn settle_poses(
             status.finish();
             return Err(RunError::Config(format!(
                 "the packing did not reach equilibrium within {}.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise {0}.max_time or engine.cundall_damping",
-                input.section,
-                d.max_time
+                input.section, d.max_time
             )));
         }
     };

@@ -139,6 +139,9 @@ pub struct RapierSettleParams {
     pub rest_time: f64,
     /// Internal length unit (m) Rapier works in; 1e-3 makes tube-sized objects a few to tens of units.
     pub length_unit: f64,
+    /// Linear and angular damping rate of every tube, 1/s (0 for a deposit; without gravity nothing
+    /// else takes away the speed that resolving an overlap gives).
+    pub damping: f64,
 }
 
 impl Default for RapierSettleParams {
@@ -155,6 +158,7 @@ impl Default for RapierSettleParams {
             rest_speed: 1.0e-3,
             rest_time: 0.1,
             length_unit: 1.0e-3,
+            damping: 0.0,
         }
     }
 }
@@ -244,6 +248,8 @@ pub fn settle(
                 .additional_mass_properties(mass_props)
                 // Our rest criterion decides when the deposit is done, not Rapier's sleeping.
                 .can_sleep(false)
+                .linear_damping(params.damping)
+                .angular_damping(params.damping)
                 // Speculative contacts out to the distance travelled in one step, capped at the
                 // tube's size: a falling tube never steps through a neighbour or the floor.
                 .soft_ccd_prediction(bounding * s);
@@ -415,6 +421,7 @@ fn validate(
         ("friction", params.friction),
         ("wall_friction", params.wall_friction),
         ("rest_time", params.rest_time),
+        ("damping", params.damping),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(format!("{name} = {v} must be a non-negative number"));

@@ -1,0 +1,748 @@
+//! `shellcrush import-shells`: a DEM sample from detected shells (the CSV of `find-shells`, or the truth
+//! CSV of `voxelize`), small overlaps resolved, ready for `oedometer`.
+//!
+//! Each detection gives a centre and an axis. The tube is built with its frame's z axis along the axis
+//! and its frame origin at the centre (the mean of its sectors' centres of mass, as in the truth CSV);
+//! the spin about the axis, which an image does not give, is drawn from `import.seed` (or read from an
+//! optional `spin_deg` column). The cell is a vertical cylinder: by default the smallest one (about the
+//! smallest circle holding every tube's horizontal projection) plus `cell.gap`, with its floor
+//! `cell.gap` below the lowest tube. The sample is translated horizontally so that the cell axis is
+//! x = y = 0 (the sample format's); `tubes.csv` and the summary give positions back in the detections'
+//! frame. Overlaps (the deepest penetration of two sectors of different tubes) are resolved by the
+//! deposit's settling ([`settle_poses`]): rigid tubes in Rapier, then the DEM engine with unbreakable
+//! links, without gravity by default (see [`ImportParams::gravity`]).
+
+use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::geometry::TubeGeometry;
+use crate::io::{Sample, ensure_dir, write_json_atomic};
+use crate::math::{DQuat, DVec3};
+use crate::protocols::deposit::rapier_settle::Cell;
+use crate::protocols::deposit::{
+    DepositEngine, DepositParams, DepositSummary, SettleInput, oedometer_shell, settle_poses,
+};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::SharedShape;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `shellcrush import-shells`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ImportShellsArgs {
+    /// Detections CSV (`find-shells`: shell,x_m,y_m,z_m,axis_x,axis_y,axis_z,error,n_zoi; or the truth
+    /// CSV of `voxelize`, with a `tube` column).
+    pub detections: PathBuf,
+    /// Output directory: sample.json, summary.json, tubes.csv.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// TOML config (`[tube]`, `[cell]`, `[import]`, `[settle]`, `[links]`, `[contact]`, `[engine]`);
+    /// built-in defaults when omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+/// The cell of an imported sample (`[cell]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImportCellConfig {
+    /// Inner diameter, m (default: the smallest that holds every tube with `gap`); a diameter that cuts
+    /// a tube by more than `import.max_overlap` is an error.
+    pub diameter: Option<f64>,
+    /// Cell axis [x, y] in the detections' frame, m (default: the centre of the smallest circle holding
+    /// the tubes' horizontal projections).
+    pub centre: Option<[f64; 2]>,
+    /// Height of the floor in the detections' frame, m (default: `gap` below the lowest tube); a floor
+    /// above a tube's lowest point by more than `import.max_overlap` is an error.
+    pub bottom: Option<f64>,
+    /// Clearance between the tubes and the default wall and floor, m.
+    pub gap: f64,
+}
+
+impl Default for ImportCellConfig {
+    fn default() -> Self {
+        Self {
+            diameter: None,
+            centre: None,
+            bottom: None,
+            gap: 1e-3,
+        }
+    }
+}
+
+/// Import settings (`[import]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImportParams {
+    /// Seed of the spins about the axes (an image does not show them), drawn uniform in [0, 2 pi) in
+    /// row order.
+    pub seed: u64,
+    /// Largest overlap accepted in the sample, m: the import fails when the settling leaves more.
+    pub max_overlap: f64,
+    /// Largest overlap before settling that a detection error can explain, as a fraction of the wall
+    /// thickness: a deeper one means a duplicate or wrong detection, and is refused naming both shells.
+    pub gross_overlap_fraction: f64,
+    /// Settle under `engine.gravity` (true) or without gravity (false, the default). Without gravity the
+    /// tubes move only as much as the overlaps require, so the sample keeps the imaged structure;
+    /// under gravity the gaps that detection errors also leave close, but tubes near the edge of
+    /// stability roll or slide far from where they were imaged. The oedometer's top plate closes the gaps
+    /// in its first micrometres and its gravity is a small load beside its stresses.
+    pub gravity: bool,
+}
+
+impl Default for ImportParams {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            max_overlap: 1e-5,
+            gross_overlap_fraction: 0.5,
+            gravity: false,
+        }
+    }
+}
+
+/// An `import-shells` config.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImportConfig {
+    /// The shell design (default: the paper's oedometer shell, 17 x 17 mm).
+    pub tube: TubeGeometry,
+    /// The cell.
+    pub cell: ImportCellConfig,
+    /// Spins, overlap tolerances, gravity.
+    pub import: ImportParams,
+    /// Settling: the deposit's `[deposit]` section (engine, criterion, Rapier settings; default the
+    /// deposit's with `rapier_damping` = 20 /s). When no overlap exceeds `import.max_overlap` there is
+    /// nothing for Rapier to resolve and only the DEM relaxation runs.
+    pub settle: DepositParams,
+    /// Link stiffnesses (links cannot break while settling).
+    pub links: LinkConfig,
+    /// Contact laws (default: the deposit's).
+    pub contact: ContactsConfig,
+    /// Engine settings (default: the deposit's; gravity is used only with `import.gravity = true`).
+    pub engine: EngineConfig,
+}
+
+impl Default for ImportConfig {
+    fn default() -> Self {
+        let d = crate::protocols::deposit::DepositConfig::default();
+        Self {
+            tube: oedometer_shell(),
+            cell: ImportCellConfig::default(),
+            import: ImportParams::default(),
+            settle: DepositParams {
+                rapier_damping: 20.0,
+                ..d.deposit
+            },
+            links: d.links,
+            contact: d.contact,
+            engine: d.engine,
+        }
+    }
+}
+
+impl ImportConfig {
+    /// Checks every value; one line naming the key. Returns the engine parameters of the settling.
+    pub fn validate(&self) -> Result<crate::engine::EngineParams, String> {
+        let mut params = Model {
+            tube: &self.tube,
+            links: &self.links,
+            contact: &self.contact,
+            engine: &self.engine,
+        }
+        .engine_params()?;
+        if let Some(d) = self.cell.diameter {
+            positive("cell.diameter", d, "m")?;
+        }
+        if let Some(c) = self.cell.centre
+            && !c.iter().all(|v| v.is_finite())
+        {
+            return Err(format!("cell.centre = {c:?} must be finite (m)"));
+        }
+        if let Some(b) = self.cell.bottom
+            && !b.is_finite()
+        {
+            return Err(format!("cell.bottom = {b} must be finite (m)"));
+        }
+        non_negative("cell.gap", self.cell.gap, "m")?;
+        positive("import.max_overlap", self.import.max_overlap, "m")?;
+        positive(
+            "import.gross_overlap_fraction",
+            self.import.gross_overlap_fraction,
+            "-",
+        )?;
+        let s = &self.settle;
+        positive("settle.max_time", s.max_time, "s")?;
+        positive("settle.kinetic_energy_ratio", s.kinetic_energy_ratio, "-")?;
+        positive(
+            "settle.unbalanced_force_ratio",
+            s.unbalanced_force_ratio,
+            "-",
+        )?;
+        positive("settle.check_every", s.check_every, "s")?;
+        positive("settle.rapier_dt", s.rapier_dt, "s")?;
+        positive("settle.rapier_max_time", s.rapier_max_time, "s")?;
+        positive("settle.rapier_rest_speed", s.rapier_rest_speed, "m/s")?;
+        non_negative("settle.rapier_rest_time", s.rapier_rest_time, "s")?;
+        non_negative("settle.rapier_damping", s.rapier_damping, "1/s")?;
+        if !self.import.gravity {
+            params.gravity = DVec3::ZERO;
+        } else if !(params.gravity.length() > 0.0) {
+            return Err("engine.gravity must not be zero with import.gravity = true".into());
+        }
+        Ok(params)
+    }
+}
+
+/// One detected shell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Detection {
+    /// Its id (`shell` or `tube` column).
+    pub id: i64,
+    /// Centre, m (detections' frame).
+    pub centre: DVec3,
+    /// Unit axis.
+    pub axis: DVec3,
+    /// Spin about the axis, rad, when the file gives it (`spin_deg`, see [`tube_orientation`]).
+    pub spin: Option<f64>,
+}
+
+/// The tube-frame rotation of a tube of axis `axis` (unit) and spin `spin` (rad): the shortest rotation
+/// from z to the axis after a rotation by `spin` about z.
+pub fn tube_orientation(axis: DVec3, spin: f64) -> DQuat {
+    (DQuat::from_rotation_arc(DVec3::Z, axis) * DQuat::from_rotation_z(spin)).normalize()
+}
+
+/// The spin (rad, in [0, 2 pi)) of a tube-frame rotation `q` in the convention of [`tube_orientation`].
+pub fn tube_spin(q: DQuat) -> f64 {
+    let axis = q * DVec3::Z;
+    let rest = DQuat::from_rotation_arc(DVec3::Z, axis).inverse() * q;
+    let x = rest * DVec3::X;
+    x.y.atan2(x.x).rem_euclid(std::f64::consts::TAU)
+}
+
+/// Reads a detections CSV; errors are one line naming the file, line and column.
+pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read detections {}: {e}", path.display()))?;
+    let file = path.display();
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let Some((header_line, header)) = lines.next() else {
+        return Err(format!(
+            "{file}: no header and no rows: expected the header shell,x_m,y_m,z_m,axis_x,axis_y,axis_z,error,n_zoi and one row per shell"
+        ));
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let find = |name: &str| names.iter().position(|n| *n == name);
+    let column = |name: &str| {
+        find(name).ok_or_else(|| {
+            format!(
+                "{file}:{header_line}: missing column '{name}' (the header has: {})",
+                names.join(", ")
+            )
+        })
+    };
+    let id_col = find("shell").or_else(|| find("tube")).ok_or_else(|| {
+        format!(
+            "{file}:{header_line}: missing column 'shell' (or 'tube') (the header has: {})",
+            names.join(", ")
+        )
+    })?;
+    let value_cols = ["x_m", "y_m", "z_m", "axis_x", "axis_y", "axis_z"]
+        .iter()
+        .map(|n| column(n).map(|c| (*n, c)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let optional: Vec<(&str, usize)> = ["error", "n_zoi", "spin_deg"]
+        .iter()
+        .filter_map(|n| find(n).map(|c| (*n, c)))
+        .collect();
+    let mut out = Vec::new();
+    for (line, row) in lines {
+        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        let cell = |name: &str, c: usize| {
+            cells.get(c).copied().ok_or_else(|| {
+                format!(
+                    "{file}:{line}: column '{name}' missing: the row has {} values, the header {}",
+                    cells.len(),
+                    names.len()
+                )
+            })
+        };
+        let number = |name: &str, c: usize| -> Result<f64, String> {
+            let s = cell(name, c)?;
+            match s.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(format!(
+                    "{file}:{line}: column '{name}': '{s}' is not a finite number"
+                )),
+            }
+        };
+        let id_name = names[id_col];
+        let s = cell(id_name, id_col)?;
+        let id: i64 = s.parse().map_err(|_| {
+            format!("{file}:{line}: column '{id_name}': '{s}' is not an integer id")
+        })?;
+        let v: Vec<f64> = value_cols
+            .iter()
+            .map(|&(n, c)| number(n, c))
+            .collect::<Result<_, _>>()?;
+        let mut spin = None;
+        for &(n, c) in &optional {
+            let x = number(n, c)?;
+            match n {
+                "error" if !(0.0..=1.0).contains(&x) => {
+                    return Err(format!(
+                        "{file}:{line}: column 'error': {x} must be in [0, 1]"
+                    ));
+                }
+                "n_zoi" if x.fract() != 0.0 => {
+                    return Err(format!(
+                        "{file}:{line}: column 'n_zoi': {x} is not an integer"
+                    ));
+                }
+                "spin_deg" => spin = Some(x.to_radians()),
+                _ => {}
+            }
+        }
+        let axis = DVec3::new(v[3], v[4], v[5]);
+        let len = axis.length();
+        if !(len > 1e-9) {
+            return Err(format!(
+                "{file}:{line}: columns axis_x, axis_y, axis_z: the axis of shell {id} is zero"
+            ));
+        }
+        out.push(Detection {
+            id,
+            centre: DVec3::new(v[0], v[1], v[2]),
+            axis: axis / len,
+            spin,
+        });
+    }
+    if out.is_empty() {
+        return Err(format!(
+            "{file}: no rows after the header: expected one row per shell"
+        ));
+    }
+    Ok(out)
+}
+
+/// Smallest circle holding `points` (Welzl's algorithm, points shuffled by a fixed seed): (centre, radius).
+fn enclosing_circle(points: &[[f64; 2]]) -> ([f64; 2], f64) {
+    let mut p = points.to_vec();
+    let mut rng = StdRng::seed_from_u64(0x0063_6972_636c_65);
+    for i in (1..p.len()).rev() {
+        p.swap(i, rng.random_range(0..=i));
+    }
+    let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let inside = |c: ([f64; 2], f64), q: [f64; 2]| d(c.0, q) <= c.1 * (1.0 + 1e-12) + 1e-15;
+    let two = |a: [f64; 2], b: [f64; 2]| {
+        let c = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+        (c, d(a, c))
+    };
+    let three = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        let (bx, by, cx, cy) = (b[0] - a[0], b[1] - a[1], c[0] - a[0], c[1] - a[1]);
+        let den = 2.0 * (bx * cy - by * cx);
+        if den.abs() < 1e-300 {
+            // Collinear: the circle on the farthest pair.
+            let cands = [two(a, b), two(a, c), two(b, c)];
+            return cands
+                .into_iter()
+                .fold(cands[0], |m, x| if x.1 > m.1 { x } else { m });
+        }
+        let (b2, c2) = (bx * bx + by * by, cx * cx + cy * cy);
+        let ux = (cy * b2 - by * c2) / den;
+        let uy = (bx * c2 - cx * b2) / den;
+        let centre = [a[0] + ux, a[1] + uy];
+        (centre, ux.hypot(uy))
+    };
+    let mut c = (p[0], 0.0);
+    for i in 1..p.len() {
+        if inside(c, p[i]) {
+            continue;
+        }
+        c = (p[i], 0.0);
+        for j in 0..i {
+            if inside(c, p[j]) {
+                continue;
+            }
+            c = two(p[i], p[j]);
+            for k in 0..j {
+                if !inside(c, p[k]) {
+                    c = three(p[i], p[j], p[k]);
+                }
+            }
+        }
+    }
+    c
+}
+
+/// The deepest overlap between sectors of two different tubes: (depth m, tube a, tube b), depth <= 0
+/// when none touch. `sectors` are (position, orientation) of the body frames, `per_tube` consecutive
+/// sectors a tube; `shape` is the sector in its body frame, in mm, `reach` its bounding radius (m).
+fn deepest_overlap(
+    shape: &SharedShape,
+    reach: f64,
+    sectors: &[(DVec3, DQuat)],
+    per_tube: usize,
+) -> (f64, usize, usize) {
+    const MM: f64 = 1e-3;
+    // Sectors sorted along x; pairs within 2 reach along x are candidates.
+    let mut order: Vec<usize> = (0..sectors.len()).collect();
+    order.sort_by(|&a, &b| sectors[a].0.x.total_cmp(&sectors[b].0.x));
+    let poses: Vec<Pose> = sectors
+        .iter()
+        .map(|&(x, q)| Pose::from_parts(x / MM, q))
+        .collect();
+    let mut best = (f64::NEG_INFINITY, 0, 0);
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if sectors[j].0.x - sectors[i].0.x > 2.0 * reach {
+                break;
+            }
+            let (ti, tj) = (i / per_tube, j / per_tube);
+            if ti == tj || (sectors[j].0 - sectors[i].0).length() > 2.0 * reach {
+                continue;
+            }
+            let pred = (-best.0).max(0.0) / MM;
+            if let Ok(Some(c)) = parry3d_f64::query::contact(
+                &poses[i],
+                shape.as_ref(),
+                &poses[j],
+                shape.as_ref(),
+                pred,
+            ) {
+                let depth = -c.dist * MM;
+                if depth > best.0 {
+                    best = (depth, ti.min(tj), ti.max(tj));
+                }
+            }
+        }
+    }
+    if best.0 == f64::NEG_INFINITY {
+        best.0 = 0.0;
+    }
+    best
+}
+
+/// How one tube moved while settling (a row of tubes.csv).
+#[derive(Clone, Debug, Serialize)]
+pub struct TubeMotion {
+    /// Shell id of the detection.
+    pub shell: i64,
+    /// Final centre in the detections' frame, m.
+    pub centre: DVec3,
+    /// Final unit axis.
+    pub axis: DVec3,
+    /// Distance the centre moved, m.
+    pub displacement_m: f64,
+    /// Angle of the tube's rotation (about any axis), degrees.
+    pub rotation_deg: f64,
+}
+
+/// What `import-shells` produced (summary.json).
+#[derive(Clone, Debug, Serialize)]
+pub struct ImportSummary {
+    /// The detections file.
+    pub detections: PathBuf,
+    /// Number of tubes.
+    pub n_tubes: usize,
+    /// Horizontal translation applied to the detections (minus the cell axis), m: sample = detection + this.
+    pub translation_m: [f64; 2],
+    /// Cell inner radius, m.
+    pub cell_radius_m: f64,
+    /// Floor height in the sample's frame (= detections' frame), m.
+    pub cell_bottom_m: f64,
+    /// Whether the tubes settled under gravity.
+    pub gravity: bool,
+    /// Deepest overlap between two tubes as detected, m (0 when none touch)...
+    pub max_overlap_before_m: f64,
+    /// ...and the shell ids of those two tubes (absent when none touch).
+    pub max_overlap_before_shells: Option<[i64; 2]>,
+    /// Deepest overlap in the sample, m.
+    pub max_overlap_after_m: f64,
+    /// Largest and median displacement of a tube centre, m.
+    pub max_displacement_m: f64,
+    /// Median displacement, m.
+    pub median_displacement_m: f64,
+    /// Largest and median rotation of a tube, degrees.
+    pub max_rotation_deg: f64,
+    /// Median rotation, degrees.
+    pub median_rotation_deg: f64,
+    /// Number density, tubes per m^3 of the cell up to the packing's top.
+    pub number_density_per_m3: f64,
+    /// The settling and the packing's statistics (as a deposit's summary).
+    pub settle: DepositSummary,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        (s[n / 2 - 1] + s[n / 2]) / 2.0
+    }
+}
+
+/// Imports `detections` with `cfg`: writes sample.json, summary.json and tubes.csv into `out` when given.
+pub fn import_shells(
+    cfg: &ImportConfig,
+    detections: &[Detection],
+    source: &Path,
+    out: Option<&Path>,
+    progress: bool,
+) -> Result<(Sample, ImportSummary, Vec<TubeMotion>), String> {
+    let started = Instant::now();
+    let params = cfg.validate()?;
+    let geom = &cfg.tube;
+    let body = geom.sector_body().map_err(|e| format!("tube: {e}"))?;
+    let placements = geom.placements(&body, 0.0);
+    let per_tube = placements.len();
+    let r = geom.sphere_radius;
+    let mut rng = StdRng::seed_from_u64(cfg.import.seed);
+    let poses: Vec<(DQuat, DVec3)> = detections
+        .iter()
+        .map(|d| {
+            let drawn: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            (tube_orientation(d.axis, d.spin.unwrap_or(drawn)), d.centre)
+        })
+        .collect();
+    let sectors_of = |poses: &[(DQuat, DVec3)]| -> Vec<(DVec3, DQuat)> {
+        poses
+            .iter()
+            .flat_map(|&(q, x)| {
+                placements
+                    .iter()
+                    .map(move |p| (x + q * p.position, (q * p.orientation).normalize()))
+            })
+            .collect()
+    };
+    let sectors = sectors_of(&poses);
+    // Every tube's world vertices, for the cell.
+    let vertices = |t: usize| {
+        sectors[t * per_tube..(t + 1) * per_tube]
+            .iter()
+            .flat_map(|&(x, q)| body.shape.vertices.iter().map(move |v| x + q * *v))
+    };
+    let n = detections.len();
+    let centre = cfg.cell.centre.unwrap_or_else(|| {
+        let pts: Vec<[f64; 2]> = (0..n).flat_map(vertices).map(|p| [p.x, p.y]).collect();
+        enclosing_circle(&pts).0
+    });
+    let reach_xy = |t: usize| {
+        vertices(t)
+            .map(|p| (p.x - centre[0]).hypot(p.y - centre[1]) + r)
+            .fold(0.0, f64::max)
+    };
+    let lowest = |t: usize| vertices(t).map(|p| p.z - r).fold(f64::INFINITY, f64::min);
+    let gap = cfg.cell.gap;
+    let radius = match cfg.cell.diameter {
+        None => (0..n).map(reach_xy).fold(0.0, f64::max) + gap,
+        Some(d) => {
+            for (t, det) in detections.iter().enumerate() {
+                let reach = reach_xy(t);
+                if reach > d / 2.0 + cfg.import.max_overlap {
+                    return Err(format!(
+                        "cell.diameter = {d} m cuts shell {}: it reaches {reach:.6} m from the cell axis ({}, {}) m",
+                        det.id, centre[0], centre[1]
+                    ));
+                }
+            }
+            d / 2.0
+        }
+    };
+    let bottom = match cfg.cell.bottom {
+        None => (0..n).map(lowest).fold(f64::INFINITY, f64::min) - gap,
+        Some(b) => {
+            for (t, det) in detections.iter().enumerate() {
+                let low = lowest(t);
+                if low < b - cfg.import.max_overlap {
+                    return Err(format!(
+                        "cell.bottom = {b} m cuts shell {}: its lowest point is at {low:.6} m",
+                        det.id
+                    ));
+                }
+            }
+            b
+        }
+    };
+    let shift = DVec3::new(-centre[0], -centre[1], 0.0);
+    let shape = body
+        .shape
+        .to_parry(1e-3)
+        .ok_or("tube: degenerate sector hull")?;
+    let reach = body
+        .shape
+        .vertices
+        .iter()
+        .map(|v| v.length())
+        .fold(0.0, f64::max)
+        + r;
+    let (before, a, b) = deepest_overlap(&shape, reach, &sectors, per_tube);
+    let gross = cfg.import.gross_overlap_fraction * geom.wall_thickness;
+    if before > gross {
+        return Err(format!(
+            "{}: shells {} and {} overlap by {:.3} mm, more than import.gross_overlap_fraction x wall thickness = {:.3} mm: a duplicate or wrong detection, not a detection error (remove one of them)",
+            source.display(),
+            detections[a].id,
+            detections[b].id,
+            before * 1e3,
+            gross * 1e3
+        ));
+    }
+    let mut settle = cfg.settle.clone();
+    if before <= cfg.import.max_overlap {
+        settle.engine = DepositEngine::Dem;
+    }
+    let shifted: Vec<(DQuat, DVec3)> = poses.iter().map(|&(q, x)| (q, x + shift)).collect();
+    let settled = settle_poses(
+        &SettleInput {
+            tube: geom,
+            params,
+            contact: &cfg.contact,
+            settle: &settle,
+            cell: Cell {
+                radius,
+                bottom,
+                lid: None,
+            },
+            wall_tolerance: cfg.import.max_overlap,
+            poses: shifted,
+            velocities: vec![DVec3::ZERO; n],
+            section: "settle",
+            provenance: serde_json::json!({
+                "command": "import-shells",
+                "detections": source,
+                "config": cfg,
+                "translation_m": [shift.x, shift.y],
+                "program_version": env!("CARGO_PKG_VERSION"),
+            }),
+        },
+        out,
+        progress,
+        started,
+    )
+    .map_err(|e| e.to_string())?;
+    let sample = settled.sample;
+    let after_sectors: Vec<(DVec3, DQuat)> = sample
+        .state
+        .bodies
+        .iter()
+        .map(|b| (b.position - shift, b.orientation))
+        .collect();
+    let (after, _, _) = deepest_overlap(&shape, reach, &after_sectors, per_tube);
+    let axis_in_body = body.body_to_reference.inverse() * DVec3::Z;
+    let motions: Vec<TubeMotion> = detections
+        .iter()
+        .enumerate()
+        .map(|(t, d)| {
+            let s = &after_sectors[t * per_tube..(t + 1) * per_tube];
+            let c = s.iter().map(|b| b.0).sum::<DVec3>() / per_tube as f64;
+            let axis = s
+                .iter()
+                .map(|b| b.1 * axis_in_body)
+                .sum::<DVec3>()
+                .normalize();
+            let turn = s[0].1 * sectors[t * per_tube].1.inverse();
+            TubeMotion {
+                shell: d.id,
+                centre: c,
+                axis,
+                displacement_m: (c - d.centre).length(),
+                rotation_deg: (2.0 * turn.w.abs().min(1.0).acos()).to_degrees(),
+            }
+        })
+        .collect();
+    let disp: Vec<f64> = motions.iter().map(|m| m.displacement_m).collect();
+    let rot: Vec<f64> = motions.iter().map(|m| m.rotation_deg).collect();
+    let summary = ImportSummary {
+        detections: source.to_path_buf(),
+        n_tubes: n,
+        translation_m: [shift.x, shift.y],
+        cell_radius_m: radius,
+        cell_bottom_m: bottom,
+        gravity: cfg.import.gravity,
+        max_overlap_before_m: before.max(0.0),
+        max_overlap_before_shells: (before > 0.0).then(|| [detections[a].id, detections[b].id]),
+        max_overlap_after_m: after.max(0.0),
+        max_displacement_m: disp.iter().copied().fold(0.0, f64::max),
+        median_displacement_m: median(&disp),
+        max_rotation_deg: rot.iter().copied().fold(0.0, f64::max),
+        median_rotation_deg: median(&rot),
+        number_density_per_m3: settled.summary.number_density_per_m3,
+        settle: settled.summary,
+    };
+    if after > cfg.import.max_overlap {
+        return Err(format!(
+            "{}: an overlap of {:.3e} m is left after settling, more than import.max_overlap = {:.3e} m: raise settle.max_time or lower settle.kinetic_energy_ratio",
+            source.display(),
+            after,
+            cfg.import.max_overlap
+        ));
+    }
+    sample.check()?;
+    if let Some(dir) = out {
+        ensure_dir(dir).map_err(|e| e.to_string())?;
+        sample
+            .write(&dir.join("sample.json"))
+            .map_err(|e| e.to_string())?;
+        write_json_atomic(&dir.join("summary.json"), &summary).map_err(|e| e.to_string())?;
+        write_motions(&dir.join("tubes.csv"), &motions)?;
+    }
+    Ok((sample, summary, motions))
+}
+
+/// Writes tubes.csv: per tube its shell id, final centre (detections' frame) and axis (the detections
+/// header, so the file imports again), displacement (m) and rotation (degrees).
+fn write_motions(path: &Path, motions: &[TubeMotion]) -> Result<(), String> {
+    let mut s =
+        String::from("shell,x_m,y_m,z_m,axis_x,axis_y,axis_z,displacement_m,rotation_deg\n");
+    for m in motions {
+        let (c, a) = (m.centre, m.axis);
+        s += &format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            m.shell, c.x, c.y, c.z, a.x, a.y, a.z, m.displacement_m, m.rotation_deg
+        );
+    }
+    std::fs::write(path, s).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Runs `shellcrush import-shells`.
+pub fn import_shells_main(args: &ImportShellsArgs) -> Result<(), String> {
+    let cfg: ImportConfig =
+        crate::config::load(args.config.as_deref()).map_err(|e| e.to_string())?;
+    let detections = read_detections(&args.detections)?;
+    let progress = crate::io::status::progress_mode() == crate::io::status::ProgressMode::Auto
+        && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let (_, s, _) = import_shells(
+        &cfg,
+        &detections,
+        &args.detections,
+        Some(&args.out),
+        progress,
+    )?;
+    let engine = match s.settle.engine {
+        DepositEngine::Rapier => "rapier + DEM",
+        DepositEngine::Dem => "DEM",
+    };
+    println!(
+        "import-shells: {} tubes, overlap {:.3e} m -> {:.3e} m ({engine}, {}), displacement max {:.3e} m / median {:.3e} m, rotation max {:.3} / median {:.3} deg, n = {:.0} /m3; outputs: {}",
+        s.n_tubes,
+        s.max_overlap_before_m,
+        s.max_overlap_after_m,
+        if s.gravity { "gravity" } else { "no gravity" },
+        s.max_displacement_m,
+        s.median_displacement_m,
+        s.max_rotation_deg,
+        s.median_rotation_deg,
+        s.number_density_per_m3,
+        args.out.display()
+    );
+    Ok(())
+}
