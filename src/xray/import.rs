@@ -334,7 +334,7 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
 /// Smallest circle holding `points` (Welzl's algorithm, points shuffled by a fixed seed): (centre, radius).
 fn enclosing_circle(points: &[[f64; 2]]) -> ([f64; 2], f64) {
     let mut p = points.to_vec();
-    let mut rng = StdRng::seed_from_u64(0x0063_6972_636c_65);
+    let mut rng = StdRng::seed_from_u64(0x0063_6972_636c_6531);
     for i in (1..p.len()).rev() {
         p.swap(i, rng.random_range(0..=i));
     }
