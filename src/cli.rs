@@ -172,6 +172,9 @@ enum Command {
     /// errors, the |cos alpha| pdf and the number density; with --truth, the comparison with a rendered
     /// image's truth.
     FindShells(crate::xray::FindShellsArgs),
+    /// A sample from detected shells (the CSV of `find-shells`, or voxelize's truth CSV): tubes at the
+    /// detected poses, small overlaps resolved, ready for `oedometer`.
+    ImportShells(crate::xray::ImportShellsArgs),
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict {
         /// Oedometer output directory: e0 and E0 from its summary.json, the strains of its oedometer.csv,
@@ -444,6 +447,7 @@ pub fn run() -> Result<(), String> {
         Command::Batch(args) => crate::batch::main(&args)?,
         Command::Voxelize(args) => crate::xray::voxelize_main(&args)?,
         Command::FindShells(args) => crate::xray::find_shells_main(&args)?,
+        Command::ImportShells(args) => crate::xray::import_shells_main(&args)?,
         Command::Predict {
             run,
             e0,

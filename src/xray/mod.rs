@@ -8,6 +8,7 @@
 pub mod binarize;
 pub mod command;
 pub mod find;
+pub mod import;
 pub mod raw;
 pub mod tiff_stack;
 pub mod volume;
@@ -16,6 +17,7 @@ pub mod voxelize;
 pub use binarize::Binarizer;
 pub use command::{VoxelizeArgs, voxelize_main};
 pub use find::{FindShellsArgs, find_shells_main};
+pub use import::{ImportShellsArgs, import_shells_main};
 pub use raw::{RawHeader, read_raw, write_raw};
 pub use tiff_stack::{TiffBits, TiffReadOptions, read_tiff, write_tiff};
 pub use volume::BinaryVolume;

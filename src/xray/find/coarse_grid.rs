@@ -189,7 +189,7 @@ mod tests {
     fn distance_transform_matches_brute_force() {
         let dims = [9, 7, 6];
         let solid: Vec<u8> = (0..9 * 7 * 6)
-            .map(|s: usize| ((s * 7919) % 23 == 0) as u8)
+            .map(|s: usize| ((s * 7919).is_multiple_of(23)) as u8)
             .collect();
         let fast = distance_transform(&solid, dims);
         let slow = brute(&solid, dims);
