@@ -2,7 +2,7 @@
 //! density, and with `--truth` the comparison with a rendered image's truth.
 
 use super::compare::{Comparison, Match, compare, read_truth};
-use super::{FindConfig, FindResult, find_shells};
+use super::{Detection, FindConfig, find_shells};
 use crate::analysis::orientation::abs_cos_pdf;
 use crate::math::DVec3;
 use crate::plot::{Figure, Series, Style};
@@ -35,10 +35,11 @@ pub struct FindShellsArgs {
     pub truth: Option<PathBuf>,
 }
 
-/// Writes detections.csv: shell, centre (m), unit axis, error E and N_ZOI.
-pub fn write_detections(path: &Path, result: &FindResult) -> Result<(), String> {
+/// Writes a detections CSV (detections.csv, rejected.csv): shell, centre (m), unit axis, error E and
+/// N_ZOI.
+pub fn write_detections(path: &Path, detections: &[Detection]) -> Result<(), String> {
     let mut text = String::from("shell,x_m,y_m,z_m,axis_x,axis_y,axis_z,error,n_zoi\n");
-    for (k, d) in result.detections.iter().enumerate() {
+    for (k, d) in detections.iter().enumerate() {
         let (c, a) = (d.centre, d.axis);
         let _ = writeln!(
             text,
@@ -87,7 +88,8 @@ pub fn find_shells_main(args: &FindShellsArgs) -> Result<(), String> {
     let result =
         find_shells(&volume, &cfg).map_err(|e| format!("{}: {e}", args.image.display()))?;
     crate::io::ensure_dir(&args.out).map_err(|e| e.to_string())?;
-    write_detections(&args.out.join("detections.csv"), &result)?;
+    write_detections(&args.out.join("detections.csv"), &result.detections)?;
+    write_detections(&args.out.join("rejected.csv"), &result.rejected)?;
 
     let axes: Vec<DVec3> = result.detections.iter().map(|d| d.axis).collect();
     let pdf = abs_cos_pdf(&axes, DVec3::Z, PDF_BINS);

@@ -45,7 +45,8 @@ impl ShellShape {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SearchTubeConfig {
-    /// Radii of the rings, m; both strictly inside the wall. None: R_in + t/4 and R_out - t/4.
+    /// Radii of the rings, m; both strictly inside the wall. None: the middle third of the wall, R_in +
+    /// t/3 and R_out - t/3 (the paper's 70 and 80 voxels at 0.1 mm are 7.0 and 8.0 mm).
     pub ring_radii: Option<[f64; 2]>,
     /// Points around each ring (paper: 18).
     pub points_around: usize,
@@ -132,8 +133,8 @@ impl FindConfig {
     pub fn ring_radii(&self) -> [f64; 2] {
         let s = &self.shell;
         self.search.ring_radii.unwrap_or([
-            s.inner_radius() + s.wall_thickness / 4.0,
-            s.outer_radius() - s.wall_thickness / 4.0,
+            s.inner_radius() + s.wall_thickness / 3.0,
+            s.outer_radius() - s.wall_thickness / 3.0,
         ])
     }
 

@@ -109,6 +109,8 @@ pub struct FindCounts {
     pub duplicates: usize,
     /// Shells detected.
     pub detected: usize,
+    /// Distinct failed fits (see [`FindResult::rejected`]).
+    pub rejected: usize,
 }
 
 /// The result of a search.
@@ -116,6 +118,9 @@ pub struct FindCounts {
 pub struct FindResult {
     /// Detected shells, in order of increasing error.
     pub detections: Vec<Detection>,
+    /// Distinct fits that failed the acceptance (error or zone), on no detected shell, in order of
+    /// increasing error: the shells a looser threshold would add, or none at all.
+    pub rejected: Vec<Detection>,
     /// The zone of interest.
     pub zone: Zone,
     /// Voxels per coarse cell side.
@@ -183,26 +188,34 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
 
     let t = Instant::now();
     let min_zoi = (cfg.search.min_zone_fraction * tube.points.len() as f64).ceil() as usize;
-    let mut accepted: Vec<Detection> = fits
-        .iter()
-        .filter(|d| d.error <= cfg.search.max_error && d.n_zoi >= min_zoi)
-        .copied()
-        .collect();
-    let n_accepted = accepted.len();
-    accepted.sort_by(|a, b| {
+    let order = |a: &Detection, b: &Detection| {
         a.error
             .total_cmp(&b.error)
             .then(a.centre.x.total_cmp(&b.centre.x))
             .then(a.centre.y.total_cmp(&b.centre.y))
             .then(a.centre.z.total_cmp(&b.centre.z))
-    });
+    };
+    let (mut accepted, mut failed): (Vec<Detection>, Vec<Detection>) = fits
+        .iter()
+        .partition(|d| d.error <= cfg.search.max_error && d.n_zoi >= min_zoi);
+    let n_accepted = accepted.len();
+    accepted.sort_by(order);
+    failed.sort_by(order);
+    let distinct = |d: &Detection, kept: &[Detection]| {
+        kept.iter()
+            .all(|o| overlap_fraction(shell, &tube, o, d) <= MAX_OVERLAP_FRACTION)
+    };
     let mut detections: Vec<Detection> = Vec::new();
     for d in accepted {
-        if detections
-            .iter()
-            .all(|o| overlap_fraction(shell, &tube, o, &d) <= MAX_OVERLAP_FRACTION)
-        {
+        if distinct(&d, &detections) {
             detections.push(d);
+        }
+    }
+    // Failed fits, once each and none on a detected shell: what a lower threshold would add.
+    let mut rejected: Vec<Detection> = Vec::new();
+    for d in failed {
+        if distinct(&d, &detections) && distinct(&d, &rejected) {
+            rejected.push(d);
         }
     }
     timings.masking_s = t.elapsed().as_secs_f64();
@@ -212,9 +225,11 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
         accepted: n_accepted,
         duplicates: n_accepted - detections.len(),
         detected: detections.len(),
+        rejected: rejected.len(),
     };
     Ok(FindResult {
         detections,
+        rejected,
         zone,
         coarse_factor: factor,
         counts,

@@ -179,7 +179,7 @@ fn fit_pass(
         new_axis = -new_axis;
     }
     let inner = radii.iter().sum::<f64>() / radii.len() as f64;
-    let centre = mean + along_offset(volume, shell, mean, new_axis, inner, step, run);
+    let centre = mean + along_offset(volume, shell, mean, new_axis, inner, run);
     Some(WallFit {
         centre,
         axis: new_axis,
@@ -187,25 +187,32 @@ fn fit_pass(
     })
 }
 
+/// Longest column of shells end to end on one axis that the end lines follow, in shell lengths.
+pub const MAX_COLUMN: usize = 16;
+
 /// Shift of `centre` along `axis` that centres it between the two end faces, found on lines through the
-/// middle of the wall (`inner` + t/2) out to twice the length. The ends are medians over the lines, so a
-/// neighbour against part of an end does not move it. When the wall runs on for longer than a shell (a
-/// neighbour end to end on the same axis: a column), the shell is taken flush with whichever end gives
-/// the smaller shift, so a seed at the junction of two shells moves into one of them rather than
-/// staying between them. Outside the image counts as void, so a shell on the image's floor (a deposit
-/// imaged with a thin margin) has its end there. Zero when no line finds an end.
+/// middle of the wall (`inner` + t/2). The ends are medians over the lines, so a neighbour against part
+/// of an end does not move it. When the wall runs on for longer than a shell, the shell is one of a
+/// column of n shells end to end on the same axis (upright shells stack so): the shells of the column
+/// are then at L/2, 3L/2, ... from its lower end, and the centre moves to the nearest of them, so seeds
+/// all along a column find each of its shells rather than the junctions between them. Outside the image
+/// counts as void, so a shell on the image's floor (a deposit imaged with a thin margin) has its end
+/// there. In a column the junctions are looked for first ([`junction_offset`]): shells stacked with a
+/// tilt meet at an angle and the end lines then stop at different junctions. Zero when no line finds an
+/// end (a column longer than [`MAX_COLUMN`] shells).
 fn along_offset(
     volume: &BinaryVolume,
     shell: &ShellShape,
     centre: DVec3,
     axis: DVec3,
     inner: f64,
-    step: f64,
     run: usize,
 ) -> DVec3 {
     let (u, v) = axis.any_orthonormal_pair();
     let r_mid = inner + 0.5 * shell.wall_thickness;
-    let reach = 2.0 * shell.length;
+    let (step, len) = (volume.voxel_size, shell.length);
+    let reach = MAX_COLUMN as f64 * len;
+    let run = run.div_ceil(2).max(2);
     let (mut plus, mut minus) = (Vec::new(), Vec::new());
     for j in 0..END_LINES {
         let th = std::f64::consts::TAU * (j as f64 + 0.5) / END_LINES as f64;
@@ -217,26 +224,103 @@ fn along_offset(
             minus.push(s);
         }
     }
-    let half = shell.length / 2.0;
-    let shift = match (plus.is_empty(), minus.is_empty()) {
-        (false, false) => {
-            let (p, m) = (median(&plus), median(&minus));
-            if p + m <= shell.length + 0.5 * shell.wall_thickness {
-                0.5 * (p - m)
-            } else {
-                let (to_plus, to_minus) = (p - half, half - m);
-                if to_plus.abs() < to_minus.abs() {
-                    to_plus
-                } else {
-                    to_minus
-                }
-            }
-        }
-        (false, true) => median(&plus) - half,
-        (true, false) => half - median(&minus),
-        (true, true) => 0.0,
+    if plus.is_empty() || minus.is_empty() {
+        return DVec3::ZERO;
+    }
+    let (p, m) = (median(&plus), median(&minus));
+    let shells = ((p + m) / len).round().max(1.0);
+    if shells > 1.0
+        && let Some(shift) = junction_offset(volume, shell, centre, axis, inner)
+    {
+        return shift * axis;
+    }
+    // The k-th shell of the column is centred at -m + (k + 1/2) L; take the one nearest the centre.
+    let k = ((m - 0.5 * len) / len).round().clamp(0.0, shells - 1.0);
+    let shift = if shells == 1.0 {
+        0.5 * (p - m)
+    } else {
+        -m + (k + 0.5) * len
     };
     shift * axis
+}
+
+/// Shift along `axis` that centres the shell between the two junctions or free ends nearest `centre`,
+/// found on a profile of the inner wall along the axis. At stations one voxel apart over three lengths,
+/// rays find the inner wall and a circle is fitted to it. Within the shell the circles line up on one
+/// centre and radius (the medians of the middle stations); past a free end the rays find no wall, and
+/// past a junction they find the neighbour's wall, off-centre (stacked shells are offset across the
+/// axis) or in the groove that the sectors' rounded edges leave where two shells meet. A station whose
+/// circle is missing or departs by more than 6 % of the wall (and half a voxel) is an end. Runs of two
+/// voxels count as wall, so noise does not. None unless an end lies on each side about a length apart.
+fn junction_offset(
+    volume: &BinaryVolume,
+    shell: &ShellShape,
+    centre: DVec3,
+    axis: DVec3,
+    inner: f64,
+) -> Option<f64> {
+    let (h, t, len) = (volume.voxel_size, shell.wall_thickness, shell.length);
+    let (u, v) = axis.any_orthonormal_pair();
+    let (r0, r1) = (inner - 0.25 * t, inner + 0.6 * t);
+    let stations = (3.0 * len / h).round() as usize;
+    // (s, circle centre in the station plane, radius), the circle None when too few rays find a wall.
+    let profile: Vec<(f64, Option<((f64, f64), f64)>)> = (0..=stations)
+        .map(|i| {
+            let s = -1.5 * len + i as f64 * h;
+            let q = centre + s * axis;
+            let points: Vec<(f64, f64)> = (0..END_LINES)
+                .filter_map(|j| {
+                    let th = std::f64::consts::TAU * j as f64 / END_LINES as f64;
+                    let dir = th.cos() * u + th.sin() * v;
+                    let found = first_run(
+                        volume,
+                        q + r0 * dir,
+                        dir,
+                        0.5 * h,
+                        r1 - r0,
+                        4,
+                        true,
+                        Some(false),
+                    )?;
+                    let r = r0 + found;
+                    Some((r * th.cos(), r * th.sin()))
+                })
+                .collect();
+            let circle = (points.len() >= END_LINES * 3 / 4)
+                .then(|| fit_circle(&points))
+                .flatten();
+            (s, circle)
+        })
+        .collect();
+    let middle: Vec<((f64, f64), f64)> = profile
+        .iter()
+        .filter(|p| p.0.abs() < 0.25 * len)
+        .filter_map(|p| p.1)
+        .collect();
+    if middle.len() < 3 {
+        return None;
+    }
+    let ref_a = median(&middle.iter().map(|c| c.0.0).collect::<Vec<_>>());
+    let ref_b = median(&middle.iter().map(|c| c.0.1).collect::<Vec<_>>());
+    let ref_r = median(&middle.iter().map(|c| c.1).collect::<Vec<_>>());
+    let limit = (0.06 * t).max(0.5 * h);
+    let is_end = |c: &Option<((f64, f64), f64)>| {
+        c.is_none_or(|((a, b), r)| {
+            (a - ref_a).hypot(b - ref_b) > limit || (r - ref_r).abs() > limit
+        })
+    };
+    // The nearest end station on each side: its inner edge, the same offset for both ends.
+    let below = profile
+        .iter()
+        .filter(|p| p.0 < 0.0 && is_end(&p.1))
+        .map(|p| p.0)
+        .fold(None, |a: Option<f64>, s| Some(a.map_or(s, |a| a.max(s))))?;
+    let above = profile
+        .iter()
+        .filter(|p| p.0 >= 0.0 && is_end(&p.1))
+        .map(|p| p.0)
+        .fold(None, |a: Option<f64>, s| Some(a.map_or(s, |a| a.min(s))))?;
+    ((above - below - len).abs() <= 0.15 * len).then_some(0.5 * (above + below))
 }
 
 /// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes; None when a pass fails or
