@@ -5,6 +5,18 @@
 
 pub use parry3d_f64::glamx::{DMat3, DQuat, DVec3};
 
+/// Median of a non-empty slice (the mean of the two middle values for an even length).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
 /// Eigen-decomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations.
 ///
 /// Returns the eigenvalues (ascending) and a right-handed rotation matrix whose columns are the matching
@@ -71,6 +83,12 @@ pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_of_odd_and_even() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
 
     /// The decomposition rebuilds `m` and its frame is a rotation.
     fn assert_decomposes(m: DMat3, vals: DVec3, vecs: DMat3) {

@@ -15,7 +15,7 @@
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
 use crate::geometry::TubeGeometry;
 use crate::io::{Sample, ensure_dir, write_json_atomic};
-use crate::math::{DQuat, DVec3};
+use crate::math::{DQuat, DVec3, median};
 use crate::protocols::deposit::rapier_settle::Cell;
 use crate::protocols::deposit::{
     DepositEngine, DepositParams, DepositSummary, SettleInput, oedometer_shell, settle_poses,
@@ -477,17 +477,6 @@ pub struct ImportSummary {
     pub number_density_per_m3: f64,
     /// The settling and the packing's statistics (as a deposit's summary).
     pub settle: DepositSummary,
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        (s[n / 2 - 1] + s[n / 2]) / 2.0
-    }
 }
 
 /// Imports `detections` with `cfg`: writes sample.json, summary.json and tubes.csv into `out` when given.

@@ -174,7 +174,7 @@ pub fn compare(
             return (f64::NAN, f64::NAN);
         }
         (
-            crate::xray::find::wall_fit::median(&v),
+            crate::math::median(&v),
             v.iter().copied().fold(f64::MIN, f64::max),
         )
     };

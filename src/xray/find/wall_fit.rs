@@ -16,7 +16,7 @@
 //! neither start nor end a wall.
 
 use super::ShellShape;
-use crate::math::{DMat3, DVec3, symmetric_eigen};
+use crate::math::{DMat3, DVec3, median, symmetric_eigen};
 use crate::xray::BinaryVolume;
 use crate::xray::find::zone::voxel_at;
 
@@ -113,18 +113,6 @@ fn robust_circle(points: &[(f64, f64)], voxel: f64) -> Option<((f64, f64), f64)>
         return None;
     }
     fit_circle(&keep)
-}
-
-/// Median of a non-empty slice.
-pub(crate) fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
 }
 
 /// One pass: circles, axis line, end faces. None when too few rays or stations succeed.
@@ -365,11 +353,5 @@ mod tests {
         bad[3] = (6.0, 6.0);
         let ((a, b), r) = robust_circle(&bad, 0.01).unwrap();
         assert!((a - 1.0).abs() < 1e-9 && (b + 0.5).abs() < 1e-9 && (r - 2.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn median_of_odd_and_even() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
     }
 }
