@@ -76,8 +76,11 @@ fn first_run(
     None
 }
 
-/// Algebraic (Kasa) circle fit of 2D points: centre and radius, None when singular.
-fn fit_circle(points: &[(f64, f64)]) -> Option<((f64, f64), f64)> {
+/// A circle in a station plane: centre (in the plane's axes) and radius, m.
+type Circle = ((f64, f64), f64);
+
+/// Algebraic (Kasa) circle fit of 2D points, None when singular.
+fn fit_circle(points: &[(f64, f64)]) -> Option<Circle> {
     // x^2 + y^2 = 2 a x + 2 b y + c, least squares in (a, b, c).
     let mut m = DMat3::ZERO;
     let mut rhs = DVec3::ZERO;
@@ -96,7 +99,7 @@ fn fit_circle(points: &[(f64, f64)]) -> Option<((f64, f64), f64)> {
 
 /// Circle fit that drops points farther than three median absolute deviations (and a voxel) from the
 /// first fit, then refits.
-fn robust_circle(points: &[(f64, f64)], voxel: f64) -> Option<((f64, f64), f64)> {
+fn robust_circle(points: &[(f64, f64)], voxel: f64) -> Option<Circle> {
     let ((a, b), r) = fit_circle(points)?;
     let res: Vec<f64> = points
         .iter()
@@ -251,8 +254,8 @@ fn junction_offset(
     let (u, v) = axis.any_orthonormal_pair();
     let (r0, r1) = (inner - 0.25 * t, inner + 0.6 * t);
     let stations = (3.0 * len / h).round() as usize;
-    // (s, circle centre in the station plane, radius), the circle None when too few rays find a wall.
-    let profile: Vec<(f64, Option<((f64, f64), f64)>)> = (0..=stations)
+    // (s, circle), the circle None when too few rays find a wall.
+    let profile: Vec<(f64, Option<Circle>)> = (0..=stations)
         .map(|i| {
             let s = -1.5 * len + i as f64 * h;
             let q = centre + s * axis;
@@ -280,7 +283,7 @@ fn junction_offset(
             (s, circle)
         })
         .collect();
-    let middle: Vec<((f64, f64), f64)> = profile
+    let middle: Vec<Circle> = profile
         .iter()
         .filter(|p| p.0.abs() < 0.25 * len)
         .filter_map(|p| p.1)
@@ -292,7 +295,7 @@ fn junction_offset(
     let ref_b = median(&middle.iter().map(|c| c.0.1).collect::<Vec<_>>());
     let ref_r = median(&middle.iter().map(|c| c.1).collect::<Vec<_>>());
     let limit = (0.06 * t).max(0.5 * h);
-    let is_end = |c: &Option<((f64, f64), f64)>| {
+    let is_end = |c: &Option<Circle>| {
         c.is_none_or(|((a, b), r)| {
             (a - ref_a).hypot(b - ref_b) > limit || (r - ref_r).abs() > limit
         })
