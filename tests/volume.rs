@@ -316,23 +316,36 @@ fn noise_blur_and_dents_change_the_volume_as_expected() {
 fn thickness_variation_erodes_or_dilates_each_shell() {
     let s = one_tube();
     let mut o = options(1.5e-4);
+    let nominal = voxelize(&s, &o).unwrap().0;
     o.imperfections.thickness_sd = 0.15;
-    // An eroded shell (factor < 1): its sectors no longer touch, so its volume is the Steiner volume of
-    // the sectors with the smaller radius.
-    let (v, truth) = (1..)
-        .map(|seed| {
-            o.seed = seed;
-            voxelize(&s, &o).unwrap()
-        })
-        .find(|(_, t)| t[0].radius_factor < 0.95)
-        .unwrap();
     let g = &s.tube;
-    let r = g.sphere_radius * truth[0].radius_factor;
-    let sector = SpheroPolyhedron::hexahedron(g.reference_core_vertices(), r).unwrap();
-    let analytic = sector.volume() * g.n_circ as f64;
-    let err = relative(v.solid_volume(), analytic);
-    assert!(err < 0.01, "eroded shell volume off by {err}");
-    assert!(v.solid_volume() < g.model_solid_volume().unwrap());
+    for thinner in [true, false] {
+        let (v, truth) = (1..)
+            .map(|seed| {
+                o.seed = seed;
+                voxelize(&s, &o).unwrap()
+            })
+            .find(|(_, t)| {
+                (t[0].radius_factor < 0.9) == thinner && (t[0].radius_factor > 1.1) != thinner
+            })
+            .unwrap();
+        let f = truth[0].radius_factor;
+        // The wall scales radially about its mid-surface by 1 + 2 r (f - 1) / t, so does the volume
+        // (to first order: the section is nearly symmetric about the mid-radius).
+        let scale = 1.0 + 2.0 * g.sphere_radius * (f - 1.0) / g.wall_thickness;
+        let err = relative(v.solid_volume(), scale * nominal.solid_volume());
+        assert!(err < 0.01, "factor {f}: volume off by {err}");
+        // The sectors stay joined: the mid-wall circle of the middle slice is solid all round.
+        let c = truth[0].centre;
+        let (u, w) = truth[0].axis.any_orthonormal_pair();
+        let mid = 0.5 * (g.inner_radius() + g.outer_radius());
+        for k in 0..720 {
+            let th = std::f64::consts::TAU * k as f64 / 720.0;
+            let p = c + mid * (th.cos() * u + th.sin() * w) - v.origin;
+            let [i, j, l] = [p.x, p.y, p.z].map(|x| (x / v.voxel_size) as usize);
+            assert!(v.get(i, j, l), "factor {f}: a slit at {} degrees", k / 2);
+        }
+    }
 }
 
 #[test]

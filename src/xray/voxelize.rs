@@ -6,8 +6,9 @@
 //! draws of a slab are seeded by its index, so the image does not depend on the thread count.
 //!
 //! Imperfections, applied in this order (all drawn from `seed`):
-//! 1. wall-thickness variation: each shell's r multiplied by max(1 + sd N(0,1), 0.1), which thickens or
-//!    thins its wall by 2 r (factor - 1);
+//! 1. wall-thickness variation: a factor max(1 + sd N(0,1), 0.1) per shell thickens or thins its wall
+//!    by 2 r (factor - 1), the wall scaled radially about its mid-surface (the sectors stay joined and
+//!    the ends stay put);
 //! 2. removal of shells cut by the volume boundary (a sector reaching outside the box);
 //! 3. dents: balls of void centred on random points of the shells' outer surfaces;
 //! 4. blur and threshold: a Gaussian blur of `sigma` voxels then solid where the blurred value >= 0.5,
@@ -41,7 +42,8 @@ pub struct Imperfections {
     pub dents: usize,
     /// Dent (ball) radius, m.
     pub dent_radius: f64,
-    /// Relative standard deviation of each shell's sphere radius r (wall-thickness variation).
+    /// Wall-thickness variation: standard deviation of the per-shell factor f, the wall changing by
+    /// 2 r (f - 1) (as if the sector radius r were f r, without opening the sectors' interfaces).
     pub thickness_sd: f64,
 }
 
@@ -84,12 +86,42 @@ struct PlacedSector {
     shape: SpheroPolyhedron,
     lo: DVec3,
     hi: DVec3,
+    /// The shell's wall scaling, None for the nominal wall.
+    wall: Option<WallScale>,
+}
+
+/// A shell's wall scaled radially about its mid-surface: a point at radial distance rho from the axis
+/// is solid when the point at mid + (rho - mid) / scale is solid in the nominal shell. The wall changes
+/// thickness by the factor `scale` everywhere while its sectors stay joined and its ends stay put.
+#[derive(Clone, Copy, Debug)]
+struct WallScale {
+    centre: DVec3,
+    axis: DVec3,
+    mid: f64,
+    scale: f64,
+}
+
+impl WallScale {
+    /// The point of the nominal shell that `p` of the scaled one stands for.
+    fn nominal(&self, p: DVec3) -> DVec3 {
+        let d = p - self.centre;
+        let along = d.dot(self.axis);
+        let radial = d - along * self.axis;
+        let rho = radial.length();
+        if rho == 0.0 {
+            return p;
+        }
+        let nominal = self.mid + (rho - self.mid) / self.scale;
+        self.centre + along * self.axis + radial * (nominal / rho)
+    }
 }
 
 impl PlacedSector {
-    /// Whether `p` is within the dilation radius of the core. The signed plane distances bound the core
-    /// distance from below, which settles most voxels without the exact closest-point search.
+    /// Whether `p` is within the dilation radius of the core (after the wall scaling). The signed plane
+    /// distances bound the core distance from below, which settles most voxels without the exact
+    /// closest-point search.
     fn contains(&self, p: DVec3) -> bool {
+        let p = self.wall.map_or(p, |w| w.nominal(p));
         let s = &self.shape;
         let plane = s
             .faces
@@ -180,7 +212,23 @@ pub fn voxelize(
         } else {
             1.0
         };
-        let radius = body.shape.radius * factor;
+        let radius = body.shape.radius;
+        let centre = bodies.iter().map(|b| b.position).sum::<DVec3>() / per_tube as f64;
+        let axis = bodies
+            .iter()
+            .map(|b| b.orientation * axis_in_body)
+            .sum::<DVec3>()
+            .normalize();
+        // The wall changes by 2 r (factor - 1): scaled about its mid-surface rather than by changing the
+        // sectors' r, which would open slits of 2 r (1 - factor) between thinned sectors.
+        let wall = (factor != 1.0).then(|| WallScale {
+            centre,
+            axis,
+            mid: 0.5 * (geom.inner_radius() + geom.outer_radius()),
+            scale: 1.0 + 2.0 * radius * (factor - 1.0) / geom.wall_thickness,
+        });
+        // A thickened wall reaches r (factor - 1) beyond the nominal surfaces.
+        let reach = radius * factor.max(1.0);
         let sectors: Vec<PlacedSector> = bodies
             .iter()
             .map(|b| {
@@ -191,12 +239,12 @@ pub fn voxelize(
                     .iter()
                     .map(|v| b.position + rot * *v)
                     .collect();
-                let lo = vertices.iter().copied().fold(DVec3::INFINITY, DVec3::min) - radius;
+                let lo = vertices.iter().copied().fold(DVec3::INFINITY, DVec3::min) - reach;
                 let hi = vertices
                     .iter()
                     .copied()
                     .fold(DVec3::NEG_INFINITY, DVec3::max)
-                    + radius;
+                    + reach;
                 let shape = SpheroPolyhedron {
                     vertices,
                     edges: body.shape.edges.clone(),
@@ -211,15 +259,14 @@ pub fn voxelize(
                         .collect(),
                     radius,
                 };
-                PlacedSector { shape, lo, hi }
+                PlacedSector {
+                    shape,
+                    lo,
+                    hi,
+                    wall,
+                }
             })
             .collect();
-        let centre = bodies.iter().map(|b| b.position).sum::<DVec3>() / per_tube as f64;
-        let axis = bodies
-            .iter()
-            .map(|b| b.orientation * axis_in_body)
-            .sum::<DVec3>()
-            .normalize();
         let truth = TubeTruth {
             tube: t,
             centre,
