@@ -4,7 +4,7 @@
 
 mod common;
 use common::{assert_one_line_error, assert_success, bin};
-use shellcrush::geometry::{SpheroPolyhedron, TubeGeometry};
+use shellcrush::geometry::TubeGeometry;
 use shellcrush::io::Sample;
 use shellcrush::math::{DQuat, DVec3};
 use shellcrush::xray::{

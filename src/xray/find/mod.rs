@@ -8,9 +8,8 @@
 //! 3. [`fit_wall`]: each seed's pose fitted to the inner wall and end faces in the full image, in
 //!    parallel over seeds;
 //! 4. the paper's error E of the fitted pose with the [`SearchTube`], and acceptance at E <= max_error;
-//! 5. masking: accepted shells in order of E; one whose search points fall inside the wall of an
-//!    already accepted shell (more than [`MAX_OVERLAP_FRACTION`] of them, either way round) is a
-//!    duplicate: real shells touch but do not interpenetrate.
+//! 5. masking ([`mask`]): fits of one shell merged, then among fits that interpenetrate (real shells
+//!    touch but do not) the set that keeps the most shells.
 //!
 //! Every parallel stage collects in input order and the sequential stages sort with total orders, so
 //! the detections do not depend on the thread count.
@@ -68,6 +67,53 @@ pub fn overlap_fraction(
         n as f64 / tube.points.len() as f64
     };
     inside(a, b).max(inside(b, a))
+}
+
+/// The detections among accepted fits sorted by error. Fits of one shell (centres within R_in/2, axes
+/// within 10 degrees) keep the best. Two of the remaining conflict when more than
+/// [`MAX_OVERLAP_FRACTION`] of the search points of one lie in the wall of the other. A fit across the
+/// junction of two shells stacked end to end has an error as low as theirs and conflicts with both, so
+/// the conflicts are resolved for the most shells rather than by error: repeatedly the fit with the
+/// fewest conflicts left (then the lower error) is kept and its conflicting fits dropped.
+pub fn mask(shell: &ShellShape, tube: &SearchTube, accepted: &[Detection]) -> Vec<Detection> {
+    let same = |a: &Detection, b: &Detection| {
+        (a.centre - b.centre).length() < shell.inner_radius() / 2.0
+            && a.axis.dot(b.axis).abs() > 10f64.to_radians().cos()
+    };
+    let mut shells: Vec<Detection> = Vec::new();
+    for d in accepted {
+        if !shells.iter().any(|o| same(o, d)) {
+            shells.push(*d);
+        }
+    }
+    let n = shells.len();
+    let conflicts: Vec<Vec<usize>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            (0..n)
+                .filter(|&j| {
+                    j != i
+                        && overlap_fraction(shell, tube, &shells[i], &shells[j])
+                            > MAX_OVERLAP_FRACTION
+                })
+                .collect()
+        })
+        .collect();
+    let mut alive = vec![true; n];
+    let mut kept = Vec::new();
+    // `shells` is in order of error, so the first minimum has the lowest error.
+    while let Some(best) = (0..n)
+        .filter(|&i| alive[i])
+        .min_by_key(|&i| conflicts[i].iter().filter(|&&j| alive[j]).count())
+    {
+        kept.push(shells[best]);
+        alive[best] = false;
+        for &j in &conflicts[best] {
+            alive[j] = false;
+        }
+    }
+    kept.sort_by(|a, b| a.error.total_cmp(&b.error));
+    kept
 }
 
 /// One detected shell.
@@ -205,12 +251,7 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
         kept.iter()
             .all(|o| overlap_fraction(shell, &tube, o, d) <= MAX_OVERLAP_FRACTION)
     };
-    let mut detections: Vec<Detection> = Vec::new();
-    for d in accepted {
-        if distinct(&d, &detections) {
-            detections.push(d);
-        }
-    }
+    let detections = mask(shell, &tube, &accepted);
     // Failed fits, once each and none on a detected shell: what a lower threshold would add.
     let mut rejected: Vec<Detection> = Vec::new();
     for d in failed {
@@ -235,4 +276,40 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
         counts,
         timings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(z: f64, error: f64) -> Detection {
+        Detection {
+            centre: DVec3::new(0.0, 0.0, z),
+            axis: DVec3::Z,
+            error,
+            n_zoi: 1080,
+        }
+    }
+
+    #[test]
+    fn masking_keeps_two_stacked_shells_over_the_fit_across_their_junction() {
+        let shell = ShellShape::default();
+        let tube = SearchTube::new([0.007, 0.008], 18, 30, 0.012);
+        let l = shell.length;
+        // Two shells end to end, a fit across their junction with the lowest error, and a second fit
+        // of the lower shell.
+        let accepted = [
+            at(l / 2.0, 0.0),
+            at(0.0, 0.004),
+            at(0.0002, 0.005),
+            at(l, 0.006),
+        ];
+        assert!(overlap_fraction(&shell, &tube, &accepted[0], &accepted[1]) > MAX_OVERLAP_FRACTION);
+        assert_eq!(
+            overlap_fraction(&shell, &tube, &accepted[1], &accepted[3]),
+            0.0
+        );
+        let kept = mask(&shell, &tube, &accepted);
+        assert_eq!(kept, vec![at(0.0, 0.004), at(l, 0.006)]);
+    }
 }

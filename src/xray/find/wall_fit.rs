@@ -97,25 +97,29 @@ fn fit_circle(points: &[(f64, f64)]) -> Option<Circle> {
     (r2 > 0.0).then(|| ((s.x, s.y), r2.sqrt()))
 }
 
-/// Circle fit that drops points farther than three median absolute deviations (and a voxel) from the
-/// first fit, then refits.
+/// Circle fit that drops the points farther than three median absolute deviations (and a voxel) from
+/// the fit and refits, three times, so that one wild point that skews the first fit is still dropped.
 fn robust_circle(points: &[(f64, f64)], voxel: f64) -> Option<Circle> {
-    let ((a, b), r) = fit_circle(points)?;
-    let res: Vec<f64> = points
-        .iter()
-        .map(|&(x, y)| (((x - a).powi(2) + (y - b).powi(2)).sqrt() - r).abs())
-        .collect();
-    let mad = median(&res);
-    let keep: Vec<(f64, f64)> = points
-        .iter()
-        .zip(&res)
-        .filter(|&(_, &e)| e <= (3.0 * mad).max(voxel))
-        .map(|(&p, _)| p)
-        .collect();
-    if keep.len() < points.len() / 2 {
-        return None;
+    let mut fit = fit_circle(points)?;
+    for _ in 0..3 {
+        let ((a, b), r) = fit;
+        let res: Vec<f64> = points
+            .iter()
+            .map(|&(x, y)| (((x - a).powi(2) + (y - b).powi(2)).sqrt() - r).abs())
+            .collect();
+        let cut = (3.0 * median(&res)).max(voxel);
+        let keep: Vec<(f64, f64)> = points
+            .iter()
+            .zip(&res)
+            .filter(|&(_, &e)| e <= cut)
+            .map(|(&p, _)| p)
+            .collect();
+        if keep.len() < points.len() / 2 {
+            return None;
+        }
+        fit = fit_circle(&keep)?;
     }
-    fit_circle(&keep)
+    Some(fit)
 }
 
 /// One pass: circles, axis line, end faces. None when too few rays or stations succeed.
@@ -351,9 +355,14 @@ mod tests {
             .collect();
         let ((a, b), r) = fit_circle(&pts).unwrap();
         assert!((a - 1.0).abs() < 1e-9 && (b + 0.5).abs() < 1e-9 && (r - 2.0).abs() < 1e-9);
-        // One wild point is dropped by the robust fit.
+        // A ray that ran 30 % too far (into a dent) is dropped by the robust fit.
         let mut bad = pts.clone();
-        bad[3] = (6.0, 6.0);
+        let t3 = 0.9f64;
+        bad[3] = (1.0 + 2.6 * t3.cos(), -0.5 + 2.6 * t3.sin());
+        assert!(
+            fit_circle(&bad).unwrap().1 - 2.0 > 1e-3,
+            "the plain fit is skewed"
+        );
         let ((a, b), r) = robust_circle(&bad, 0.01).unwrap();
         assert!((a - 1.0).abs() < 1e-9 && (b + 0.5).abs() < 1e-9 && (r - 2.0).abs() < 1e-9);
     }
