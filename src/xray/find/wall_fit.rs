@@ -245,8 +245,8 @@ fn along_offset(
 /// centre and radius (the medians of the middle stations); past a free end the rays find no wall, and
 /// past a junction they find the neighbour's wall, off-centre (stacked shells are offset across the
 /// axis) or in the groove that the sectors' rounded edges leave where two shells meet. A station whose
-/// circle is missing or departs by more than 6 % of the wall (and half a voxel) is an end. Runs of two
-/// voxels count as wall, so noise does not. None unless an end lies on each side about a length apart.
+/// circle is missing or departs by more than 6 % of the wall (and a voxel) is flagged, and two flagged
+/// stations in a row make an end. Runs of two voxels count as wall, so noise does not. None unless an end lies on each side about a length apart.
 fn junction_offset(
     volume: &BinaryVolume,
     shell: &ShellShape,
@@ -298,47 +298,59 @@ fn junction_offset(
     let ref_a = median(&middle.iter().map(|c| c.0.0).collect::<Vec<_>>());
     let ref_b = median(&middle.iter().map(|c| c.0.1).collect::<Vec<_>>());
     let ref_r = median(&middle.iter().map(|c| c.1).collect::<Vec<_>>());
-    let limit = (0.06 * t).max(0.5 * h);
-    let is_end = |c: &Option<Circle>| {
-        c.is_none_or(|((a, b), r)| {
-            (a - ref_a).hypot(b - ref_b) > limit || (r - ref_r).abs() > limit
+    let limit = (0.06 * t).max(h);
+    let flagged: Vec<bool> = profile
+        .iter()
+        .map(|p| {
+            p.1.is_none_or(|((a, b), r)| {
+                (a - ref_a).hypot(b - ref_b) > limit || (r - ref_r).abs() > limit
+            })
         })
-    };
-    // The nearest end station on each side: its inner edge, the same offset for both ends.
-    let below = profile
+        .collect();
+    // An end is two flagged stations in a row (one can be the fits' scatter); its inner edge is taken,
+    // the same offset for both ends.
+    let ends: Vec<f64> = (1..flagged.len())
+        .filter(|&i| flagged[i] && flagged[i - 1])
+        .flat_map(|i| [profile[i - 1].0, profile[i].0])
+        .collect();
+    let below = ends.iter().copied().filter(|&s| s < 0.0).reduce(f64::max)?;
+    let above = ends
         .iter()
-        .filter(|p| p.0 < 0.0 && is_end(&p.1))
-        .map(|p| p.0)
-        .fold(None, |a: Option<f64>, s| Some(a.map_or(s, |a| a.max(s))))?;
-    let above = profile
-        .iter()
-        .filter(|p| p.0 >= 0.0 && is_end(&p.1))
-        .map(|p| p.0)
-        .fold(None, |a: Option<f64>, s| Some(a.map_or(s, |a| a.min(s))))?;
+        .copied()
+        .filter(|&s| s >= 0.0)
+        .reduce(f64::min)?;
     ((above - below - len).abs() <= 0.15 * len).then_some(0.5 * (above + below))
 }
 
-/// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes; None when a pass fails or
-/// the fit wanders off by more than an outer radius.
+/// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes and returns the pass that
+/// `score` (the caller's search-tube error) rates best, the later on ties: in a column a pass can step
+/// by half a length onto a junction, where the error shows it. None when a pass fails or the fit
+/// wanders off by more than an outer radius and a half length.
 pub fn fit_wall(
     volume: &BinaryVolume,
     shell: &ShellShape,
     centre: DVec3,
     axis: DVec3,
     passes: usize,
-) -> Option<WallFit> {
+    score: impl Fn(&WallFit) -> f64,
+) -> Option<(WallFit, f64)> {
     let mut fit = WallFit {
         centre,
         axis,
         inner_radius: shell.inner_radius(),
     };
+    let mut best: Option<(WallFit, f64)> = None;
     for _ in 0..passes {
         fit = fit_pass(volume, shell, fit.centre, fit.axis)?;
         if (fit.centre - centre).length() > shell.outer_radius() + shell.length / 2.0 {
             return None;
         }
+        let e = score(&fit);
+        if best.is_none_or(|(_, b)| e <= b) {
+            best = Some((fit, e));
+        }
     }
-    Some(fit)
+    best
 }
 
 #[cfg(test)]
