@@ -6,7 +6,7 @@
 //! 2. [`find_seeds`]: hollow centres (void cells at about R_in from solid), each with an axis from the
 //!    sphere probe, best first, near-duplicates on one axis suppressed;
 //! 3. [`fit_wall`]: each seed's pose fitted to the inner wall and end faces in the full image, in
-//!    parallel over seeds, the pass of lowest error kept;
+//!    parallel over seeds (the last pass, or an earlier one when only that one passes E);
 //! 4. the paper's error E of the fitted pose with the [`SearchTube`], and acceptance at E <= max_error;
 //! 5. masking ([`mask`]): fits of one shell merged, then among fits that interpenetrate (real shells
 //!    touch but do not) the set that keeps the most shells.
@@ -215,9 +215,16 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
     let fits: Vec<Detection> = seeds
         .par_iter()
         .filter_map(|s| {
-            let (fit, _) = fit_wall(volume, shell, s.centre, s.axis, cfg.seeds.fit_passes, |f| {
-                tube.error(volume, &zone, f.centre, f.axis).error
-            })?;
+            let error = |f: &WallFit| tube.error(volume, &zone, f.centre, f.axis).error;
+            let (fit, _) = fit_wall(
+                volume,
+                shell,
+                s.centre,
+                s.axis,
+                cfg.seeds.fit_passes,
+                error,
+                cfg.search.max_error,
+            )?;
             let e = tube.error(volume, &zone, fit.centre, fit.axis);
             let axis = if fit.axis.z < 0.0 {
                 -fit.axis

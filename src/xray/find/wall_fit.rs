@@ -322,10 +322,11 @@ fn junction_offset(
     ((above - below - len).abs() <= 0.15 * len).then_some(0.5 * (above + below))
 }
 
-/// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes and returns the pass that
-/// `score` (the caller's search-tube error) rates best, the later on ties: in a column a pass can step
-/// by half a length onto a junction, where the error shows it. None when a pass fails or the fit
-/// wanders off by more than an outer radius and a half length.
+/// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes and returns the last pass
+/// with its `score` (the caller's search-tube error), unless that score exceeds `good` while an earlier
+/// pass's does not: then the best earlier pass. In a column a pass can step by half a length onto a
+/// junction, and the error shows it; otherwise the last pass is the most refined. None when a pass
+/// fails or the fit wanders off by more than an outer radius and a half length.
 pub fn fit_wall(
     volume: &BinaryVolume,
     shell: &ShellShape,
@@ -333,6 +334,7 @@ pub fn fit_wall(
     axis: DVec3,
     passes: usize,
     score: impl Fn(&WallFit) -> f64,
+    good: f64,
 ) -> Option<(WallFit, f64)> {
     let mut fit = WallFit {
         centre,
@@ -340,17 +342,22 @@ pub fn fit_wall(
         inner_radius: shell.inner_radius(),
     };
     let mut best: Option<(WallFit, f64)> = None;
+    let mut last = None;
     for _ in 0..passes {
         fit = fit_pass(volume, shell, fit.centre, fit.axis)?;
         if (fit.centre - centre).length() > shell.outer_radius() + shell.length / 2.0 {
             return None;
         }
         let e = score(&fit);
-        if best.is_none_or(|(_, b)| e <= b) {
+        if best.is_none_or(|(_, b)| e < b) {
             best = Some((fit, e));
         }
+        last = Some((fit, e));
     }
-    best
+    match (last, best) {
+        (Some((_, e)), Some(b)) if e > good && b.1 <= good => Some(b),
+        _ => last,
+    }
 }
 
 #[cfg(test)]
