@@ -172,20 +172,7 @@ impl ImportConfig {
             self.import.gross_overlap_fraction,
             "-",
         )?;
-        let s = &self.settle;
-        positive("settle.max_time", s.max_time, "s")?;
-        positive("settle.kinetic_energy_ratio", s.kinetic_energy_ratio, "-")?;
-        positive(
-            "settle.unbalanced_force_ratio",
-            s.unbalanced_force_ratio,
-            "-",
-        )?;
-        positive("settle.check_every", s.check_every, "s")?;
-        positive("settle.rapier_dt", s.rapier_dt, "s")?;
-        positive("settle.rapier_max_time", s.rapier_max_time, "s")?;
-        positive("settle.rapier_rest_speed", s.rapier_rest_speed, "m/s")?;
-        non_negative("settle.rapier_rest_time", s.rapier_rest_time, "s")?;
-        non_negative("settle.rapier_damping", s.rapier_damping, "1/s")?;
+        self.settle.validate("settle")?;
         if !self.import.gravity {
             params.gravity = DVec3::ZERO;
         } else if !(params.gravity.length() > 0.0) {

@@ -138,6 +138,27 @@ pub struct DepositParams {
     pub vtk_every: u64,
 }
 
+impl DepositParams {
+    /// Checks every value; the error names the key under `section` (`deposit`, or `settle` for an
+    /// import).
+    pub fn validate(&self, section: &str) -> Result<(), String> {
+        let key = |name: &str| format!("{section}.{name}");
+        positive(&key("max_time"), self.max_time, "s")?;
+        positive(&key("kinetic_energy_ratio"), self.kinetic_energy_ratio, "-")?;
+        positive(
+            &key("unbalanced_force_ratio"),
+            self.unbalanced_force_ratio,
+            "-",
+        )?;
+        positive(&key("check_every"), self.check_every, "s")?;
+        positive(&key("rapier_dt"), self.rapier_dt, "s")?;
+        positive(&key("rapier_max_time"), self.rapier_max_time, "s")?;
+        positive(&key("rapier_rest_speed"), self.rapier_rest_speed, "m/s")?;
+        non_negative(&key("rapier_rest_time"), self.rapier_rest_time, "s")?;
+        non_negative(&key("rapier_damping"), self.rapier_damping, "1/s")
+    }
+}
+
 impl Default for DepositParams {
     fn default() -> Self {
         Self {
@@ -227,20 +248,7 @@ impl DepositConfig {
             ));
         }
         non_negative("packing.shaking_speed", p.shaking_speed, "m/s")?;
-        let d = &self.deposit;
-        positive("deposit.max_time", d.max_time, "s")?;
-        positive("deposit.kinetic_energy_ratio", d.kinetic_energy_ratio, "-")?;
-        positive(
-            "deposit.unbalanced_force_ratio",
-            d.unbalanced_force_ratio,
-            "-",
-        )?;
-        positive("deposit.check_every", d.check_every, "s")?;
-        positive("deposit.rapier_dt", d.rapier_dt, "s")?;
-        positive("deposit.rapier_max_time", d.rapier_max_time, "s")?;
-        positive("deposit.rapier_rest_speed", d.rapier_rest_speed, "m/s")?;
-        non_negative("deposit.rapier_rest_time", d.rapier_rest_time, "s")?;
-        non_negative("deposit.rapier_damping", d.rapier_damping, "1/s")?;
+        self.deposit.validate("deposit")?;
         if !(params.gravity.length() > 0.0) {
             return Err("engine.gravity must not be zero for a deposit".into());
         }

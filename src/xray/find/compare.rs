@@ -3,6 +3,7 @@
 
 use super::{Detection, Zone};
 use crate::math::DVec3;
+use crate::plot::Table;
 use std::path::Path;
 
 /// One shell of a truth CSV.
@@ -20,53 +21,38 @@ pub struct TruthShell {
     pub kept: bool,
 }
 
-/// Reads a truth CSV (columns tube, x_m, y_m, z_m, axis_x, axis_y, axis_z, cut, kept); the error names
-/// the file, the line and the column.
+/// Reads a truth CSV (columns tube, x_m, y_m, z_m, axis_x, axis_y, axis_z, cut, kept) with the
+/// project's CSV reader; the error names the file and the missing column or the row.
 pub fn read_truth(path: &Path) -> Result<Vec<TruthShell>, String> {
-    let mut r = csv::Reader::from_path(path)
-        .map_err(|e| format!("cannot read truth CSV {}: {e}", path.display()))?;
-    let headers = r
-        .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .clone();
+    let hint = |e: String| format!("{e}: give the truth CSV that voxelize writes");
+    let table = Table::read(path).map_err(hint)?;
     let names = [
         "tube", "x_m", "y_m", "z_m", "axis_x", "axis_y", "axis_z", "cut", "kept",
     ];
-    let cols: Vec<usize> = names
+    let cols: Vec<Vec<f64>> = names
         .iter()
-        .map(|n| {
-            headers.iter().position(|h| h == *n).ok_or_else(|| {
-                format!(
-                    "{}: no column {n} (the header has {}): give the truth CSV that voxelize writes",
+        .map(|n| table.column(n))
+        .collect::<Result<_, _>>()
+        .map_err(hint)?;
+    (0..cols[0].len())
+        .map(|r| {
+            let v: Vec<f64> = cols.iter().map(|c| c[r]).collect();
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(format!(
+                    "{}: row {}: not a finite number",
                     path.display(),
-                    headers.iter().collect::<Vec<_>>().join(",")
-                )
+                    r + 2
+                ));
+            }
+            Ok(TruthShell {
+                tube: v[0] as usize,
+                centre: DVec3::new(v[1], v[2], v[3]),
+                axis: DVec3::new(v[4], v[5], v[6]).normalize(),
+                cut: v[7] != 0.0,
+                kept: v[8] != 0.0,
             })
         })
-        .collect::<Result<_, _>>()?;
-    let mut out = Vec::new();
-    for (row, rec) in r.records().enumerate() {
-        let line = row + 2;
-        let rec = rec.map_err(|e| format!("{}:{line}: {e}", path.display()))?;
-        let v: Vec<f64> = cols
-            .iter()
-            .zip(names)
-            .map(|(&c, n)| {
-                rec.get(c)
-                    .and_then(|s| s.trim().parse::<f64>().ok())
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| format!("{}:{line}: column {n} is not a number", path.display()))
-            })
-            .collect::<Result<_, _>>()?;
-        out.push(TruthShell {
-            tube: v[0] as usize,
-            centre: DVec3::new(v[1], v[2], v[3]),
-            axis: DVec3::new(v[4], v[5], v[6]).normalize(),
-            cut: v[7] != 0.0,
-            kept: v[8] != 0.0,
-        });
-    }
-    Ok(out)
+        .collect()
 }
 
 /// How one truth shell was found.

@@ -215,8 +215,8 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
     let fits: Vec<Detection> = seeds
         .par_iter()
         .filter_map(|s| {
-            let error = |f: &WallFit| tube.error(volume, &zone, f.centre, f.axis).error;
-            let (fit, _) = fit_wall(
+            let error = |f: &WallFit| tube.error(volume, &zone, f.centre, f.axis);
+            let (fit, e) = fit_wall(
                 volume,
                 shell,
                 s.centre,
@@ -225,7 +225,6 @@ pub fn find_shells(volume: &BinaryVolume, cfg: &FindConfig) -> Result<FindResult
                 error,
                 cfg.search.max_error,
             )?;
-            let e = tube.error(volume, &zone, fit.centre, fit.axis);
             let axis = if fit.axis.z < 0.0 {
                 -fit.axis
             } else {

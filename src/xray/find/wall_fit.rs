@@ -15,7 +15,7 @@
 //! Runs of at least a quarter of the wall thickness count as solid or void, so isolated noise voxels
 //! neither start nor end a wall.
 
-use super::ShellShape;
+use super::{PoseError, ShellShape};
 use crate::math::{DMat3, DVec3, median, symmetric_eigen};
 use crate::xray::BinaryVolume;
 use crate::xray::find::zone::voxel_at;
@@ -323,7 +323,7 @@ fn junction_offset(
 }
 
 /// Fits the shell's pose from the seed (`centre`, `axis`) in `passes` passes and returns the last pass
-/// with its `score` (the caller's search-tube error), unless that score exceeds `good` while an earlier
+/// with its `score` (the caller's search-tube error), unless that error exceeds `good` while an earlier
 /// pass's does not: then the best earlier pass. In a column a pass can step by half a length onto a
 /// junction, and the error shows it; otherwise the last pass is the most refined. None when a pass
 /// fails or the fit wanders off by more than an outer radius and a half length.
@@ -333,15 +333,15 @@ pub fn fit_wall(
     centre: DVec3,
     axis: DVec3,
     passes: usize,
-    score: impl Fn(&WallFit) -> f64,
+    score: impl Fn(&WallFit) -> PoseError,
     good: f64,
-) -> Option<(WallFit, f64)> {
+) -> Option<(WallFit, PoseError)> {
     let mut fit = WallFit {
         centre,
         axis,
         inner_radius: shell.inner_radius(),
     };
-    let mut best: Option<(WallFit, f64)> = None;
+    let mut best: Option<(WallFit, PoseError)> = None;
     let mut last = None;
     for _ in 0..passes {
         fit = fit_pass(volume, shell, fit.centre, fit.axis)?;
@@ -349,13 +349,13 @@ pub fn fit_wall(
             return None;
         }
         let e = score(&fit);
-        if best.is_none_or(|(_, b)| e < b) {
+        if best.is_none_or(|(_, b)| e.error < b.error) {
             best = Some((fit, e));
         }
         last = Some((fit, e));
     }
     match (last, best) {
-        (Some((_, e)), Some(b)) if e > good && b.1 <= good => Some(b),
+        (Some((_, e)), Some(b)) if e.error > good && b.1.error <= good => Some(b),
         _ => last,
     }
 }
