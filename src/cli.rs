@@ -2,6 +2,7 @@
 
 use crate::bench;
 use crate::config::load;
+use crate::io::check_output_dir;
 use crate::io::Sample;
 use crate::io::run_record::RunClock;
 use crate::io::status::{ProgressMode, set_progress_mode};
@@ -199,9 +200,20 @@ enum Command {
     },
 }
 
+/// More worker threads than this per core only slow a run down (and thousands exhaust the machine).
+const MAX_THREADS_PER_CORE: usize = 4;
+
 /// Runs the CLI; returns the one-line error to print on failure.
 pub fn run() -> Result<(), String> {
     let cli = Cli::parse();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cli.threads > MAX_THREADS_PER_CORE * cores {
+        return Err(format!(
+            "--threads {} is more than {MAX_THREADS_PER_CORE} per core on this machine of {cores} cores: use at most {} (0 = all cores)",
+            cli.threads,
+            MAX_THREADS_PER_CORE * cores
+        ));
+    }
     if cli.threads > 0 {
         rayon::ThreadPoolBuilder::new()
             .num_threads(cli.threads)
@@ -223,7 +235,9 @@ pub fn run() -> Result<(), String> {
             out,
         } => {
             let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+            cfg.validate().map_err(|e| in_config(&config, e))?;
             let sample = sample.map(|p| Sample::read(&p)).transpose()?;
+            check_output_dir(&out).map_err(|e| e.to_string())?;
             let s =
                 urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| e.to_string());
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
@@ -233,6 +247,8 @@ pub fn run() -> Result<(), String> {
         }
         Command::Shear { config, out } => {
             let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+            cfg.validate().map_err(|e| in_config(&config, e))?;
+            check_output_dir(&out).map_err(|e| e.to_string())?;
             let s = shear::run(&cfg, Some(&out), progress).map_err(|e| e.to_string());
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "shear", &cfg, steps)?;
@@ -241,6 +257,8 @@ pub fn run() -> Result<(), String> {
         }
         Command::Deposit { config, out } => {
             let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+            cfg.validate().map_err(|e| in_config(&config, e))?;
+            check_output_dir(&out).map_err(|e| e.to_string())?;
             let r = deposit::run(&cfg, Some(&out), progress).map_err(|e| e.to_string());
             let steps = r
                 .as_ref()
@@ -291,6 +309,8 @@ pub fn run() -> Result<(), String> {
         } => {
             let cfg: oedometer::OedometerConfig =
                 load(config.as_deref()).map_err(|e| e.to_string())?;
+            cfg.validate(None).map_err(|e| in_config(&config, e))?;
+            check_output_dir(&out).map_err(|e| e.to_string())?;
             let sample = match sample {
                 Some(path) => Sample::read(&path)?,
                 None if resume => Sample::read(&out.join("deposit").join("sample.json"))?,
@@ -634,6 +654,14 @@ fn print_comparison(c: &rockable::compare::Comparison, out: &std::path::Path) {
 
 /// Writes `dir/run.json` for the outcome (when the run got as far as making its directory), then
 /// passes the outcome on.
+/// A config error, prefixed with the file it came from (or "built-in defaults").
+fn in_config(config: &Option<std::path::PathBuf>, e: String) -> String {
+    match config {
+        Some(p) => format!("{}: {e}", p.display()),
+        None => format!("built-in defaults: {e}"),
+    }
+}
+
 fn recorded<C: Serialize>(
     clock: &RunClock,
     dir: &std::path::Path,

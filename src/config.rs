@@ -39,7 +39,8 @@ pub struct LinkConfig {
     pub reference_n_circ: usize,
     /// N_axial for which `strength_normal` is given.
     pub reference_n_axial: usize,
-    /// Weibull modulus m of f_I*; absent: every link has the same strength.
+    /// Weibull modulus m of f_I*; absent or "none": every link has the same strength.
+    #[serde(deserialize_with = "number_or_none")]
     pub weibull_modulus: Option<f64>,
     /// Seed of the Weibull draw (default 1); only with `weibull_modulus`.
     pub seed: Option<u64>,
@@ -66,9 +67,10 @@ impl Default for LinkConfig {
 }
 
 /// One contact law (`[contact.sector]`, `[contact.wall]`). Give at most one of `restitution_squared`
-/// and `damping_ratio`; with neither, e_n^2 = 0.1.
+/// and `damping_ratio`; with neither, e_n^2 = 0.1. A section needs only the keys it changes: the others
+/// are the command's defaults (see [`resolve`]).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ContactConfig {
     /// Normal stiffness, N/m.
     pub kn: f64,
@@ -77,11 +79,24 @@ pub struct ContactConfig {
     /// Friction coefficient.
     pub mu: f64,
     /// Square of the normal restitution coefficient, in (0, 1].
-    #[serde(default)]
     pub restitution_squared: Option<f64>,
     /// Fraction of critical damping, in [0, 1].
-    #[serde(default)]
     pub damping_ratio: Option<f64>,
+}
+
+impl Default for ContactConfig {
+    /// The paper's URC contact between sectors: kn = kt = 5.5e6 N/m, mu = 0.3, e_n^2 = 0.1 (the law
+    /// of neither damping key). Neither is set here: a struct default fills the keys a table lacks, and
+    /// a set one would meet the other's value in every table that gives it.
+    fn default() -> Self {
+        Self {
+            kn: 5.5e6,
+            kt: 5.5e6,
+            mu: 0.3,
+            restitution_squared: None,
+            damping_ratio: None,
+        }
+    }
 }
 
 /// `[contact]`: sector-sector and sector-wall laws.
@@ -96,16 +111,12 @@ pub struct ContactsConfig {
 
 impl Default for ContactsConfig {
     fn default() -> Self {
-        let c = |mu| ContactConfig {
-            kn: 5.5e6,
-            kt: 5.5e6,
-            mu,
-            restitution_squared: Some(0.1),
-            damping_ratio: None,
-        };
         Self {
-            sector: c(0.3),
-            wall: c(0.24),
+            sector: ContactConfig::default(),
+            wall: ContactConfig {
+                mu: 0.24,
+                ..ContactConfig::default()
+            },
         }
     }
 }
@@ -456,22 +467,108 @@ fn located(path: &Path, text: &str, e: &toml::de::Error) -> ConfigError {
     }
 }
 
-/// Reads a TOML config, or the defaults when `path` is None. Unknown keys are errors. A file without
-/// `include` is parsed directly so that errors point at their line; with includes, errors name the file.
-pub fn load<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T, ConfigError> {
+/// Keys that exclude each other within one table: a config giving one of them replaces the other's
+/// default (the oedometer's default `strength_ratio` gives way to a file's `strength_tangential`, a
+/// default `damping_ratio` to a file's `restitution_squared`). Given together in one file, or between a
+/// file and its includes, they are still refused.
+const EXCLUSIVE_KEYS: [(&str, &str); 2] = [
+    ("strength_tangential", "strength_ratio"),
+    ("restitution_squared", "damping_ratio"),
+];
+
+/// `weibull_modulus = "none"`: equal strengths, over a default Weibull law (its `seed` and
+/// `strength_scatter` go with it).
+const NO_WEIBULL: &str = "none";
+
+/// Lays `over` (a config file) on `defaults` key by key at every depth: tables merge, any other value
+/// (numbers, strings, arrays such as the oedometer's phases) replaces the default's, and a key replaces
+/// the default of its exclusive partner (see [`EXCLUSIVE_KEYS`]).
+pub fn lay_over_defaults(defaults: &mut toml::Table, over: toml::Table) {
+    for (a, b) in EXCLUSIVE_KEYS {
+        for (given, partner) in [(a, b), (b, a)] {
+            if over.contains_key(given) && !over.contains_key(partner) {
+                defaults.remove(partner);
+            }
+        }
+    }
+    if over.get("weibull_modulus").and_then(|v| v.as_str()) == Some(NO_WEIBULL) {
+        for key in ["seed", "strength_scatter"] {
+            if !over.contains_key(key) {
+                defaults.remove(key);
+            }
+        }
+    }
+    for (k, v) in over {
+        match (defaults.get_mut(&k), v) {
+            (Some(toml::Value::Table(d)), toml::Value::Table(o)) => lay_over_defaults(d, o),
+            (_, v) => {
+                defaults.insert(k, v);
+            }
+        }
+    }
+}
+
+/// `T`'s defaults as a TOML table (what every key missing from a config stands for).
+pub fn defaults_table<T: Serialize + Default>() -> Result<toml::Table, ConfigError> {
+    toml::Table::try_from(T::default())
+        .map_err(|e| ConfigError(format!("the built-in defaults as TOML: {e}")))
+}
+
+/// The config a table describes: `defaults` with the table's keys laid over them (see
+/// [`lay_over_defaults`]); unknown keys are errors; `origin` names the source in messages.
+pub fn resolve_over<T: DeserializeOwned>(
+    mut defaults: toml::Table,
+    table: toml::Table,
+    origin: &str,
+) -> Result<T, ConfigError> {
+    lay_over_defaults(&mut defaults, table);
+    from_table(defaults, origin)
+}
+
+/// [`resolve_over`] `T`'s own defaults: how every command reads its config.
+pub fn resolve<T: Serialize + DeserializeOwned + Default>(
+    table: toml::Table,
+    origin: &str,
+) -> Result<T, ConfigError> {
+    resolve_over(defaults_table::<T>()?, table, origin)
+}
+
+/// Reads a TOML config laid over `T`'s defaults (see [`resolve`]), or the defaults when `path` is None.
+/// Unknown keys are errors; a file without `include` is first parsed alone so that its errors point at
+/// their line; with includes, errors name the file.
+pub fn load<T: Serialize + DeserializeOwned + Default>(
+    path: Option<&Path>,
+) -> Result<T, ConfigError> {
     let Some(path) = path else {
         return Ok(T::default());
     };
     let text = std::fs::read_to_string(path)
         .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
     let table: toml::Table = toml::from_str(&text).map_err(|e| located(path, &text, &e))?;
-    if !table.contains_key(INCLUDE_KEY) {
-        return toml::from_str(&text).map_err(|e| located(path, &text, &e));
+    if table.contains_key(INCLUDE_KEY) {
+        let origin = format!("{} (with its includes)", path.display());
+        return resolve(read_table(path)?, &origin);
     }
-    from_table(
-        read_table(path)?,
-        &format!("{} (with its includes)", path.display()),
-    )
+    toml::from_str::<T>(&text).map_err(|e| located(path, &text, &e))?;
+    resolve(table, &path.display().to_string())
+}
+
+/// Reads `weibull_modulus`: a number, or "none" for equal strengths.
+fn number_or_none<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Raw {
+        Number(f64),
+        Text(String),
+    }
+    match Option::<Raw>::deserialize(d)? {
+        None => Ok(None),
+        Some(Raw::Number(m)) => Ok(Some(m)),
+        Some(Raw::Text(t)) if t == NO_WEIBULL => Ok(None),
+        Some(Raw::Text(t)) => Err(serde::de::Error::custom(format!(
+            "weibull_modulus = \"{t}\": expected a number or \"{NO_WEIBULL}\""
+        ))),
+    }
 }
 
 #[cfg(test)]
@@ -485,7 +582,7 @@ mod tests {
         d
     }
 
-    #[derive(Debug, Default, Deserialize, PartialEq)]
+    #[derive(Debug, Default, Serialize, Deserialize, PartialEq)]
     #[serde(deny_unknown_fields, default)]
     struct Two {
         links: LinkConfig,

@@ -198,6 +198,8 @@ fn state_variables_by_hand() {
 /// i belongs to interface i / 4).
 fn with_broken(engine: &Engine, sample: &Sample, broken: &[usize]) -> EngineState {
     let mut state = engine.state();
+    // The interfaces broken here change which pairs the neighbour list holds: rebuild it.
+    state.neighbours = None;
     state.broken_at = (0..state.broken_at.len())
         .map(|k| broken.contains(&k).then_some(0.0))
         .collect();

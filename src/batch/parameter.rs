@@ -1,14 +1,14 @@
 //! One swept parameter (`[[parameter]]` of a sweep file): a dotted key into a base config's TOML and
 //! its values, listed or as an evenly spaced range, and how a value is written into a config table.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Significant digits a range value is rounded to, so that `from = 0.1, to = 0.5, count = 5` gives
 /// 0.3 and not 0.30000000000000004 (in configs, labels and the summary alike).
 const RANGE_DIGITS: usize = 12;
 
 /// `[[parameter]]`: `key` and either `values = [...]` or `range = { from, to, count }`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ParameterSpec {
     /// Dotted path into the base config's TOML, e.g. `links.strength_ratio`; a numeric segment indexes a
@@ -25,7 +25,7 @@ pub struct ParameterSpec {
 
 /// `range = { from, to, count }`: `count` evenly spaced numbers from `from` to `to`, both included.
 /// Integers when `from` and `to` are TOML integers (then the spacing must be a whole number).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Range {
     /// First value.

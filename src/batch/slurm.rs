@@ -3,7 +3,7 @@
 //! finished/resume logic), and a job that collects the summary once every task has ended.
 
 use super::plan::Plan;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Time limit of a task when `[slurm]` gives none.
@@ -12,7 +12,7 @@ const DEFAULT_TIME: &str = "24:00:00";
 const SUMMARY_TIME: &str = "00:30:00";
 
 /// `[slurm]` of a sweep file: the resources of every task.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SlurmConfig {
     /// `--partition` (absent: the cluster's default).

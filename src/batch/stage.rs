@@ -1,7 +1,7 @@
 //! One step of a run: a `shellcrush` command on a config table, in its own directory. A run of
 //! `command = "deposit+oedometer"` has two (the deposit, then the oedometer on its sample), the others one.
 
-use crate::config::from_table;
+use crate::config::{defaults_table, resolve};
 use crate::protocols::{deposit, oedometer, shear, urc};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -33,35 +33,36 @@ impl Protocol {
     /// The config type's defaults as TOML (what a missing table of a config stands for).
     pub fn defaults(self) -> Result<toml::Table, String> {
         let t = match self {
-            Protocol::Deposit => toml::Table::try_from(deposit::DepositConfig::default()),
-            Protocol::Oedometer => toml::Table::try_from(oedometer::OedometerConfig::default()),
-            Protocol::Urc => toml::Table::try_from(urc::UrcConfig::default()),
-            Protocol::Shear => toml::Table::try_from(shear::ShearConfig::default()),
+            Protocol::Deposit => defaults_table::<deposit::DepositConfig>(),
+            Protocol::Oedometer => defaults_table::<oedometer::OedometerConfig>(),
+            Protocol::Urc => defaults_table::<urc::UrcConfig>(),
+            Protocol::Shear => defaults_table::<shear::ShearConfig>(),
         };
-        t.map_err(|e| format!("the defaults of {} as TOML: {e}", self.name()))
+        t.map_err(|e| format!("{}: {e}", self.name()))
     }
 
-    /// Checks that `table` is a valid config of this command, as far as it can be without running it:
-    /// unknown keys and wrong types everywhere, and the deposit's own checks.
+    /// Checks that `table`, laid over the command's defaults, is a valid config of this command as far
+    /// as it can be without running it: unknown keys and wrong types everywhere, and every value the
+    /// command checks before its work (for the oedometer, all but what depends on the sample).
     pub fn check(self, table: &toml::Table, origin: &str) -> Result<(), String> {
         let table = table.clone();
         let e = |e: crate::config::ConfigError| e.to_string();
-        match self {
-            Protocol::Deposit => from_table::<deposit::DepositConfig>(table, origin)
+        let checked = match self {
+            Protocol::Deposit => resolve::<deposit::DepositConfig>(table, origin)
                 .map_err(e)?
                 .validate()
-                .map(|_| ())
-                .map_err(|m| format!("{origin}: {m}")),
-            Protocol::Oedometer => from_table::<oedometer::OedometerConfig>(table, origin)
-                .map(|_| ())
-                .map_err(e),
-            Protocol::Urc => from_table::<urc::UrcConfig>(table, origin)
-                .map(|_| ())
-                .map_err(e),
-            Protocol::Shear => from_table::<shear::ShearConfig>(table, origin)
-                .map(|_| ())
-                .map_err(e),
-        }
+                .map(|_| ()),
+            Protocol::Oedometer => resolve::<oedometer::OedometerConfig>(table, origin)
+                .map_err(e)?
+                .validate(None),
+            Protocol::Urc => resolve::<urc::UrcConfig>(table, origin)
+                .map_err(e)?
+                .validate(),
+            Protocol::Shear => resolve::<shear::ShearConfig>(table, origin)
+                .map_err(e)?
+                .validate(),
+        };
+        checked.map_err(|m| format!("{origin}: {m}"))
     }
 }
 

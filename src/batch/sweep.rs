@@ -53,7 +53,7 @@ pub enum Combine {
 }
 
 /// A sweep file. Paths are relative to the file.
-#[derive(Clone, Debug, Default, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SweepFile {
     /// "oedometer", "deposit+oedometer", "urc" or "shear" (required).

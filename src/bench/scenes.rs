@@ -112,7 +112,9 @@ impl PreparedScene {
         for _ in 0..preload {
             engine.step();
         }
+        // Without its neighbour list: the restored engine lists the pairs of the interfaces broken here.
         let mut state = engine.state();
+        state.neighbours = None;
         if bonds == Bonds::Broken {
             for b in &mut state.broken_at {
                 b.get_or_insert(state.time);

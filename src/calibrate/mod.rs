@@ -16,7 +16,7 @@ pub mod shell_tests;
 pub mod strength_fits;
 pub mod synthetic;
 
-use crate::config::{ConfigError, from_table, read_table};
+use crate::config::{ConfigError, read_table, resolve_over};
 use crate::engine::link_law::scaled_link_stiffness;
 use crate::io::run_record::RunClock;
 use crate::scene::LINKS_PER_INTERFACE;
@@ -85,8 +85,12 @@ pub struct Calibration {
 /// Reads a calibration config (with includes); the measurement file is resolved against its directory.
 pub fn load(path: &Path) -> Result<CalibrationConfig, String> {
     let table = read_table(path).map_err(|ConfigError(e)| e)?;
-    let mut cfg: CalibrationConfig =
-        from_table(table, &path.display().to_string()).map_err(|ConfigError(e)| e)?;
+    let mut cfg: CalibrationConfig = resolve_over(
+        CalibrationConfig::defaults_table()?,
+        table,
+        &path.display().to_string(),
+    )
+    .map_err(|ConfigError(e)| e)?;
     if cfg.measurements.urc_csv.is_relative() {
         let dir = path.parent().unwrap_or(Path::new(""));
         cfg.measurements.urc_csv = dir.join(&cfg.measurements.urc_csv);
@@ -107,7 +111,13 @@ pub fn calibrate(
         c.confidence,
         c.bootstrap_replicates,
         c.seed,
-    )?;
+    )
+    .map_err(|e| {
+        format!(
+            "{} (peak_force_n): {e}",
+            cfg.measurements.urc_csv.display()
+        )
+    })?;
     let target = match (c.target_stiffness, meas.mean_displacement()) {
         (Some(k), _) => (k, "calibrate.target_stiffness".to_string()),
         (None, Some(d)) => (

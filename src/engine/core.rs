@@ -713,11 +713,14 @@ impl Engine {
                 })
                 .collect(),
             wall_contacts: self.wall_contacts.clone(),
+            neighbours: Some(self.neighbours.snapshot()),
         }
     }
 
     /// Puts the engine in `state`, taken from an engine built from the same scene (same bodies and
-    /// interfaces; walls too unless `state.walls` is empty). The neighbour list is rebuilt at the next step.
+    /// interfaces; walls too unless `state.walls` is empty). With the state's walls and neighbour list the
+    /// engine goes on exactly as the one the state was taken from; without them (a sample) the neighbour
+    /// list is rebuilt at the next step.
     pub fn restore(&mut self, state: &EngineState) -> Result<(), EngineError> {
         let mismatch = |what: &str, found: usize, expected: usize| {
             Err(EngineError::Invalid(format!(
@@ -795,14 +798,21 @@ impl Engine {
         self.refresh_glued_pairs();
         self.refresh_world_vertices();
         self.rebuild_requested = true;
+        if let Some(n) = &state.neighbours
+            && !state.walls.is_empty()
+        {
+            self.neighbours
+                .restore(n, self.bodies.len(), self.walls.len())
+                .map_err(EngineError::Invalid)?;
+            self.incidence = Incidence::build(
+                self.bodies.len(),
+                &self.links,
+                &self.contacts,
+                &self.wall_contacts,
+            );
+            self.rebuild_requested = false;
+        }
         Ok(())
-    }
-
-    /// Rebuilds the neighbour list at the next step even if motion does not require it. A run that
-    /// writes a checkpoint calls this at the checkpoint, so that its resumed copy (which always rebuilds
-    /// after [`Engine::restore`]) takes the same steps bit for bit.
-    pub fn request_neighbour_rebuild(&mut self) {
-        self.rebuild_requested = true;
     }
 
     /// Unbalanced force ratio: mean over free bodies of |resultant of gravity, links and contacts| over

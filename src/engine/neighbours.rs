@@ -1,6 +1,7 @@
 //! Body-pair neighbour list with a skin (Verlet list), rebuilt only when motion uses up the skin.
 
 use super::bodies::BodyStore;
+use super::state::NeighbourState;
 use super::walls::Wall;
 use crate::math::{DQuat, DVec3};
 use rayon::prelude::*;
@@ -85,6 +86,61 @@ impl NeighbourList {
                 true
             }
         }
+    }
+
+    /// The list and its reference state, for an exact restore.
+    pub fn snapshot(&self) -> NeighbourState {
+        NeighbourState {
+            pairs: self.pairs.clone(),
+            reference_position: self.reference_position.clone(),
+            reference_orientation: self.reference_orientation.clone(),
+            reference_wall_position: self.reference_wall_position.clone(),
+        }
+    }
+
+    /// Puts back a list taken by [`Self::snapshot`] from an engine of `bodies` bodies and `walls` walls;
+    /// an error says what does not fit. The motion bounds are recomputed at the next step.
+    pub fn restore(
+        &mut self,
+        s: &NeighbourState,
+        bodies: usize,
+        walls: usize,
+    ) -> Result<(), String> {
+        if s.reference_position.len() != bodies || s.reference_orientation.len() != bodies {
+            return Err(format!(
+                "neighbours: {} reference positions and {} orientations for {bodies} bodies",
+                s.reference_position.len(),
+                s.reference_orientation.len()
+            ));
+        }
+        if s.reference_wall_position.len() != walls {
+            return Err(format!(
+                "neighbours: {} reference wall positions for {walls} walls",
+                s.reference_wall_position.len()
+            ));
+        }
+        let n = bodies as u32;
+        if let Some(p) = s.pairs.iter().find(|&&(a, b)| !(a < b && b < n)) {
+            return Err(format!(
+                "neighbours: pair {p:?} is not (a < b < {n})"
+            ));
+        }
+        if !s.pairs.windows(2).all(|w| w[0] < w[1]) {
+            return Err("neighbours: pairs are not sorted and unique".into());
+        }
+        let finite = s.reference_position.iter().all(|p| p.is_finite())
+            && s.reference_orientation.iter().all(|q| q.is_finite())
+            && s.reference_wall_position.iter().all(|p| p.is_finite());
+        if !finite {
+            return Err("neighbours: a reference position or orientation is not finite".into());
+        }
+        self.pairs = s.pairs.clone();
+        self.reference_position = s.reference_position.clone();
+        self.reference_orientation = s.reference_orientation.clone();
+        self.reference_wall_position = s.reference_wall_position.clone();
+        self.motion.clear();
+        self.motion.resize(bodies, 0.0);
+        Ok(())
     }
 
     /// Heap bytes of the list and its reference state.

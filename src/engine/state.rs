@@ -1,10 +1,12 @@
 //! A snapshot of everything that evolves in an engine, for samples, checkpoints and exact resumes.
 //!
 //! What the scene defines (shapes, masses, link topology and strengths, laws) is not part of the state:
-//! the same scene rebuilt from its config plus an [`EngineState`] gives back the same engine. Restoring
-//! schedules a neighbour-list rebuild for the next step; a run that writes a checkpoint schedules one at
-//! the same point (see [`crate::engine::Engine::request_neighbour_rebuild`]), so that a resumed run and an
-//! uninterrupted one take bit-identical steps.
+//! the same scene rebuilt from its config plus an [`EngineState`] gives back the same engine. A state
+//! taken from a running engine carries its neighbour list (pairs and the reference poses they were built
+//! from) and its feature pairs in their order, so that the restored engine rebuilds its lists when and
+//! as the original does: a run split at any step and resumed takes bit-identical steps, and taking a
+//! snapshot changes nothing. A state without lists (a sample, meant for a scene with other walls)
+//! schedules a rebuild at the next step.
 
 use super::contacts::SubContact;
 use super::wall_contacts::WallContact;
@@ -73,4 +75,116 @@ pub struct EngineState {
     pub walls: Vec<WallState>,
     /// Wall feature pairs; empty together with `walls`.
     pub wall_contacts: Vec<WallContact>,
+    /// The neighbour list as it stands; None in a sample (its walls are not the scene's), which makes
+    /// the restored engine rebuild its lists at the next step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbours: Option<NeighbourState>,
+}
+
+/// How far from 1 the norm of a stored orientation may be.
+pub const UNIT_QUATERNION_TOLERANCE: f64 = 1e-9;
+
+impl EngineState {
+    /// Checks what a file could have spoiled: every number finite, every orientation a unit quaternion
+    /// (within [`UNIT_QUATERNION_TOLERANCE`]), every index within the state's bodies and walls. The
+    /// error names the first bad record.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.time.is_finite() && self.time >= 0.0) {
+            return Err(format!("time = {} must be a finite time >= 0", self.time));
+        }
+        for (i, b) in self.bodies.iter().enumerate() {
+            let q = b.orientation;
+            if !q.is_finite() || (q.length() - 1.0).abs() > UNIT_QUATERNION_TOLERANCE {
+                return Err(format!(
+                    "sector {i}: orientation {:?} is not a unit quaternion (|q| - 1 beyond {UNIT_QUATERNION_TOLERANCE:e})",
+                    q.to_array()
+                ));
+            }
+            let vectors = [
+                ("position", b.position),
+                ("velocity", b.velocity),
+                ("angular_momentum", b.angular_momentum),
+                ("force", b.force),
+                ("torque", b.torque),
+            ];
+            if let Some((name, v)) = vectors.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(format!("sector {i}: {name} {:?} is not finite", v.to_array()));
+            }
+        }
+        if let Some(k) = self
+            .broken_at
+            .iter()
+            .position(|t| t.is_some_and(|t| !t.is_finite()))
+        {
+            return Err(format!("interface {k}: broken_at is not finite"));
+        }
+        if let Some(k) = self.links.iter().position(|l| {
+            !(l.tangential.is_finite()
+                && l.normal_force.is_finite()
+                && l.force.is_finite()
+                && l.point.is_finite()
+                && !l.yield_value.is_nan())
+        }) {
+            return Err(format!("link {k}: a force, point or yield value is not finite"));
+        }
+        let n = self.bodies.len() as u32;
+        if let Some(k) = self.contacts.iter().position(|c| {
+            !(c.a < n
+                && c.b < n
+                && c.a != c.b
+                && c.overlap.is_finite()
+                && c.tangential.is_finite()
+                && c.force.is_finite()
+                && c.point.is_finite()
+                && c.viscosity.is_finite()
+                && !c.gap.is_nan())
+        }) {
+            return Err(format!(
+                "contact {k}: a body index out of range (of {n} sectors) or a number not finite"
+            ));
+        }
+        if let Some(k) = self
+            .walls
+            .iter()
+            .position(|w| !(w.position.is_finite() && w.velocity.is_finite() && w.force.is_finite()))
+        {
+            return Err(format!("wall {k}: a position, velocity or force is not finite"));
+        }
+        let walls = self.walls.len() as u32;
+        if let Some(k) = self.wall_contacts.iter().position(|c| {
+            !(c.body < n
+                && c.wall < walls
+                && c.overlap.is_finite()
+                && c.tangential.is_finite()
+                && c.force.is_finite())
+        }) {
+            return Err(format!(
+                "wall contact {k}: a wall or body index out of range or a number not finite"
+            ));
+        }
+        Ok(())
+    }
+
+    /// The state without what belongs to the scene's walls (walls, wall feature pairs and the neighbour
+    /// list built against them): a sample's state, for a scene with other walls.
+    pub fn without_walls(mut self) -> Self {
+        self.walls.clear();
+        self.wall_contacts.clear();
+        self.neighbours = None;
+        self
+    }
+}
+
+/// A neighbour list and the reference state it was built from (see [`crate::engine::neighbours::NeighbourList`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeighbourState {
+    /// Body pairs (a < b, sorted).
+    pub pairs: Vec<(u32, u32)>,
+    /// Body positions at the build, m.
+    pub reference_position: Vec<DVec3>,
+    /// Body orientations at the build.
+    pub reference_orientation: Vec<DQuat>,
+    /// Wall positions at the build, m.
+    pub reference_wall_position: Vec<DVec3>,
 }

@@ -35,6 +35,17 @@ pub fn ensure_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(wrap(dir))
 }
 
+/// Creates the output directory and checks that files can be written in it, before a run spends any
+/// time: the error names the directory.
+pub fn check_output_dir(dir: &Path) -> Result<(), OutputError> {
+    ensure_dir(dir)?;
+    let probe = dir.join(".shellcrush-write-check");
+    File::create(&probe)
+        .and_then(|mut f| f.write_all(b"ok"))
+        .map_err(|e| OutputError::new(dir, e))?;
+    std::fs::remove_file(&probe).map_err(wrap(&probe))
+}
+
 /// A CSV time series with a fixed header; every row is flushed, so an interrupted run keeps its rows.
 pub struct CsvSeries {
     path: PathBuf,
@@ -70,28 +81,39 @@ impl CsvSeries {
 
 /// Writes `value` as pretty JSON to `path` atomically (temporary file, then rename).
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputError> {
-    let tmp = path.with_extension("json.tmp");
-    let file = File::create(&tmp).map_err(wrap(&tmp))?;
-    // Streamed: a checkpoint of 2,000 broken tubes would be a gigabyte as one string.
-    let mut w = BufWriter::new(file);
-    serde_json::to_writer_pretty(&mut w, value)
-        .map_err(|e| std::io::Error::other(e.to_string()))
-        .map_err(wrap(&tmp))?;
-    w.write_all(b"\n").map_err(wrap(&tmp))?;
-    let f = w.into_inner().map_err(|e| wrap(&tmp)(e.into_error()))?;
-    f.sync_all().map_err(wrap(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(wrap(path))
+    write_atomic(path, |f| {
+        // Streamed: a checkpoint of 2,000 broken tubes would be a gigabyte as one string.
+        let mut w = BufWriter::new(f);
+        serde_json::to_writer_pretty(&mut w, value).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()
+    })
 }
 
 /// Writes `text` to `path` atomically (temporary file, then rename).
 pub fn write_text_atomic(path: &Path, text: &str) -> Result<(), OutputError> {
+    write_atomic(path, |mut f| {
+        f.write_all(text.as_bytes())?;
+        f.sync_all()
+    })
+}
+
+/// Writes `path` through `PATH.tmp` and a rename, so that `path` is always whole. On failure (a full
+/// disk) the temporary file is removed and the error names `path`, the file that could not be written.
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(File) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
     let mut name = path.file_name().unwrap_or_default().to_os_string();
     name.push(".tmp");
     let tmp = path.with_file_name(name);
-    let mut f = File::create(&tmp).map_err(wrap(&tmp))?;
-    f.write_all(text.as_bytes()).map_err(wrap(&tmp))?;
-    f.sync_all().map_err(wrap(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(wrap(path))
+    let written = File::create(&tmp)
+        .and_then(write)
+        .and_then(|()| std::fs::rename(&tmp, path));
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        OutputError::new(path, e)
+    })
 }
 
 pub mod sample;

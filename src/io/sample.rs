@@ -169,22 +169,29 @@ impl Sample {
                 self.n_tubes
             ));
         }
-        let finite = self.state.bodies.iter().all(|b| {
-            b.position.is_finite()
-                && b.orientation.is_finite()
-                && b.velocity.is_finite()
-                && b.angular_momentum.is_finite()
-        });
-        if !finite {
-            return Err("a sector has a non-finite position, orientation or velocity".into());
-        }
-        if let Some(c) = &self.cell
-            && !(c.radius > 0.0 && c.top > c.bottom)
-        {
-            return Err(format!(
-                "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom",
-                c.radius, c.bottom, c.top
-            ));
+        self.state.check().map_err(|e| format!("state: {e}"))?;
+        if let Some(c) = &self.cell {
+            if !(c.radius > 0.0 && c.top > c.bottom) {
+                return Err(format!(
+                    "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom",
+                    c.radius, c.bottom, c.top
+                ));
+            }
+            // Centres lie inside the cell: a sector's core is within the walls, its surface at most
+            // r beyond them (an overlap).
+            let inside = |p: DVec3| {
+                p.truncate().length() < c.radius && p.z > c.bottom && p.z < c.top
+            };
+            if let Some(i) = self.state.bodies.iter().position(|b| !inside(b.position)) {
+                let p = self.state.bodies[i].position;
+                return Err(format!(
+                    "sector {i} at {:?} m lies outside the cell (radius {} m, z from {} to {} m)",
+                    p.to_array(),
+                    c.radius,
+                    c.bottom,
+                    c.top
+                ));
+            }
         }
         for w in &self.walls {
             if !(w.point.is_finite()
@@ -203,6 +210,16 @@ impl Sample {
             return Err("sector_mass: volume and inertia_per_mass must be positive".into());
         }
         Ok(())
+    }
+
+    /// A digest of the sample (FNV-1a over its JSON form), recorded by checkpoints so that a run is
+    /// resumed only on the sample it started from.
+    pub fn fingerprint(&self) -> String {
+        let bytes = serde_json::to_vec(self).unwrap_or_default();
+        let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        format!("{hash:016x}")
     }
 
     /// The cell, or an error saying the sample has none.

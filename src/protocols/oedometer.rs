@@ -30,6 +30,7 @@ use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
 use crate::io::vtk::VtkSeries;
+use crate::io::sample::CellGeometry;
 use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::scene::StrengthScatter;
@@ -201,6 +202,10 @@ struct Progress {
     csv_bytes: u64,
     max_stress: f64,
     unload_records: Vec<UnloadRecord>,
+    /// Whether the outputs of the checkpoint's step (row, distributions, snapshot) are written: true for
+    /// a checkpoint taken after them, false for the final one, taken when the last phase ended before
+    /// them (a run extended by appended phases writes them then, as the longer run does).
+    observed: bool,
 }
 
 /// Whether a run of `cfg` may continue one written with `old`: the same config, or the same with phases
@@ -223,12 +228,72 @@ struct Checkpoint {
     version: u32,
     config: OedometerConfig,
     n_tubes: usize,
+    /// [`Sample::fingerprint`] of the sample the run started from.
+    sample_fingerprint: String,
     progress: Progress,
     state: EngineState,
 }
 
+impl Checkpoint {
+    /// Checks the checkpoint against the run that resumes it (its config, sample and CSV); the error
+    /// names the first bad record.
+    fn check(&self, cfg: &OedometerConfig, sample: &Sample, csv: &Path) -> Result<(), String> {
+        if !extends(cfg, &self.config) {
+            return Err("the config differs from the one the checkpoint was written with; resume with the same config (or the same with phases appended)".into());
+        }
+        if self.n_tubes != sample.n_tubes {
+            return Err(format!(
+                "written for {} tubes, the sample has {}",
+                self.n_tubes, sample.n_tubes
+            ));
+        }
+        if self.sample_fingerprint != sample.fingerprint() {
+            return Err("written for another sample (its fingerprint differs): resume with the --sample the run started from".into());
+        }
+        let p = &self.progress;
+        let o = &self.config.oedometer;
+        if p.phase > o.phases.len() {
+            return Err(format!(
+                "progress.phase = {} is beyond the {} phases of its programme",
+                p.phase,
+                o.phases.len()
+            ));
+        }
+        if p.levels_done.len() != o.stress_levels.len() {
+            return Err(format!(
+                "progress.levels_done has {} entries for {} stress_levels",
+                p.levels_done.len(),
+                o.stress_levels.len()
+            ));
+        }
+        let csv_len = std::fs::metadata(csv)
+            .map_err(|e| format!("cannot read {}: {e}", csv.display()))?
+            .len();
+        if p.csv_bytes > csv_len {
+            return Err(format!(
+                "progress.csv_bytes = {} but {} holds {csv_len} bytes: the CSV was cut or replaced",
+                p.csv_bytes,
+                csv.display()
+            ));
+        }
+        let numbers = [
+            p.phase_start_stress,
+            p.phase_start_time,
+            p.speed,
+            p.smoothed_stress,
+            p.servo_stress,
+            p.max_stress,
+        ];
+        if numbers.iter().any(|x| !x.is_finite()) || !(p.speed > 0.0) {
+            return Err("progress: a stress, time or speed is not finite (or the speed not > 0)".into());
+        }
+        self.state.check().map_err(|e| format!("state: {e}"))
+    }
+}
+
 const CHECKPOINT_FORMAT: &str = "shellcrush-oedometer-checkpoint";
-const CHECKPOINT_VERSION: u32 = 1;
+/// Version 2: the engine state carries its neighbour list, the progress `observed`.
+const CHECKPOINT_VERSION: u32 = 2;
 
 /// An unload phase: stress and strain at its start and end, and its secant modulus.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
@@ -319,8 +384,21 @@ impl OedometerConfig {
         }
     }
 
-    /// Checks the test against the sample (e0 bounds the reachable strain).
-    fn validate(&self, e0: f64) -> Result<(), String> {
+    /// Checks every value before any work: the laws and strengths (for the sample's tube, or without a
+    /// sample for the deposit's default one) and the programme; with the sample's e0, also that every
+    /// strain is one the sample allows.
+    pub fn validate(&self, e0: Option<f64>) -> Result<(), String> {
+        if e0.is_none() {
+            let tube = crate::protocols::deposit::oedometer_shell();
+            let model = Model {
+                tube: &tube,
+                links: &self.links,
+                contact: &self.contact,
+                engine: &self.engine,
+            };
+            model.engine_params()?;
+            model.strength_model()?;
+        }
         let o = &self.oedometer;
         positive("oedometer.plate_velocity", o.plate_velocity, "m/s")?;
         positive("oedometer.inertial_target", o.inertial_target, "-")?;
@@ -337,11 +415,20 @@ impl OedometerConfig {
         if o.phases.is_empty() {
             return Err("oedometer.phases is empty: give at least one phase".into());
         }
-        let limit = (1.0 + e0).ln();
+        if let Phase::Unload { .. } = o.phases[0] {
+            return Err(
+                "oedometer.phases[0] is an unload: nothing is loaded yet; start with a load".into(),
+            );
+        }
+        let limit = e0.map_or(f64::INFINITY, |e0| (1.0 + e0).ln());
         let within = |name: String, s: f64| -> Result<(), String> {
-            if !(s.is_finite() && s < limit) {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(format!("{name} = {s} must be a positive strain"));
+            }
+            if s >= limit {
                 return Err(format!(
-                    "{name} = {s} is beyond what the sample allows: strain ln(1 + e0) = {limit:.3} leaves no void (e0 = {e0:.3})"
+                    "{name} = {s} is beyond what the sample allows: strain ln(1 + e0) = {limit:.3} leaves no void (e0 = {:.3})",
+                    e0.unwrap_or(f64::NAN)
                 ));
             }
             Ok(())
@@ -445,7 +532,7 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
     let h0 = cell.top - cell.bottom;
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
     let e0 = cell.volume_to(cell.top) / solid - 1.0;
-    cfg.validate(e0).map_err(RunError::Config)?;
+    cfg.validate(Some(e0)).map_err(RunError::Config)?;
     scene
         .walls
         .push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
@@ -497,20 +584,8 @@ pub fn run(
     let csv_path = out.join("oedometer.csv");
     let (mut progress, mut csv) = if opts.resume {
         let cp = read_checkpoint(&checkpoint_path)?;
-        if !extends(cfg, &cp.config) {
-            return Err(RunError::Config(format!(
-                "{}: the config differs from the one the checkpoint was written with; resume with the same config (or the same with phases appended)",
-                checkpoint_path.display()
-            )));
-        }
-        if cp.n_tubes != sample.n_tubes {
-            return Err(RunError::Config(format!(
-                "{}: written for {} tubes, the sample has {}",
-                checkpoint_path.display(),
-                cp.n_tubes,
-                sample.n_tubes
-            )));
-        }
+        let bad = |e: String| RunError::Config(format!("{}: {e}", checkpoint_path.display()));
+        cp.check(cfg, sample, &csv_path).map_err(bad)?;
         // A finished run (phase past the last one) resumes to nothing: its summary and figures are
         // written again from the final checkpoint, so that a run killed between that checkpoint and
         // its summary is completed. Appended phases continue it.
@@ -523,7 +598,9 @@ pub fn run(
                 cp.progress.phase
             )));
         }
-        engine.restore(&cp.state)?;
+        engine
+            .restore(&cp.state)
+            .map_err(|e| bad(e.to_string()))?;
         let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
         (cp.progress, csv)
     } else {
@@ -540,6 +617,7 @@ pub fn run(
             csv_bytes: 0,
             max_stress: 0.0,
             unload_records: Vec::new(),
+            observed: false,
         };
         write_strengths(&engine, &layout, out)?;
         (progress, CsvSeries::create(&csv_path, &COLUMNS)?)
@@ -569,8 +647,8 @@ pub fn run(
     } else {
         Vec::new()
     };
-    // A resumed run has already written the outputs and the checkpoint of its first step.
-    let resumed_at = opts.resume.then(|| engine.counters().steps);
+    // A resumed run has already written the outputs of its first step, unless its checkpoint says not.
+    let resumed_at = (opts.resume && progress.observed).then(|| engine.counters().steps);
     let mut vtk = if o.vtk_every > 0 {
         let mut v = VtkSeries::new(out, "oedometer", opts.resume)?;
         // Snapshots written after the checkpoint are written again by the resumed run.
@@ -580,19 +658,25 @@ pub fn run(
         None
     };
     let mut interrupted = false;
-    let checkpoint =
-        |engine: &mut Engine, progress: &mut Progress, csv: &CsvSeries| -> Result<(), RunError> {
+    let fingerprint = sample.fingerprint();
+    // A checkpoint is an observation: the engine goes on as if none had been written.
+    let checkpoint = |engine: &Engine,
+                      progress: &mut Progress,
+                      csv: &CsvSeries,
+                      observed: bool|
+     -> Result<(), RunError> {
             progress.csv_bytes = csv.bytes()?;
+            progress.observed = observed;
             let cp = Checkpoint {
                 format: CHECKPOINT_FORMAT.into(),
                 version: CHECKPOINT_VERSION,
                 config: cfg.clone(),
                 n_tubes: sample.n_tubes,
+                sample_fingerprint: fingerprint.clone(),
                 progress: progress.clone(),
                 state: engine.state(),
             };
             write_json_atomic(&checkpoint_path, &cp)?;
-            engine.request_neighbour_rebuild();
             Ok(())
         };
     while progress.phase < o.phases.len() {
@@ -699,6 +783,12 @@ pub fn run(
             continue;
         }
         if step % o.output_every == 0 {
+            check_stable(&engine, &cell, sample.tube.outer_diameter).map_err(|e| {
+                RunError::Runtime(format!(
+                    "step {step}: {e}: the run is unstable (is engine.dt too large?); its rows so far and its last checkpoint are kept in {}",
+                    out.display()
+                ))
+            })?;
             let state = measure(
                 &engine,
                 &layout,
@@ -764,11 +854,11 @@ pub fn run(
         }
         let regular = o.checkpoint_every > 0 && step > 0 && step % o.checkpoint_every == 0;
         if regular {
-            checkpoint(&mut engine, &mut progress, &csv)?;
+            checkpoint(&engine, &mut progress, &csv, true)?;
         }
         if opts.stop_after_steps.is_some_and(|n| step >= n) {
             if !regular {
-                checkpoint(&mut engine, &mut progress, &csv)?;
+                checkpoint(&engine, &mut progress, &csv, true)?;
             }
             interrupted = true;
             break;
@@ -777,7 +867,7 @@ pub fn run(
     }
     status.finish();
     if !interrupted {
-        checkpoint(&mut engine, &mut progress, &csv)?;
+        checkpoint(&engine, &mut progress, &csv, false)?;
     }
     let rows = read_series(&csv_path)?;
     let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
@@ -827,6 +917,30 @@ pub fn run(
     };
     write_json_atomic(&out.join("summary.json"), &summary)?;
     Ok(summary)
+}
+
+/// The guard of every output row: the state is finite and every sector within a tube's size of the
+/// cell (walls and plates), which a blow-up breaks first.
+fn check_stable(engine: &Engine, cell: &CellGeometry, margin: f64) -> Result<(), String> {
+    let ke = engine.kinetic_energy();
+    if !ke.is_finite() {
+        return Err(format!("kinetic energy {ke} J"));
+    }
+    let top = engine.walls()[TOP].position.z;
+    let b = engine.bodies();
+    let outside = |p: DVec3| {
+        !(p.is_finite()
+            && p.truncate().length() < cell.radius + margin
+            && p.z > cell.bottom - margin
+            && p.z < top + margin)
+    };
+    match (0..b.len()).find(|&i| outside(b.position[i])) {
+        Some(i) => Err(format!(
+            "sector {i} at {:?} m is outside the cell",
+            b.position[i].to_array()
+        )),
+        None => Ok(()),
+    }
 }
 
 fn read_checkpoint(path: &Path) -> Result<Checkpoint, RunError> {

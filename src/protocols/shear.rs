@@ -95,6 +95,30 @@ impl LoadFrame for ShearBox {
 }
 
 impl ShearConfig {
+    /// The stopping and output settings of `[shear]`.
+    pub fn control(&self) -> TestControl {
+        let p = &self.shear;
+        TestControl {
+            velocity: p.velocity,
+            max_displacement: p.max_displacement,
+            stop_fragments: p.stop_fragments,
+            collapse_force_fraction: p.collapse_force_fraction,
+            collapse_window: p.collapse_window,
+            output_every: p.output_every,
+            vtk_every: p.vtk_every,
+        }
+    }
+
+    /// Checks every value before any work: the model's laws and strengths, and `[shear]`.
+    pub fn validate(&self) -> Result<(), String> {
+        let model = self.model();
+        model.engine_params()?;
+        model.strength_model()?;
+        self.control()
+            .validate("shear")
+            .map_err(|e| e.to_string())
+    }
+
     /// The model part of the config (everything but the `[shear]` section).
     pub fn model(&self) -> Model<'_> {
         Model {
@@ -121,15 +145,7 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
     let mut grips = Vec::new();
     grips.extend(upper.iter().map(|&i| (i, DVec3::new(p.velocity, 0.0, 0.0))));
     grips.extend(lower.iter().map(|&i| (i, DVec3::ZERO)));
-    let control = TestControl {
-        velocity: p.velocity,
-        max_displacement: p.max_displacement,
-        stop_fragments: p.stop_fragments,
-        collapse_force_fraction: p.collapse_force_fraction,
-        collapse_window: p.collapse_window,
-        output_every: p.output_every,
-        vtk_every: p.vtk_every,
-    };
+    let control = cfg.control();
     let strength = model
         .nominal_strength()
         .map_err(RunError::Config)?

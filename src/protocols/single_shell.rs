@@ -43,6 +43,9 @@ pub enum RunError {
     /// Output could not be written.
     #[error("{0}")]
     Output(#[from] OutputError),
+    /// The run went wrong while running (non-finite state, a sector thrown out of its cell).
+    #[error("{0}")]
+    Runtime(String),
 }
 
 /// How a test measures its load: the displacement of the driven side and the forces on both sides.
@@ -348,7 +351,7 @@ pub fn run_test(
 
 impl TestControl {
     /// Checks the stopping and output settings of section `[section]`.
-    fn validate(&self, section: &str) -> Result<(), RunError> {
+    pub fn validate(&self, section: &str) -> Result<(), RunError> {
         use crate::config::positive;
         let name = |k: &str| format!("{section}.{k}");
         let velocity_key = if section == "urc" {

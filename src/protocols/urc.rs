@@ -98,6 +98,30 @@ impl LoadFrame for Plates {
 }
 
 impl UrcConfig {
+    /// The stopping and output settings of `[urc]`.
+    pub fn control(&self) -> TestControl {
+        let p = &self.urc;
+        TestControl {
+            velocity: p.plate_velocity,
+            max_displacement: p.max_displacement,
+            stop_fragments: p.stop_fragments,
+            collapse_force_fraction: p.collapse_force_fraction,
+            collapse_window: p.collapse_window,
+            output_every: p.output_every,
+            vtk_every: p.vtk_every,
+        }
+    }
+
+    /// Checks every value before any work: the model's laws and strengths, and `[urc]`.
+    pub fn validate(&self) -> Result<(), String> {
+        let model = self.model();
+        model.engine_params()?;
+        model.strength_model()?;
+        self.control()
+            .validate("urc")
+            .map_err(|e| e.to_string())
+    }
+
     /// The model part of the config (everything but the `[urc]` section).
     pub fn model(&self) -> Model<'_> {
         Model {
@@ -213,16 +237,7 @@ pub fn run(
         ..cfg.clone()
     };
     let model = tested.model();
-    let p = &cfg.urc;
-    let control = TestControl {
-        velocity: p.plate_velocity,
-        max_displacement: p.max_displacement,
-        stop_fragments: p.stop_fragments,
-        collapse_force_fraction: p.collapse_force_fraction,
-        collapse_window: p.collapse_window,
-        output_every: p.output_every,
-        vtk_every: p.vtk_every,
-    };
+    let control = cfg.control();
     let strength = model.nominal_strength().map_err(RunError::Config)?.normal;
     run_test(
         "urc",

@@ -456,8 +456,7 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
         .filter(|(l, _)| holds[l.interface as usize])
         .map(|(_, s)| *s)
         .collect();
-    state.walls.clear();
-    state.wall_contacts.clear();
+    state = state.without_walls();
     state.contacts.clear();
 
     let m = &sector.mass;

@@ -134,6 +134,7 @@ pub fn sample_of(tube: &TubeGeometry, poses: &[(DVec3, DQuat)]) -> Sample {
             contacts: Vec::new(),
             walls: Vec::new(),
             wall_contacts: Vec::new(),
+            neighbours: None,
         },
     }
 }

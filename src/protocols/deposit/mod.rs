@@ -593,9 +593,7 @@ pub fn settle_poses(
         bottom,
         top,
     };
-    let mut state = engine.state();
-    state.walls.clear();
-    state.wall_contacts.clear();
+    let state = engine.state().without_walls();
     let sample = Sample {
         format: crate::io::sample::SAMPLE_FORMAT.into(),
         version: crate::io::sample::SAMPLE_VERSION,

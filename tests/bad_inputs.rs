@@ -1,0 +1,374 @@
+//! A corpus of bad inputs for every parser (configs of each command, samples, checkpoints, sweeps,
+//! Rockable files, images, detection and measurement CSVs, options): each is refused with exit status 1
+//! and one line naming the file (and the record, key or field), before any work and without writing.
+
+mod common;
+use common::{assert_one_line_error, bin, sample_of};
+use serde_json::Value;
+use shellcrush::io::Sample;
+use shellcrush::io::sample::CellGeometry;
+use shellcrush::math::{DQuat, DVec3};
+use shellcrush::protocols::deposit::oedometer_shell;
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shellcrush-bad-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the binary with `args`; expects exit 1 and one line holding every needle.
+fn refused(args: &[&OsStr], needles: &[&str]) -> Output {
+    let out = bin().args(args).output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_one_line_error(&out, needles);
+    out
+}
+
+fn os(s: &str) -> &OsStr {
+    OsStr::new(s)
+}
+
+/// Four tubes of the oedometer shell standing apart on the floor of a 10 cm cell.
+fn cell_sample() -> Sample {
+    let tube = oedometer_shell();
+    let z = tube.length / 2.0 + 1e-3;
+    let poses: Vec<(DVec3, DQuat)> = [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+        .iter()
+        .map(|&(x, y)| (DVec3::new(0.015 * x, 0.015 * y, z), DQuat::IDENTITY))
+        .collect();
+    let mut s = sample_of(&tube, &poses);
+    s.cell = Some(CellGeometry {
+        radius: 0.05,
+        bottom: 0.0,
+        top: tube.length + 2e-3,
+    });
+    s
+}
+
+fn write_json(path: &Path, v: &Value) {
+    std::fs::write(path, serde_json::to_string_pretty(v).unwrap()).unwrap();
+}
+
+/// A copy of the sample file with `edit` applied to its JSON.
+fn spoiled(dir: &Path, name: &str, good: &Value, edit: impl FnOnce(&mut Value)) -> PathBuf {
+    let mut v = good.clone();
+    edit(&mut v);
+    let p = dir.join(name);
+    write_json(&p, &v);
+    p
+}
+
+#[test]
+fn bad_samples_are_refused_naming_the_file_and_record() {
+    let d = scratch("samples");
+    let good_path = d.join("good.json");
+    cell_sample().write(&good_path).unwrap();
+    let good: Value = serde_json::from_str(&std::fs::read_to_string(&good_path).unwrap()).unwrap();
+    let cases: Vec<(&str, Box<dyn FnOnce(&mut Value)>, Vec<&str>)> = vec![
+        (
+            "zero-quaternion.json",
+            Box::new(|v| v["state"]["bodies"][3]["orientation"] = serde_json::json!([0.0, 0.0, 0.0, 0.0])),
+            vec!["sector 3", "unit quaternion"],
+        ),
+        (
+            "far.json",
+            Box::new(|v| {
+                let x = v["state"]["bodies"][5]["position"][0].as_f64().unwrap();
+                v["state"]["bodies"][5]["position"][0] = Value::from(x + 1.0);
+            }),
+            vec!["sector 5", "outside the cell"],
+        ),
+        (
+            "count.json",
+            Box::new(|v| v["n_tubes"] = Value::from(5)),
+            vec!["sectors for 5 tubes"],
+        ),
+        (
+            "version.json",
+            Box::new(|v| v["version"] = Value::from(99)),
+            vec!["version", "99"],
+        ),
+        (
+            "format.json",
+            Box::new(|v| v["format"] = Value::from("something-else")),
+            vec!["format"],
+        ),
+        (
+            "type.json",
+            Box::new(|v| v["state"]["bodies"][0]["velocity"] = Value::from("fast")),
+            vec!["invalid type"],
+        ),
+        (
+            "contact.json",
+            Box::new(|v| {
+                v["state"]["contacts"] = serde_json::json!([{
+                    "a": 0, "b": 999, "kind": "VertexVertex", "fa": 0, "fb": 0, "gap": 0.0,
+                    "overlap": 0.0, "tangential": [0.0, 0.0, 0.0], "viscosity": 0.0,
+                    "force": [0.0, 0.0, 0.0], "point": [0.0, 0.0, 0.0]
+                }])
+            }),
+            vec!["contact 0"],
+        ),
+        (
+            "cell.json",
+            Box::new(|v| v["cell"]["radius"] = Value::from(-0.1)),
+            vec!["cell radius"],
+        ),
+    ];
+    for (name, edit, needles) in cases {
+        let p = spoiled(&d, name, &good, edit);
+        let out = d.join(format!("out-{name}"));
+        let mut n = needles.clone();
+        n.push(name);
+        refused(
+            &[
+                os("oedometer"),
+                os("--sample"),
+                p.as_os_str(),
+                os("--out"),
+                out.as_os_str(),
+                os("--stop-after-steps"),
+                os("10"),
+            ],
+            &n,
+        );
+        assert!(!out.join("oedometer.csv").exists(), "{name}: nothing written");
+        // The same file is refused the same way by every command that reads samples.
+        refused(
+            &[os("export-rockable"), p.as_os_str(), os("--out"), d.join("x").as_os_str()],
+            &[name],
+        );
+    }
+    let text = std::fs::read_to_string(&good_path).unwrap();
+    let cut = d.join("truncated.json");
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
+    refused(
+        &[os("voxelize"), cut.as_os_str(), os("--voxel"), os("1e-3"), os("--out"), d.join("img.json").as_os_str()],
+        &["truncated.json", "truncated"],
+    );
+    refused(
+        &[os("oedometer"), os("--sample"), d.join("missing.json").as_os_str(), os("--out"), d.join("m").as_os_str()],
+        &["missing.json"],
+    );
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+#[test]
+fn bad_checkpoints_are_refused_and_nothing_is_written() {
+    let d = scratch("checkpoints");
+    let sample = d.join("sample.json");
+    cell_sample().write(&sample).unwrap();
+    let out = d.join("run");
+    let base = |extra: &[&str]| {
+        let mut a: Vec<std::ffi::OsString> = vec![
+            "oedometer".into(),
+            "--sample".into(),
+            sample.clone().into(),
+            "--out".into(),
+            out.clone().into(),
+        ];
+        a.extend(extra.iter().map(|s| s.into()));
+        a
+    };
+    let ok = bin().args(base(&["--stop-after-steps", "300"])).output().unwrap();
+    common::assert_success(&ok);
+    let cp = out.join("checkpoint.json");
+    let good = read_json(&cp);
+    let csv = std::fs::read(out.join("oedometer.csv")).unwrap();
+    let cases: Vec<(Box<dyn FnOnce(&mut Value)>, Vec<&str>)> = vec![
+        (
+            Box::new(|v| {
+                v["progress"]["levels_done"].as_array_mut().unwrap().pop();
+            }),
+            vec!["levels_done"],
+        ),
+        (
+            Box::new(|v| v["progress"]["csv_bytes"] = Value::from(10_000_000)),
+            vec!["csv_bytes"],
+        ),
+        (
+            Box::new(|v| v["progress"]["phase"] = Value::from(7)),
+            vec!["progress.phase"],
+        ),
+        (
+            Box::new(|v| v["sample_fingerprint"] = Value::from("0000000000000000")),
+            vec!["another sample"],
+        ),
+        (
+            Box::new(|v| v["state"]["bodies"][2]["orientation"] = serde_json::json!([0.0, 0.0, 0.0, 0.0])),
+            vec!["sector 2", "unit quaternion"],
+        ),
+        (
+            Box::new(|v| v["version"] = Value::from(1)),
+            vec!["version 1"],
+        ),
+        (
+            Box::new(|v| v["state"]["neighbours"]["pairs"] = serde_json::json!([[3, 2]])),
+            vec!["neighbours", "pair"],
+        ),
+        (
+            Box::new(|v| v["state"]["bodies"].as_array_mut().unwrap().truncate(5)),
+            vec!["state has 5 bodies"],
+        ),
+    ];
+    for (edit, needles) in cases {
+        let mut v = good.clone();
+        edit(&mut v);
+        write_json(&cp, &v);
+        let mut n = needles.clone();
+        n.push("checkpoint.json");
+        let args = base(&["--resume"]);
+        let args: Vec<&OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+        refused(&args, &n);
+        assert_eq!(std::fs::read(out.join("oedometer.csv")).unwrap(), csv, "{needles:?}: rows kept");
+    }
+    std::fs::write(&cp, "{ \"format\": ").unwrap();
+    let args = base(&["--resume"]);
+    let args: Vec<&OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+    refused(&args, &["checkpoint.json"]);
+    // Resuming on another sample of the same size.
+    write_json(&cp, &good);
+    let mut other = cell_sample();
+    other.state.bodies[0].position.z += 1e-4;
+    let other_path = d.join("other.json");
+    other.write(&other_path).unwrap();
+    refused(
+        &[os("oedometer"), os("--sample"), other_path.as_os_str(), os("--out"), out.as_os_str(), os("--resume")],
+        &["checkpoint.json", "another sample"],
+    );
+}
+
+/// (command, config text, needles): each config is refused before any work.
+const CONFIGS: &[(&str, &str, &[&str])] = &[
+    ("urc", "[links]\nk_nromal = 1.0\n", &["k_nromal", ":2"]),
+    ("urc", "[links]\nk_normal = -5.5e6\n", &["links.k_normal"]),
+    ("urc", "[links]\nk_normal = \"stiff\"\n", &["invalid type", ":2"]),
+    ("urc", "[engine]\ndt = 1.0\n", &["engine.dt", "critical"]),
+    ("urc", "[contact.sector]\nmu = -0.3\n", &["contact.sector.mu"]),
+    ("urc", "[urc]\nstop_fragments = 1\n", &["urc.stop_fragments"]),
+    ("urc", "[tube]\nn_circ = 2\n", &["n_circ"]),
+    ("urc", "[links]\nstrength_tangential = 1.0\nstrength_ratio = 0.3\n", &["not both"]),
+    ("urc", "[links]\nweibull_modulus = \"off\"\n", &["weibull_modulus", "none"]),
+    ("urc", "include = \"nowhere.toml\"\n", &["nowhere.toml"]),
+    ("urc", "[links\n", &[":1"]),
+    ("shear", "[shear]\nvelocity = 0.0\n", &["shear.velocity"]),
+    ("shear", "[shaer]\nvelocity = 0.1\n", &["shaer"]),
+    ("deposit", "[packing]\ntubes = 0\n", &["packing.tubes"]),
+    ("deposit", "[cell]\ndiameter = 0.02\n", &["cell.diameter"]),
+    ("deposit", "[deposit]\nengine = \"bullet\"\n", &["bullet"]),
+    ("deposit", "[contact.wall]\ndamping_ratio = 2.0\n", &["contact.wall.damping_ratio"]),
+    ("oedometer", "[oedometer]\nplate_speed = 1.0\n", &["plate_speed"]),
+    ("oedometer", "[oedometer]\nphases = [{ action = \"load\", until_strain = -0.1 }]\n", &["oedometer.phases[0].until_strain"]),
+    ("oedometer", "[oedometer]\nphases = [{ action = \"unload\", until_stress_fraction = 0.5 }]\n", &["oedometer.phases[0]", "unload"]),
+    ("oedometer", "[oedometer]\nphases = []\n", &["oedometer.phases"]),
+    ("oedometer", "[oedometer]\nphases = [{ action = \"hold\", stress = 1e5 }]\n", &["duration"]),
+    ("oedometer", "[oedometer]\noutput_every = 0\n", &["oedometer.output_every"]),
+    ("oedometer", "[engine]\ncundall_damping = 1.5\n", &["engine.cundall_damping"]),
+    ("oedometer", "[links]\nq = 0.0\n", &["links.q"]),
+];
+
+#[test]
+fn bad_configs_of_every_command_are_refused_before_any_work() {
+    let d = scratch("configs");
+    for (k, (command, text, needles)) in CONFIGS.iter().enumerate() {
+        let cfg = d.join(format!("c{k}.toml"));
+        std::fs::write(&cfg, text).unwrap();
+        let out = d.join(format!("out{k}"));
+        let started = std::time::Instant::now();
+        let mut n = needles.to_vec();
+        let name = format!("c{k}.toml");
+        n.push(&name);
+        // The oedometer without --sample would make the built-in deposit first: it must not start.
+        refused(&[os(command), cfg.as_os_str(), os("--out"), out.as_os_str()], &n);
+        assert!(started.elapsed().as_secs_f64() < 20.0, "{command} {text}: refused late");
+        assert!(!out.join("deposit").exists(), "{command} {text}: work started");
+    }
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_the_first_run() {
+    let d = scratch("sweeps");
+    let sweep = d.join("sweep.toml");
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "command = \"urc\"\n[[parameter]]\nkey = \"links.k_normal\"\nvalues = [5.5e6, -1.0]\n",
+            &["run r001", "links.k_normal"],
+        ),
+        (
+            "command = \"urc\"\n[[parameter]]\nkey = \"links.k_nromal\"\nvalues = [1.0]\n",
+            &["k_nromal"],
+        ),
+        ("command = \"urc\"\nparameters = 3\n", &["parameters"]),
+        ("command = \"oedometer\"\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0]\n", &["sample"]),
+    ];
+    for (text, needles) in cases {
+        std::fs::write(&sweep, text).unwrap();
+        let out = d.join("out");
+        let mut n = needles.to_vec();
+        n.push("sweep.toml");
+        refused(&[os("batch"), sweep.as_os_str(), os("--out"), out.as_os_str()], &n);
+        assert!(!out.join("runs").exists(), "{text}: a run started");
+    }
+}
+
+#[test]
+fn bad_files_of_the_other_parsers_are_refused() {
+    let d = scratch("files");
+    // A Rockable configuration.
+    let conf = d.join("conf0");
+    std::fs::write(&conf, "Rockable 20.02.2017\nt 0\ndt banana\n").unwrap();
+    refused(&[os("import-rockable"), conf.as_os_str(), os("--out"), d.join("s.json").as_os_str()], &["conf0"]);
+    // A raw image whose header is not JSON, and a missing image.
+    let header = d.join("image.json");
+    std::fs::write(&header, "{ \"dims\": [1, 2").unwrap();
+    let find = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/find-shells.toml");
+    refused(&[os("find-shells"), header.as_os_str(), find.as_os_str(), os("--out"), d.join("f").as_os_str()], &["image.json"]);
+    refused(
+        &[os("find-shells"), d.join("none.tif").as_os_str(), find.as_os_str(), os("--out"), d.join("f").as_os_str()],
+        &["none.tif"],
+    );
+    // A detections CSV with a word for a number.
+    let det = d.join("detections.csv");
+    std::fs::write(&det, "shell,cx,cy,cz,ax,ay,az\n0,0.1,0.2,zero,0,0,1\n").unwrap();
+    refused(&[os("import-shells"), det.as_os_str(), os("--out"), d.join("i").as_os_str()], &["detections.csv"]);
+    // Measurement CSVs of the calibration: a word, and strengths all equal.
+    for (name, rows) in [("word.csv", "peak_force_n\n100\nstrong\n"), ("equal.csv", "peak_force_n\n100\n100\n100\n")] {
+        std::fs::write(d.join(name), rows).unwrap();
+        let cfg = d.join(format!("{name}.toml"));
+        std::fs::write(
+            &cfg,
+            format!("[measurements]\nurc_csv = \"{name}\"\nshear_failure_force = 2000.0\n"),
+        )
+        .unwrap();
+        refused(&[os("calibrate"), cfg.as_os_str(), os("--out"), d.join("c").as_os_str()], &[name]);
+    }
+    // Prediction from a run directory without its CSV.
+    refused(&[os("predict"), os("--run"), d.as_os_str()], &["oedometer.csv"]);
+}
+
+#[test]
+fn bad_options_and_outputs_are_refused_at_once() {
+    let d = scratch("options");
+    refused(&[os("--threads"), os("100000"), os("urc"), os("--out"), d.join("u").as_os_str()], &["--threads"]);
+    // An output directory that cannot be made (a file stands in its way): refused before the deposit.
+    let file = d.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
+    let started = std::time::Instant::now();
+    refused(&[os("deposit"), cfg.as_os_str(), os("--out"), file.join("out").as_os_str()], &["a-file"]);
+    assert!(started.elapsed().as_secs_f64() < 5.0, "refused only after the deposit");
+}
+

@@ -1,0 +1,174 @@
+//! A checkpoint is an observation: an oedometer run stopped and resumed at any step (right after an
+//! interface broke, in the middle of a neighbour-list interval, many times over), written with any
+//! checkpoint interval, or extended by an appended phase, writes the same bytes as the uninterrupted run,
+//! on 1 and 2 threads.
+
+use shellcrush::config::load;
+use shellcrush::io::Sample;
+use shellcrush::protocols::deposit::{self, DepositConfig};
+use shellcrush::protocols::oedometer::{self, OedometerConfig, Phase, RateControl, RunOptions};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shellcrush-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The shipped quick sample (configs/deposit-20.toml), made once.
+fn sample() -> &'static Sample {
+    static S: OnceLock<Sample> = OnceLock::new();
+    S.get_or_init(|| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
+        let cfg: DepositConfig = load(Some(&path)).unwrap();
+        deposit::run(&cfg, None, false).unwrap().0
+    })
+}
+
+/// Table 3 laws (Weibull strengths), a fast plate so that interfaces break within a few 10,000 steps,
+/// and a load-unload-reload programme.
+fn programme() -> OedometerConfig {
+    let mut cfg = OedometerConfig::default();
+    let o = &mut cfg.oedometer;
+    o.control = RateControl::Constant;
+    o.plate_velocity = 0.5;
+    o.max_plate_velocity = 0.5;
+    o.output_every = 100;
+    o.checkpoint_every = 0;
+    o.stress_levels = vec![0.14e6];
+    o.phases = vec![
+        Phase::Load {
+            until_strain: Some(0.045),
+            until_stress: None,
+        },
+        Phase::Unload {
+            until_stress: None,
+            until_stress_fraction: Some(0.5),
+            until_strain: None,
+        },
+        Phase::Load {
+            until_strain: Some(0.055),
+            until_stress: None,
+        },
+    ];
+    cfg
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
+fn run(cfg: &OedometerConfig, dir: &Path, resume: bool, stop: Option<u64>) -> oedometer::OedometerSummary {
+    let opts = RunOptions {
+        resume,
+        stop_after_steps: stop,
+        progress: false,
+    };
+    oedometer::run(cfg, sample(), dir, &opts).unwrap()
+}
+
+fn bytes(dir: &Path, file: &str) -> Vec<u8> {
+    std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
+}
+
+/// The outputs that must not depend on how the run was split (summary.json holds wall times).
+const OUTPUTS: [&str; 4] = [
+    "oedometer.csv",
+    "checkpoint.json",
+    "link_strengths.csv",
+    "gsd_0.14MPa.csv",
+];
+
+fn assert_same(a: &Path, b: &Path, what: &str) {
+    for f in OUTPUTS {
+        assert!(bytes(a, f) == bytes(b, f), "{what}: {f} differs");
+    }
+}
+
+/// Steps at which interfaces broke in a finished run (from its final checkpoint).
+fn break_steps(dir: &Path) -> Vec<u64> {
+    let cp: serde_json::Value = serde_json::from_slice(&bytes(dir, "checkpoint.json")).unwrap();
+    let dt = serde_json::from_slice::<serde_json::Value>(&bytes(dir, "summary.json")).unwrap()["dt_s"]
+        .as_f64()
+        .unwrap();
+    let mut steps: Vec<u64> = cp["state"]["broken_at"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|t| t.as_f64())
+        .map(|t| (t / dt).round() as u64)
+        .collect();
+    steps.sort_unstable();
+    steps.dedup();
+    steps
+}
+
+#[test]
+fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
+    let cfg = programme();
+    let straight = scratch("straight");
+    let total = pool(2).install(|| run(&cfg, &straight, false, None)).steps;
+    let breaks = break_steps(&straight);
+    assert!(breaks.len() >= 3, "only {} break steps", breaks.len());
+    assert!(total > 20_000, "{total} steps");
+
+    // Many splits in one chain: right after breaks (and the step after), in the middle of neighbour-list
+    // intervals, at an output step, and near the end.
+    let mut splits = vec![
+        1,
+        1237,
+        5000,
+        breaks[0],
+        breaks[0] + 1,
+        breaks[1],
+        breaks[breaks.len() / 2],
+        total / 2 + 17,
+        total - 3,
+    ];
+    splits.sort_unstable();
+    splits.dedup();
+    for threads in [1, 2] {
+        let chain = scratch(&format!("chain-{threads}"));
+        pool(threads).install(|| {
+            for (k, &s) in splits.iter().enumerate() {
+                let r = run(&cfg, &chain, k > 0, Some(s));
+                assert!(r.interrupted && r.steps == s, "stopped at {} for {s}", r.steps);
+            }
+            let r = run(&cfg, &chain, true, None);
+            assert_eq!(r.steps, total);
+        });
+        assert_same(&straight, &chain, &format!("split at {splits:?} on {threads} threads"));
+    }
+
+    // Checkpoints written often or rarely change no row and no state.
+    for every in [200, 7000] {
+        let mut c = cfg.clone();
+        c.oedometer.checkpoint_every = every;
+        let dir = scratch(&format!("every-{every}"));
+        pool(2).install(|| run(&c, &dir, false, None));
+        assert!(
+            bytes(&straight, "oedometer.csv") == bytes(&dir, "oedometer.csv"),
+            "checkpoint_every = {every}: rows differ"
+        );
+        let state = |d: &Path| {
+            let v: serde_json::Value = serde_json::from_slice(&bytes(d, "checkpoint.json")).unwrap();
+            v["state"].clone()
+        };
+        assert!(state(&straight) == state(&dir), "checkpoint_every = {every}: final state differs");
+    }
+
+    // A finished run extended by an appended phase ends as the longer programme run at once.
+    let mut short = cfg.clone();
+    short.oedometer.phases.pop();
+    let extended = scratch("extended");
+    pool(2).install(|| {
+        run(&short, &extended, false, None);
+        run(&cfg, &extended, true, None);
+    });
+    assert_same(&straight, &extended, "extended by a phase");
+}
