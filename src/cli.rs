@@ -131,11 +131,20 @@ enum Command {
     ExportRockable {
         /// Sample file.
         sample: PathBuf,
-        /// Model config ([links], [contact], [engine], [urc]); built-in defaults when omitted.
+        /// Model config ([links], [contact], [engine], [urc]); with --oedometer an oedometer config;
+        /// laid over the built-in defaults.
         #[arg(long)]
         config: Option<PathBuf>,
-        /// End time of the native run, s (default: the URC's travel for a URC sample, else 0.05 s).
+        /// Export the oedometer test of the config (its defaults, Table 3, with the file laid over them):
+        /// the top plate driven at the programme's velocity to its final strain, both plates tracked.
         #[arg(long)]
+        oedometer: bool,
+        /// With --oedometer: a native snapshot (conf file) every this much strain.
+        #[arg(long, default_value_t = 0.01, requires = "oedometer")]
+        snapshot_strain: f64,
+        /// End time of the native run, s (default: the URC's travel for a URC sample, else 0.05 s; with
+        /// --oedometer the programme's final strain sets it).
+        #[arg(long, conflicts_with = "oedometer")]
         tmax: Option<f64>,
         /// Output directory.
         #[arg(long)]
@@ -239,7 +248,7 @@ pub fn run() -> Result<(), String> {
             let sample = sample.map(|p| Sample::read(&p)).transpose()?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
             let s =
-                urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| e.to_string());
+                urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| run_error(&config, e));
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "urc", &cfg, steps)?;
             print_summary(&s?, &out, "f_I*");
@@ -249,7 +258,7 @@ pub fn run() -> Result<(), String> {
             let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate().map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let s = shear::run(&cfg, Some(&out), progress).map_err(|e| e.to_string());
+            let s = shear::run(&cfg, Some(&out), progress).map_err(|e| run_error(&config, e));
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "shear", &cfg, steps)?;
             print_summary(&s?, &out, "f_II*");
@@ -259,7 +268,7 @@ pub fn run() -> Result<(), String> {
             let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate().map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let r = deposit::run(&cfg, Some(&out), progress).map_err(|e| e.to_string());
+            let r = deposit::run(&cfg, Some(&out), progress).map_err(|e| run_error(&config, e));
             let steps = r
                 .as_ref()
                 .map(|r| Some(r.1.dem_steps))
@@ -330,7 +339,13 @@ pub fn run() -> Result<(), String> {
                 stop_after_steps,
                 progress,
             };
-            let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| e.to_string());
+            let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {
+                // The time step (the config's) against the sample's sectors.
+                crate::protocols::single_shell::RunError::Engine(_) => {
+                    in_config(&config, e.to_string())
+                }
+                other => other.to_string(),
+            });
             let steps = r.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "oedometer", &cfg, steps)?;
             let s = r?;
@@ -412,14 +427,28 @@ pub fn run() -> Result<(), String> {
         Command::ExportRockable {
             sample,
             config,
+            oedometer,
+            snapshot_strain,
             tmax,
             out,
         } => {
             let sample = Sample::read(&sample)?;
-            let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-            let r = rockable::export::export(&sample, &cfg, tmax, &out).map_err(|e| e.to_string());
-            let status = r.as_ref().map(|_| None).map_err(String::clone);
-            recorded(&clock, &out, "export-rockable", &cfg, status)?;
+            let r = if oedometer {
+                let cfg: oedometer::OedometerConfig =
+                    load(config.as_deref()).map_err(|e| e.to_string())?;
+                let r = rockable::export::export_oedometer(&sample, &cfg, snapshot_strain, &out)
+                    .map_err(|e| run_error(&config, e));
+                let status = r.as_ref().map(|_| None).map_err(String::clone);
+                recorded(&clock, &out, "export-rockable", &cfg, status)?;
+                r
+            } else {
+                let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
+                let r = rockable::export::export(&sample, &cfg, tmax, &out)
+                    .map_err(|e| run_error(&config, e));
+                let status = r.as_ref().map(|_| None).map_err(String::clone);
+                recorded(&clock, &out, "export-rockable", &cfg, status)?;
+                r
+            };
             let r = r?;
             for w in &r.warnings {
                 eprintln!("warning: {w}");
@@ -659,6 +688,15 @@ fn in_config(config: &Option<std::path::PathBuf>, e: String) -> String {
     match config {
         Some(p) => format!("{}: {e}", p.display()),
         None => format!("built-in defaults: {e}"),
+    }
+}
+
+/// A run's error; one the engine or a config value caused is prefixed with the config file.
+fn run_error(config: &Option<std::path::PathBuf>, e: crate::protocols::single_shell::RunError) -> String {
+    use crate::protocols::single_shell::RunError;
+    match e {
+        RunError::Engine(_) | RunError::Config(_) => in_config(config, e.to_string()),
+        other => other.to_string(),
     }
 }
 

@@ -300,6 +300,21 @@ impl Model<'_> {
         check(e.gravity.iter().all(|g| g.is_finite()), || {
             "engine.gravity must be finite".into()
         })?;
+        positive("engine.skin", e.skin, "m")?;
+        check((0.0..1.0).contains(&e.cundall_damping), || {
+            format!(
+                "engine.cundall_damping = {} must be in [0, 1) (the paper's 0.3)",
+                e.cundall_damping
+            )
+        })?;
+        if let TimeStep::Auto { safety } = time_step {
+            check(safety > 0.0 && safety <= 1.0, || {
+                format!("engine.dt_safety = {safety} must be in (0, 1]")
+            })?;
+        }
+        if let TimeStep::Fixed(dt) = time_step {
+            positive("engine.dt", dt, "s")?;
+        }
         let n = self.tube.n_circ;
         Ok(EngineParams {
             time_step,
@@ -432,7 +447,9 @@ fn read_table_at(
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut merged = toml::Table::new();
     for name in names {
-        let included = read_table_at(&dir.join(&name), chain)?;
+        let included = read_table_at(&dir.join(&name), chain).map_err(|ConfigError(e)| {
+            ConfigError(format!("{}: include = \"{name}\": {e}", path.display()))
+        })?;
         merge_tables(&mut merged, included);
     }
     chain.pop();

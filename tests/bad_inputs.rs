@@ -8,7 +8,13 @@ use serde_json::Value;
 use shellcrush::io::Sample;
 use shellcrush::io::sample::CellGeometry;
 use shellcrush::math::{DQuat, DVec3};
+use shellcrush::config::Model;
+use shellcrush::engine::Engine;
+use shellcrush::engine::link_law::LinkStrength;
 use shellcrush::protocols::deposit::oedometer_shell;
+use shellcrush::protocols::oedometer::OedometerConfig;
+use shellcrush::protocols::packing::tube_scene;
+use shellcrush::scene::StrengthModel;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -47,6 +53,22 @@ fn cell_sample() -> Sample {
         .map(|&(x, y)| (DVec3::new(0.015 * x, 0.015 * y, z), DQuat::IDENTITY))
         .collect();
     let mut s = sample_of(&tube, &poses);
+    // The engine's own state of these tubes (links and interfaces included), as a deposit writes it.
+    let mut strengths = StrengthModel::Uniform(LinkStrength {
+        normal: 1e9,
+        tangential: 1e9,
+    });
+    let placed: Vec<(DQuat, DVec3)> = poses.iter().map(|&(c, q)| (q, c)).collect();
+    let scene = tube_scene(&tube, &placed, &mut strengths).unwrap().scene;
+    let cfg = OedometerConfig::default();
+    let model = Model {
+        tube: &tube,
+        links: &cfg.links,
+        contact: &cfg.contact,
+        engine: &cfg.engine,
+    };
+    let engine = Engine::new(scene, model.engine_params().unwrap()).unwrap();
+    s.state = engine.state().without_walls();
     s.cell = Some(CellGeometry {
         radius: 0.05,
         bottom: 0.0,
@@ -305,7 +327,7 @@ fn bad_sweeps_are_refused_before_the_first_run() {
     let cases: &[(&str, &[&str])] = &[
         (
             "command = \"urc\"\n[[parameter]]\nkey = \"links.k_normal\"\nvalues = [5.5e6, -1.0]\n",
-            &["run r001", "links.k_normal"],
+            &["links.k_normal = -1"],
         ),
         (
             "command = \"urc\"\n[[parameter]]\nkey = \"links.k_nromal\"\nvalues = [1.0]\n",
@@ -356,7 +378,7 @@ fn bad_files_of_the_other_parsers_are_refused() {
         refused(&[os("calibrate"), cfg.as_os_str(), os("--out"), d.join("c").as_os_str()], &[name]);
     }
     // Prediction from a run directory without its CSV.
-    refused(&[os("predict"), os("--run"), d.as_os_str()], &["oedometer.csv"]);
+    refused(&[os("predict"), os("--run"), d.as_os_str()], &["summary.json"]);
 }
 
 #[test]

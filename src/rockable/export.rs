@@ -23,7 +23,7 @@
 use super::conf_file::{Interaction, Interface, Particle, RockableConf, format_conf};
 use super::import::{TUBE_COMMENT, WALL_COMMENT};
 use super::shape_file::{Obb, RockableShape, format_shapes};
-use crate::config::{ContactConfig, DtSetting};
+use crate::config::{ContactConfig, DtSetting, Model};
 use crate::engine::Engine;
 use crate::io::run_record::civil_from_days;
 use crate::io::sample::SampleWall;
@@ -31,6 +31,7 @@ use crate::io::{OutputError, Sample, ensure_dir};
 use crate::math::{DQuat, DVec3};
 use crate::protocols::packing::sample_scene;
 use crate::protocols::single_shell::RunError;
+use crate::protocols::oedometer::{OedometerConfig, Phase, RateControl};
 use crate::protocols::urc::UrcConfig;
 use crate::scene::StrengthModel;
 use serde::Serialize;
@@ -143,6 +144,7 @@ fn particle(
 
 /// Writes the native files of `sample` with the laws of `cfg` (its `[tube]` is the sample's) into `out`.
 /// `tmax`: end time; default the URC's travel when `cfg.urc` applies, else 0.05 s after the sample's time.
+/// The walls move as the sample's walls do (`drivingSystem.txt` from their velocities).
 pub fn export(
     sample: &Sample,
     cfg: &UrcConfig,
@@ -153,12 +155,147 @@ pub fn export(
         tube: sample.tube.clone(),
         ..cfg.clone()
     };
-    let model = cfg.model();
+    let d = sample.tube.outer_diameter;
+    let urc = &cfg.urc;
+    write_case(sample, &cfg.model(), true, out, |case| {
+        let urc_like = sample.walls.len() == 2 && case.cell.is_none();
+        let tmax = tmax.unwrap_or(if urc_like {
+            case.t + urc.max_displacement / urc.plate_velocity
+        } else {
+            case.t + 0.05
+        });
+        Ok(Drive {
+            tmax,
+            inter_verlet: (tmax - case.t) / 100.0,
+            inter_conf: (tmax - case.t) / 250.0,
+            disp_update_nl: 0.005 * d,
+            angle_update_nl: 1.0,
+            driving: None,
+            extractors: None,
+        })
+    })
+}
+
+/// Index of the top plate among the native particles of a sample with a cell (bottom, mould, top).
+pub const NATIVE_TOP_PLATE: usize = 2;
+/// Index of the bottom plate.
+pub const NATIVE_BOTTOM_PLATE: usize = 0;
+
+/// Writes `sample` as the native run of the oedometer test `cfg` (its resolved config: the oedometer's
+/// defaults with a file laid over them): its laws, dt, gravity and Cundall damping; the top plate driven
+/// down at `oedometer.plate_velocity` until the programme's final strain; both plates tracked every
+/// `oedometer.output_every` steps (`dataExtractors.txt`); a snapshot every `snapshot_strain` of strain;
+/// the neighbour list rebuilt on displacement (`dispUpdateNL` 1e-4 m, `angleUpdateNL` 360: with the
+/// default 1 degree the native code rebuilds every few tens of steps on a packing). What the native
+/// driving system cannot express (inertial control, unloads, holds, stress targets, Weibull strengths) is
+/// refused, naming the key.
+pub fn export_oedometer(
+    sample: &Sample,
+    cfg: &OedometerConfig,
+    snapshot_strain: f64,
+    out: &Path,
+) -> Result<ExportReport, RunError> {
+    let refuse = |m: String| Err(RunError::Config(m));
+    let o = &cfg.oedometer;
+    let Some(cell) = sample.cell else {
+        return refuse("the sample has no cell: an oedometer export needs a sample made by `deposit`".into());
+    };
+    if o.control != RateControl::Constant {
+        return refuse("oedometer.control = \"inertial\": the native driving system moves the plate at one constant velocity; use control = \"constant\"".into());
+    }
+    if cfg.links.weibull_modulus.is_some() {
+        return refuse(format!(
+            "links.weibull_modulus = {}: the native file carries one f_I* for all bonds; set weibull_modulus = \"none\" to export the nominal strength",
+            cfg.links.weibull_modulus.unwrap_or(f64::NAN)
+        ));
+    }
+    if !(snapshot_strain.is_finite() && snapshot_strain > 0.0) {
+        return refuse(format!(
+            "--snapshot-strain {snapshot_strain} must be a positive strain"
+        ));
+    }
+    let mut final_strain: f64 = 0.0;
+    for (k, p) in o.phases.iter().enumerate() {
+        match p {
+            Phase::Load {
+                until_strain: Some(s),
+                until_stress: None,
+            } => final_strain = final_strain.max(*s),
+            Phase::Load { .. } => {
+                return refuse(format!(
+                    "oedometer.phases[{k}].until_stress: the native run stops at a time, not at a stress; give until_strain only"
+                ));
+            }
+            Phase::Unload { .. } | Phase::Hold { .. } => {
+                return refuse(format!(
+                    "oedometer.phases[{k}]: the native driving system drives one constant-velocity load; unloads and holds cannot be exported"
+                ));
+            }
+        }
+    }
+    cfg.validate(None).map_err(RunError::Config)?;
+    let model = Model {
+        tube: &sample.tube,
+        links: &cfg.links,
+        contact: &cfg.contact,
+        engine: &cfg.engine,
+    };
+    let v = o.plate_velocity;
+    let h0 = cell.top - cell.bottom;
+    write_case(sample, &model, false, out, |case| {
+        // The plate moves at v: H = H0 - v (t - t0), strain ln(H0/H).
+        let travel = |strain: f64| h0 * (1.0 - (-strain).exp());
+        let steps = o.output_every;
+        Ok(Drive {
+            tmax: case.t + travel(final_strain) / v,
+            inter_verlet: 5e-4,
+            inter_conf: travel(snapshot_strain) / v,
+            disp_update_nl: 1e-4,
+            angle_update_nl: 360.0,
+            driving: Some(format!("Control _z_Vel_ {NATIVE_TOP_PLATE} {}\n", -v)),
+            extractors: Some(format!(
+                "TrackBody {NATIVE_TOP_PLATE} plate_top.txt {steps}\nTrackBody {NATIVE_BOTTOM_PLATE} plate_bottom.txt {steps}\n"
+            )),
+        })
+    })
+}
+
+/// How the native run is driven, observed and how often it rebuilds its lists.
+struct Drive {
+    tmax: f64,
+    inter_verlet: f64,
+    inter_conf: f64,
+    disp_update_nl: f64,
+    angle_update_nl: f64,
+    /// drivingSystem.txt; None: the sample walls' own velocities.
+    driving: Option<String>,
+    /// dataExtractors.txt; None: not written.
+    extractors: Option<String>,
+}
+
+/// What the driving depends on.
+struct Case {
+    /// The sample's time, s.
+    t: f64,
+    cell: Option<crate::io::CellGeometry>,
+}
+
+/// Writes the native files of `sample` with the laws of `model` into `out`, driven as `drive` says.
+/// `nominal_weibull`: Weibull strengths are written as their nominal value with a warning (else the
+/// caller has refused them).
+fn write_case(
+    sample: &Sample,
+    model: &Model,
+    nominal_weibull: bool,
+    out: &Path,
+    drive: impl FnOnce(&Case) -> Result<Drive, RunError>,
+) -> Result<ExportReport, RunError> {
     let params = model.engine_params().map_err(RunError::Config)?;
     let strength = model.nominal_strength().map_err(RunError::Config)?;
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
     let mut warnings = Vec::new();
     if !matches!(strengths, StrengthModel::Uniform(_)) {
+        debug_assert!(nominal_weibull);
         warnings.push(format!(
             "link strengths are Weibull-distributed here; the native file gets the nominal f_I* = {} N for every bond (ParamsInInterfaces 0)",
             strength.normal
@@ -347,16 +484,12 @@ pub fn export(
     }
 
     let t = sample.state.time;
-    let dt = match cfg.engine.dt {
+    let dt = match model.engine.dt {
         DtSetting::Fixed(dt) => dt,
         DtSetting::Auto => engine.dt(),
     };
-    let urc_like = sample.walls.len() == 2 && cell.is_none();
-    let tmax = tmax.unwrap_or(if urc_like {
-        t + cfg.urc.max_displacement / cfg.urc.plate_velocity
-    } else {
-        t + 0.05
-    });
+    let plan = drive(&Case { t, cell })?;
+    let tmax = plan.tmax;
     // Display is the shortest round-trip form and writes integral values without exponent, as the
     // native code's integer options (nDriven, iconf, ParamsInInterfaces...) need.
     let num = |x: f64| vec![format!("{x}")];
@@ -379,17 +512,17 @@ pub fn export(
         ("t", num(t)),
         ("tmax", num(tmax)),
         ("dt", num(dt)),
-        ("interVerlet", num((tmax - t) / 100.0)),
-        ("interConf", num((tmax - t) / 250.0)),
+        ("interVerlet", num(plan.inter_verlet)),
+        ("interConf", num(plan.inter_conf)),
         ("DVerlet", num(0.2 * d)),
         ("dVerlet", num(0.05 * d)),
         ("dynamicUpdateNL", num(1.0)),
-        ("dispUpdateNL", num(0.005 * d)),
-        ("angleUpdateNL", num(1.0)),
-        ("numericalDampingCoeff", num(cfg.engine.cundall_damping)),
+        ("dispUpdateNL", num(plan.disp_update_nl)),
+        ("angleUpdateNL", num(plan.angle_update_nl)),
+        ("numericalDampingCoeff", num(model.engine.cundall_damping)),
         (
             "gravity",
-            cfg.engine.gravity.iter().map(|g| format!("{g}")).collect(),
+            model.engine.gravity.iter().map(|g| format!("{g}")).collect(),
         ),
         ("forceLaw", vec!["StickedLinks".into()]),
         ("ParamsInInterfaces", num(0.0)),
@@ -406,7 +539,7 @@ pub fn export(
     let mut law = |k: &str, g1: u32, g2: u32, v: f64| {
         conf.laws.insert((k.into(), g1, g2), v);
     };
-    for (g2, c) in [(0, &cfg.contact.sector), (1, &cfg.contact.wall)] {
+    for (g2, c) in [(0, &model.contact.sector), (1, &model.contact.wall)] {
         law("knContact", 0, g2, c.kn);
         law("ktContact", 0, g2, c.kt);
         law("muContact", 0, g2, c.mu);
@@ -426,14 +559,17 @@ pub fn export(
     conf.interactions = interactions;
     conf.interfaces = interfaces;
 
-    let mut driving = String::new();
-    for (k, p) in conf.particles.iter().take(driven).enumerate() {
-        for (axis, v) in ["_x_Vel_", "_y_Vel_", "_z_Vel_"].iter().zip(p.velocity) {
-            if v != 0.0 {
-                driving.push_str(&format!("Control {axis} {k} {v:e}\n"));
+    let driving = plan.driving.unwrap_or_else(|| {
+        let mut driving = String::new();
+        for (k, p) in conf.particles.iter().take(driven).enumerate() {
+            for (axis, v) in ["_x_Vel_", "_y_Vel_", "_z_Vel_"].iter().zip(p.velocity) {
+                if v != 0.0 {
+                    driving.push_str(&format!("Control {axis} {k} {v:e}\n"));
+                }
             }
         }
-    }
+        driving
+    });
     ensure_dir(out)?;
     let write = |name: &str, text: &str| -> Result<(), RunError> {
         let path = out.join(name);
@@ -443,6 +579,9 @@ pub fn export(
     write("input.txt", &format_conf(&conf))?;
     write("shapes.shp", &format_shapes(&shapes))?;
     write("drivingSystem.txt", &driving)?;
+    if let Some(extractors) = &plan.extractors {
+        write("dataExtractors.txt", extractors)?;
+    }
     Ok(ExportReport {
         particles: conf.particles.len(),
         driven,

@@ -22,6 +22,7 @@
 //! non-zero ones), contact histories, accelerations.
 
 pub mod compare;
+pub mod compare_oedometer;
 pub mod conf_file;
 pub mod driving;
 pub mod export;
