@@ -22,6 +22,14 @@ pub const COMMON_POINTS: usize = 400;
 /// A force falling below this fraction of its running maximum marks primary breakage.
 pub const PRIMARY_DROP: f64 = 0.8;
 
+/// A native record this much below the one before it marks the first break (a break releases the load
+/// within a record; the elastic branch before it rises smoothly).
+pub const BREAK_DROP: f64 = 0.05;
+
+/// Drops are looked for once the force has passed this fraction of its largest value (the first
+/// records, at a few newtons, are noise).
+const BREAK_SEARCH_FROM: f64 = 0.1;
+
 /// A force-displacement curve.
 #[derive(Clone, Debug, Default)]
 pub struct Curve {
@@ -41,6 +49,25 @@ impl Curve {
                 (f64::NEG_INFINITY, 0.0),
                 |a, (&f, &d)| if f > a.0 { (f, d) } else { a },
             )
+    }
+
+    /// The peak of primary breakage, as our summary.json defines it: the largest force (and its
+    /// displacement) before the first interface breaks, seen in the curve as the first record falling
+    /// more than `drop` below the one before it, once the force has passed a tenth of its largest value.
+    /// Fragments rattling against a plate afterwards may push the force higher; they do not count.
+    pub fn peak_before_break(&self, drop: f64) -> (f64, f64) {
+        let (largest, _) = self.peak();
+        let mut best = (f64::NEG_INFINITY, 0.0);
+        for k in 0..self.force.len() {
+            let f = self.force[k];
+            if k > 0 && best.0 > BREAK_SEARCH_FROM * largest && f < (1.0 - drop) * self.force[k - 1] {
+                break;
+            }
+            if f > best.0 {
+                best = (f, self.displacement[k]);
+            }
+        }
+        best
     }
 
     /// Force at displacement `d`, linear between samples (the series is first made monotonic in d by
@@ -129,11 +156,13 @@ pub struct Comparison {
     pub theirs: String,
     /// The native TrackBody file used.
     pub theirs_track: String,
-    /// Peak force, N, and its displacement, m: ours.
+    /// Peak force, N, and its displacement, m: ours, from summary.json (the largest force before the
+    /// first interface breaks).
     pub peak_force_ours_n: f64,
     /// See `peak_force_ours_n`.
     pub displacement_at_peak_ours_m: f64,
-    /// Native peak force, N.
+    /// Native peak force, N: the largest before the first break (the first record falling more than
+    /// [`BREAK_DROP`] below the one before it), as our summary.json defines it.
     pub peak_force_theirs_n: f64,
     /// Native displacement at the peak, m.
     pub displacement_at_peak_theirs_m: f64,
@@ -159,8 +188,9 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
-/// Our curve and breakage: the series of `urc.csv` or `shear.csv`, the events of summary.json.
-pub fn read_ours(dir: &Path) -> Result<(Curve, Vec<BreakageRecord>), String> {
+/// Our curve, breakage and primary peak (force, displacement): the series of `urc.csv` or `shear.csv`,
+/// the events and the peak of summary.json (the largest force before the first break).
+pub fn read_ours(dir: &Path) -> Result<(Curve, Vec<BreakageRecord>, (f64, f64)), String> {
     let series = ["urc.csv", "shear.csv"]
         .iter()
         .map(|n| dir.join(n))
@@ -213,7 +243,11 @@ pub fn read_ours(dir: &Path) -> Result<(Curve, Vec<BreakageRecord>), String> {
             broken_interfaces: k + 1,
         })
         .collect();
-    Ok((c, events))
+    let peak = match (v["peak_force_n"].as_f64(), v["displacement_at_peak_m"].as_f64()) {
+        (Some(f), Some(d)) => (f, d),
+        _ => return Err(io_err(&summary, "no peak_force_n and displacement_at_peak_m")),
+    };
+    Ok((c, events, peak))
 }
 
 /// The native driven body, axis and velocity sign from drivingSystem.txt.
@@ -362,7 +396,7 @@ fn distance(ours: &Curve, theirs: &Curve, from: f64, to: f64, peak: f64) -> Curv
 
 /// Compares the runs and writes compare.json, compare.csv, compare.png and compare.svg into `out`.
 pub fn compare(ours_dir: &Path, theirs_dir: &Path, out: &Path) -> Result<Comparison, String> {
-    let (ours, breakage_ours) = read_ours(ours_dir)?;
+    let (ours, breakage_ours, (f_o, d_o)) = read_ours(ours_dir)?;
     let ours = ours.monotonic();
     let (theirs, track, (t0, t_end)) = read_theirs(theirs_dir).map_err(|e| e.to_string())?;
     let theirs = theirs.monotonic();
@@ -374,8 +408,7 @@ pub fn compare(ours_dir: &Path, theirs_dir: &Path, out: &Path) -> Result<Compari
     };
     let breakage_theirs =
         read_theirs_breakage(theirs_dir, &theirs, t0, speed).map_err(|e| e.to_string())?;
-    let (f_o, d_o) = ours.peak();
-    let (f_t, d_t) = theirs.peak();
+    let (f_t, d_t) = theirs.peak_before_break(BREAK_DROP);
     let reach = ours.displacement.last().expect("non-empty").min(d_end);
     let c = Comparison {
         ours: ours_dir.display().to_string(),
@@ -414,4 +447,27 @@ fn write_common_csv(
         s.row(&[d, ours.at(d), theirs.at(d)])?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A URC curve: elastic rise to 94.9 N, the break, then a fragment hitting the plate at 279 N.
+    #[test]
+    fn the_peak_is_the_one_before_the_first_break_not_a_later_rebound() {
+        let force = [0.0, 1.0, 0.5, 20.0, 50.0, 80.0, 94.9, 12.0, 3.0, 279.0, 40.0];
+        let c = Curve {
+            displacement: (0..force.len()).map(|k| k as f64).collect(),
+            force: force.to_vec(),
+        };
+        assert_eq!(c.peak(), (279.0, 9.0));
+        // The dip at 1 N -> 0.5 N is below a tenth of the largest force: noise, not a break.
+        assert_eq!(c.peak_before_break(BREAK_DROP), (94.9, 6.0));
+        let rising = Curve {
+            displacement: vec![0.0, 1.0, 2.0],
+            force: vec![1.0, 2.0, 3.0],
+        };
+        assert_eq!(rising.peak_before_break(BREAK_DROP), (3.0, 2.0));
+    }
 }
