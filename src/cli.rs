@@ -2,8 +2,8 @@
 
 use crate::bench;
 use crate::config::load;
-use crate::io::check_output_dir;
 use crate::io::Sample;
+use crate::io::check_output_dir;
 use crate::io::run_record::RunClock;
 use crate::io::status::{ProgressMode, set_progress_mode};
 use crate::protocols::single_shell::TestSummary;
@@ -247,8 +247,8 @@ pub fn run() -> Result<(), String> {
             cfg.validate().map_err(|e| in_config(&config, e))?;
             let sample = sample.map(|p| Sample::read(&p)).transpose()?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let s =
-                urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| run_error(&config, e));
+            let s = urc::run(&cfg, sample.as_ref(), Some(&out), progress)
+                .map_err(|e| run_error(&config, e));
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "urc", &cfg, steps)?;
             print_summary(&s?, &out, "f_I*");
@@ -470,6 +470,17 @@ pub fn run() -> Result<(), String> {
             max_peak_difference,
         } => {
             let out = out.unwrap_or_else(|| ours.join("compare"));
+            if rockable::compare_oedometer::is_oedometer_run(&ours) {
+                if max_peak_difference.is_some() {
+                    return Err("--max-peak-difference applies to URC and shear comparisons; an oedometer run has no peak".into());
+                }
+                let c = rockable::compare_oedometer::compare_oedometer(&ours, &theirs, &out);
+                let what = serde_json::json!({ "ours": ours, "theirs": theirs });
+                let status = c.as_ref().map(|_| None).map_err(String::clone);
+                recorded(&clock, &out, "compare", &what, status)?;
+                print_oedometer_comparison(&c?, &out);
+                return Ok(());
+            }
             let c = rockable::compare::compare(&ours, &theirs, &out);
             let what = serde_json::json!({ "ours": ours, "theirs": theirs });
             recorded(
@@ -626,6 +637,29 @@ fn import_rockable(
     Ok(())
 }
 
+fn print_oedometer_comparison(
+    c: &rockable::compare_oedometer::OedometerComparison,
+    out: &std::path::Path,
+) {
+    let s = |x: Option<f64>| x.map_or("none".to_string(), |x| format!("{x:.4}"));
+    println!(
+        "compare (oedometer): strain {:.4} to {:.4} in common, RMS log10(stress ours/native) {} ({} up to the first break)",
+        c.strain_from,
+        c.strain_to,
+        s(c.stress_log10_rms),
+        s(c.stress_log10_rms_to_first_break)
+    );
+    println!(
+        "  first break at strain {} (ours) vs {} (native, between snapshots from {}); 10 % broken at {} vs {}",
+        s(c.first_break_strain_ours),
+        s(c.first_break_strain_theirs),
+        s(c.first_break_strain_theirs_after),
+        s(c.strain_at_10_percent_broken_ours),
+        s(c.strain_at_10_percent_broken_theirs)
+    );
+    println!("  outputs: {}", out.display());
+}
+
 fn print_comparison(c: &rockable::compare::Comparison, out: &std::path::Path) {
     println!(
         "compare: peak {:.3} N at {:.4} mm (ours) vs {:.3} N at {:.4} mm (native): {:+.2} % force, {:+.2} % displacement",
@@ -692,7 +726,10 @@ fn in_config(config: &Option<std::path::PathBuf>, e: String) -> String {
 }
 
 /// A run's error; one the engine or a config value caused is prefixed with the config file.
-fn run_error(config: &Option<std::path::PathBuf>, e: crate::protocols::single_shell::RunError) -> String {
+fn run_error(
+    config: &Option<std::path::PathBuf>,
+    e: crate::protocols::single_shell::RunError,
+) -> String {
     use crate::protocols::single_shell::RunError;
     match e {
         RunError::Engine(_) | RunError::Config(_) => in_config(config, e.to_string()),

@@ -5,12 +5,12 @@
 mod common;
 use common::{assert_one_line_error, bin, sample_of};
 use serde_json::Value;
-use shellcrush::io::Sample;
-use shellcrush::io::sample::CellGeometry;
-use shellcrush::math::{DQuat, DVec3};
 use shellcrush::config::Model;
 use shellcrush::engine::Engine;
 use shellcrush::engine::link_law::LinkStrength;
+use shellcrush::io::Sample;
+use shellcrush::io::sample::CellGeometry;
+use shellcrush::math::{DQuat, DVec3};
 use shellcrush::protocols::deposit::oedometer_shell;
 use shellcrush::protocols::oedometer::OedometerConfig;
 use shellcrush::protocols::packing::tube_scene;
@@ -18,7 +18,6 @@ use shellcrush::scene::StrengthModel;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Output;
-
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("shellcrush-bad-{}-{name}", std::process::id()));
@@ -99,7 +98,9 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
     let cases: Vec<(&str, Box<dyn FnOnce(&mut Value)>, Vec<&str>)> = vec![
         (
             "zero-quaternion.json",
-            Box::new(|v| v["state"]["bodies"][3]["orientation"] = serde_json::json!([0.0, 0.0, 0.0, 0.0])),
+            Box::new(|v| {
+                v["state"]["bodies"][3]["orientation"] = serde_json::json!([0.0, 0.0, 0.0, 0.0])
+            }),
             vec!["sector 3", "unit quaternion"],
         ),
         (
@@ -164,10 +165,18 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             ],
             &n,
         );
-        assert!(!out.join("oedometer.csv").exists(), "{name}: nothing written");
+        assert!(
+            !out.join("oedometer.csv").exists(),
+            "{name}: nothing written"
+        );
         // The same file is refused the same way by every command that reads samples.
         refused(
-            &[os("export-rockable"), p.as_os_str(), os("--out"), d.join("x").as_os_str()],
+            &[
+                os("export-rockable"),
+                p.as_os_str(),
+                os("--out"),
+                d.join("x").as_os_str(),
+            ],
             &[name],
         );
     }
@@ -175,11 +184,24 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
     let cut = d.join("truncated.json");
     std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
     refused(
-        &[os("voxelize"), cut.as_os_str(), os("--voxel"), os("1e-3"), os("--out"), d.join("img.json").as_os_str()],
+        &[
+            os("voxelize"),
+            cut.as_os_str(),
+            os("--voxel"),
+            os("1e-3"),
+            os("--out"),
+            d.join("img.json").as_os_str(),
+        ],
         &["truncated.json", "truncated"],
     );
     refused(
-        &[os("oedometer"), os("--sample"), d.join("missing.json").as_os_str(), os("--out"), d.join("m").as_os_str()],
+        &[
+            os("oedometer"),
+            os("--sample"),
+            d.join("missing.json").as_os_str(),
+            os("--out"),
+            d.join("m").as_os_str(),
+        ],
         &["missing.json"],
     );
 }
@@ -205,7 +227,10 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
         a.extend(extra.iter().map(|s| s.into()));
         a
     };
-    let ok = bin().args(base(&["--stop-after-steps", "300"])).output().unwrap();
+    let ok = bin()
+        .args(base(&["--stop-after-steps", "300"]))
+        .output()
+        .unwrap();
     common::assert_success(&ok);
     let cp = out.join("checkpoint.json");
     let good = read_json(&cp);
@@ -230,7 +255,9 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
             vec!["another sample"],
         ),
         (
-            Box::new(|v| v["state"]["bodies"][2]["orientation"] = serde_json::json!([0.0, 0.0, 0.0, 0.0])),
+            Box::new(|v| {
+                v["state"]["bodies"][2]["orientation"] = serde_json::json!([0.0, 0.0, 0.0, 0.0])
+            }),
             vec!["sector 2", "unit quaternion"],
         ),
         (
@@ -255,7 +282,11 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
         let args = base(&["--resume"]);
         let args: Vec<&OsStr> = args.iter().map(|a| a.as_os_str()).collect();
         refused(&args, &n);
-        assert_eq!(std::fs::read(out.join("oedometer.csv")).unwrap(), csv, "{needles:?}: rows kept");
+        assert_eq!(
+            std::fs::read(out.join("oedometer.csv")).unwrap(),
+            csv,
+            "{needles:?}: rows kept"
+        );
     }
     std::fs::write(&cp, "{ \"format\": ").unwrap();
     let args = base(&["--resume"]);
@@ -268,7 +299,14 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
     let other_path = d.join("other.json");
     other.write(&other_path).unwrap();
     refused(
-        &[os("oedometer"), os("--sample"), other_path.as_os_str(), os("--out"), out.as_os_str(), os("--resume")],
+        &[
+            os("oedometer"),
+            os("--sample"),
+            other_path.as_os_str(),
+            os("--out"),
+            out.as_os_str(),
+            os("--resume"),
+        ],
         &["checkpoint.json", "another sample"],
     );
 }
@@ -277,13 +315,33 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
 const CONFIGS: &[(&str, &str, &[&str])] = &[
     ("urc", "[links]\nk_nromal = 1.0\n", &["k_nromal", ":2"]),
     ("urc", "[links]\nk_normal = -5.5e6\n", &["links.k_normal"]),
-    ("urc", "[links]\nk_normal = \"stiff\"\n", &["invalid type", ":2"]),
+    (
+        "urc",
+        "[links]\nk_normal = \"stiff\"\n",
+        &["invalid type", ":2"],
+    ),
     ("urc", "[engine]\ndt = 1.0\n", &["engine.dt", "critical"]),
-    ("urc", "[contact.sector]\nmu = -0.3\n", &["contact.sector.mu"]),
-    ("urc", "[urc]\nstop_fragments = 1\n", &["urc.stop_fragments"]),
+    (
+        "urc",
+        "[contact.sector]\nmu = -0.3\n",
+        &["contact.sector.mu"],
+    ),
+    (
+        "urc",
+        "[urc]\nstop_fragments = 1\n",
+        &["urc.stop_fragments"],
+    ),
     ("urc", "[tube]\nn_circ = 2\n", &["n_circ"]),
-    ("urc", "[links]\nstrength_tangential = 1.0\nstrength_ratio = 0.3\n", &["not both"]),
-    ("urc", "[links]\nweibull_modulus = \"off\"\n", &["weibull_modulus", "none"]),
+    (
+        "urc",
+        "[links]\nstrength_tangential = 1.0\nstrength_ratio = 0.3\n",
+        &["not both"],
+    ),
+    (
+        "urc",
+        "[links]\nweibull_modulus = \"off\"\n",
+        &["weibull_modulus", "none"],
+    ),
     ("urc", "include = \"nowhere.toml\"\n", &["nowhere.toml"]),
     ("urc", "[links\n", &[":1"]),
     ("shear", "[shear]\nvelocity = 0.0\n", &["shear.velocity"]),
@@ -291,14 +349,46 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     ("deposit", "[packing]\ntubes = 0\n", &["packing.tubes"]),
     ("deposit", "[cell]\ndiameter = 0.02\n", &["cell.diameter"]),
     ("deposit", "[deposit]\nengine = \"bullet\"\n", &["bullet"]),
-    ("deposit", "[contact.wall]\ndamping_ratio = 2.0\n", &["contact.wall.damping_ratio"]),
-    ("oedometer", "[oedometer]\nplate_speed = 1.0\n", &["plate_speed"]),
-    ("oedometer", "[oedometer]\nphases = [{ action = \"load\", until_strain = -0.1 }]\n", &["oedometer.phases[0].until_strain"]),
-    ("oedometer", "[oedometer]\nphases = [{ action = \"unload\", until_stress_fraction = 0.5 }]\n", &["oedometer.phases[0]", "unload"]),
-    ("oedometer", "[oedometer]\nphases = []\n", &["oedometer.phases"]),
-    ("oedometer", "[oedometer]\nphases = [{ action = \"hold\", stress = 1e5 }]\n", &["duration"]),
-    ("oedometer", "[oedometer]\noutput_every = 0\n", &["oedometer.output_every"]),
-    ("oedometer", "[engine]\ncundall_damping = 1.5\n", &["engine.cundall_damping"]),
+    (
+        "deposit",
+        "[contact.wall]\ndamping_ratio = 2.0\n",
+        &["contact.wall.damping_ratio"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nplate_speed = 1.0\n",
+        &["plate_speed"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"load\", until_strain = -0.1 }]\n",
+        &["oedometer.phases[0].until_strain"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"unload\", until_stress_fraction = 0.5 }]\n",
+        &["oedometer.phases[0]", "unload"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = []\n",
+        &["oedometer.phases"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"hold\", stress = 1e5 }]\n",
+        &["duration"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\noutput_every = 0\n",
+        &["oedometer.output_every"],
+    ),
+    (
+        "oedometer",
+        "[engine]\ncundall_damping = 1.5\n",
+        &["engine.cundall_damping"],
+    ),
     ("oedometer", "[links]\nq = 0.0\n", &["links.q"]),
 ];
 
@@ -314,9 +404,18 @@ fn bad_configs_of_every_command_are_refused_before_any_work() {
         let name = format!("c{k}.toml");
         n.push(&name);
         // The oedometer without --sample would make the built-in deposit first: it must not start.
-        refused(&[os(command), cfg.as_os_str(), os("--out"), out.as_os_str()], &n);
-        assert!(started.elapsed().as_secs_f64() < 20.0, "{command} {text}: refused late");
-        assert!(!out.join("deposit").exists(), "{command} {text}: work started");
+        refused(
+            &[os(command), cfg.as_os_str(), os("--out"), out.as_os_str()],
+            &n,
+        );
+        assert!(
+            started.elapsed().as_secs_f64() < 20.0,
+            "{command} {text}: refused late"
+        );
+        assert!(
+            !out.join("deposit").exists(),
+            "{command} {text}: work started"
+        );
     }
 }
 
@@ -334,14 +433,20 @@ fn bad_sweeps_are_refused_before_the_first_run() {
             &["k_nromal"],
         ),
         ("command = \"urc\"\nparameters = 3\n", &["parameters"]),
-        ("command = \"oedometer\"\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0]\n", &["sample"]),
+        (
+            "command = \"oedometer\"\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0]\n",
+            &["sample"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&sweep, text).unwrap();
         let out = d.join("out");
         let mut n = needles.to_vec();
         n.push("sweep.toml");
-        refused(&[os("batch"), sweep.as_os_str(), os("--out"), out.as_os_str()], &n);
+        refused(
+            &[os("batch"), sweep.as_os_str(), os("--out"), out.as_os_str()],
+            &n,
+        );
         assert!(!out.join("runs").exists(), "{text}: a run started");
     }
 }
@@ -352,22 +457,56 @@ fn bad_files_of_the_other_parsers_are_refused() {
     // A Rockable configuration.
     let conf = d.join("conf0");
     std::fs::write(&conf, "Rockable 20.02.2017\nt 0\ndt banana\n").unwrap();
-    refused(&[os("import-rockable"), conf.as_os_str(), os("--out"), d.join("s.json").as_os_str()], &["conf0"]);
+    refused(
+        &[
+            os("import-rockable"),
+            conf.as_os_str(),
+            os("--out"),
+            d.join("s.json").as_os_str(),
+        ],
+        &["conf0"],
+    );
     // A raw image whose header is not JSON, and a missing image.
     let header = d.join("image.json");
     std::fs::write(&header, "{ \"dims\": [1, 2").unwrap();
     let find = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/find-shells.toml");
-    refused(&[os("find-shells"), header.as_os_str(), find.as_os_str(), os("--out"), d.join("f").as_os_str()], &["image.json"]);
     refused(
-        &[os("find-shells"), d.join("none.tif").as_os_str(), find.as_os_str(), os("--out"), d.join("f").as_os_str()],
+        &[
+            os("find-shells"),
+            header.as_os_str(),
+            find.as_os_str(),
+            os("--out"),
+            d.join("f").as_os_str(),
+        ],
+        &["image.json"],
+    );
+    refused(
+        &[
+            os("find-shells"),
+            d.join("none.tif").as_os_str(),
+            find.as_os_str(),
+            os("--out"),
+            d.join("f").as_os_str(),
+        ],
         &["none.tif"],
     );
     // A detections CSV with a word for a number.
     let det = d.join("detections.csv");
     std::fs::write(&det, "shell,cx,cy,cz,ax,ay,az\n0,0.1,0.2,zero,0,0,1\n").unwrap();
-    refused(&[os("import-shells"), det.as_os_str(), os("--out"), d.join("i").as_os_str()], &["detections.csv"]);
+    refused(
+        &[
+            os("import-shells"),
+            det.as_os_str(),
+            os("--out"),
+            d.join("i").as_os_str(),
+        ],
+        &["detections.csv"],
+    );
     // Measurement CSVs of the calibration: a word, and strengths all equal.
-    for (name, rows) in [("word.csv", "peak_force_n\n100\nstrong\n"), ("equal.csv", "peak_force_n\n100\n100\n100\n")] {
+    for (name, rows) in [
+        ("word.csv", "peak_force_n\n100\nstrong\n"),
+        ("equal.csv", "peak_force_n\n100\n100\n100\n"),
+    ] {
         std::fs::write(d.join(name), rows).unwrap();
         let cfg = d.join(format!("{name}.toml"));
         std::fs::write(
@@ -375,22 +514,52 @@ fn bad_files_of_the_other_parsers_are_refused() {
             format!("[measurements]\nurc_csv = \"{name}\"\nshear_failure_force = 2000.0\n"),
         )
         .unwrap();
-        refused(&[os("calibrate"), cfg.as_os_str(), os("--out"), d.join("c").as_os_str()], &[name]);
+        refused(
+            &[
+                os("calibrate"),
+                cfg.as_os_str(),
+                os("--out"),
+                d.join("c").as_os_str(),
+            ],
+            &[name],
+        );
     }
     // Prediction from a run directory without its CSV.
-    refused(&[os("predict"), os("--run"), d.as_os_str()], &["summary.json"]);
+    refused(
+        &[os("predict"), os("--run"), d.as_os_str()],
+        &["summary.json"],
+    );
 }
 
 #[test]
 fn bad_options_and_outputs_are_refused_at_once() {
     let d = scratch("options");
-    refused(&[os("--threads"), os("100000"), os("urc"), os("--out"), d.join("u").as_os_str()], &["--threads"]);
+    refused(
+        &[
+            os("--threads"),
+            os("100000"),
+            os("urc"),
+            os("--out"),
+            d.join("u").as_os_str(),
+        ],
+        &["--threads"],
+    );
     // An output directory that cannot be made (a file stands in its way): refused before the deposit.
     let file = d.join("a-file");
     std::fs::write(&file, "x").unwrap();
     let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
     let started = std::time::Instant::now();
-    refused(&[os("deposit"), cfg.as_os_str(), os("--out"), file.join("out").as_os_str()], &["a-file"]);
-    assert!(started.elapsed().as_secs_f64() < 5.0, "refused only after the deposit");
+    refused(
+        &[
+            os("deposit"),
+            cfg.as_os_str(),
+            os("--out"),
+            file.join("out").as_os_str(),
+        ],
+        &["a-file"],
+    );
+    assert!(
+        started.elapsed().as_secs_f64() < 5.0,
+        "refused only after the deposit"
+    );
 }
-

@@ -62,7 +62,9 @@ fn set(t: &mut Table, path: &[String], v: Value) {
 
 /// For every key of T's defaults: a file holding only that key, changed, resolves to the defaults with
 /// that key changed; returns how many keys were tried.
-fn every_key_keeps_the_other_defaults<T: Serialize + DeserializeOwned + Default>(what: &str) -> usize {
+fn every_key_keeps_the_other_defaults<T: Serialize + DeserializeOwned + Default>(
+    what: &str,
+) -> usize {
     let defaults = defaults_table::<T>().unwrap();
     let mut keys = Vec::new();
     leaves(&defaults, &[], &mut keys);
@@ -75,7 +77,12 @@ fn every_key_keeps_the_other_defaults<T: Serialize + DeserializeOwned + Default>
         let got = Table::try_from(&resolved).unwrap();
         let mut expected = defaults.clone();
         set(&mut expected, path, v);
-        assert_eq!(got, expected, "{what}: changing {} changed others", path.join("."));
+        assert_eq!(
+            got,
+            expected,
+            "{what}: changing {} changed others",
+            path.join(".")
+        );
     }
     keys.len()
 }
@@ -119,22 +126,36 @@ fn the_issue_cases_keep_the_oedometer_table_3_defaults() {
         (c.links.strength_tangential, c.links.strength_ratio),
         (Some(300.0), None)
     );
-    let c = read("restitution.toml", "[contact.wall]\nrestitution_squared = 0.2\n");
+    let c = read(
+        "restitution.toml",
+        "[contact.wall]\nrestitution_squared = 0.2\n",
+    );
     assert_eq!(
-        (c.contact.wall.restitution_squared, c.contact.wall.damping_ratio),
+        (
+            c.contact.wall.restitution_squared,
+            c.contact.wall.damping_ratio
+        ),
         (Some(0.2), None)
     );
     assert_eq!(c.contact.wall.mu, 0.15);
     // ...and "none" turns the default Weibull scatter off, with its seed and scatter mode.
     let c = read("uniform.toml", "[links]\nweibull_modulus = \"none\"\n");
     assert_eq!(
-        (c.links.weibull_modulus, c.links.seed, c.links.strength_scatter),
+        (
+            c.links.weibull_modulus,
+            c.links.seed,
+            c.links.strength_scatter
+        ),
         (None, None, None)
     );
     assert_eq!(c.links.strength_ratio, Some(0.34));
     // Both partners in one file are still refused, as is a bad "none".
     let p = d.join("both.toml");
-    std::fs::write(&p, "[links]\nstrength_tangential = 3.0\nstrength_ratio = 0.3\n").unwrap();
+    std::fs::write(
+        &p,
+        "[links]\nstrength_tangential = 3.0\nstrength_ratio = 0.3\n",
+    )
+    .unwrap();
     let c: OedometerConfig = load(Some(&p)).unwrap();
     assert!(c.validate(None).unwrap_err().contains("not both"));
     let p = d.join("bad.toml");
@@ -160,7 +181,11 @@ fn includes_and_sweep_tables_are_laid_over_the_defaults_too() {
     assert_eq!(c.contact.sector.kn, base.contact.sector.kn);
     // A sweep's run table holds only the keys the sweep and its base set.
     let mut t = Table::new();
-    set(&mut t, &["links".into(), "strength_normal".into()], Value::Float(150.0));
+    set(
+        &mut t,
+        &["links".into(), "strength_normal".into()],
+        Value::Float(150.0),
+    );
     Protocol::Oedometer.check(&t, "sweep").unwrap();
     let c: OedometerConfig = resolve(t, "sweep").unwrap();
     assert_eq!(c.links.weibull_modulus, Some(7.2));
@@ -178,7 +203,10 @@ fn calibrate_keeps_its_section_defaults() {
     .unwrap();
     let c: CalibrationConfig = shellcrush::calibrate::load(&d.join("cal.toml")).unwrap();
     assert_eq!(c.urc.plate_velocity, 0.02);
-    assert_eq!(c.urc.stop_fragments, 2, "the calibration's own default, kept");
+    assert_eq!(
+        c.urc.stop_fragments, 2,
+        "the calibration's own default, kept"
+    );
 }
 
 #[test]
@@ -198,7 +226,12 @@ fn a_partial_contact_section_is_complete() {
 #[test]
 fn run_json_records_the_resolved_config() {
     let d = scratch("run-json");
-    let out = common::run_in(&d, "urc", "[links]\nstrength_normal = 90.0\n[urc]\nmax_displacement = 1e-5\n", &[]);
+    let out = common::run_in(
+        &d,
+        "urc",
+        "[links]\nstrength_normal = 90.0\n[urc]\nmax_displacement = 1e-5\n",
+        &[],
+    );
     common::assert_success(&out);
     let run: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("out/run.json")).unwrap()).unwrap();

@@ -13,7 +13,10 @@ fn fixture() -> PathBuf {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("shellcrush-export-oedo-{}-{name}", std::process::id()));
+    let d = std::env::temp_dir().join(format!(
+        "shellcrush-export-oedo-{}-{name}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -69,7 +72,10 @@ fn the_export_reproduces_the_native_reference_input() {
     let out = export(&d, &fixture().join("ours/oedometer.toml"));
     assert_success(&out);
     let native = fixture().join("native");
-    let (ours, theirs) = (options(&d.join("input.txt")), options(&native.join("input.txt")));
+    let (ours, theirs) = (
+        options(&d.join("input.txt")),
+        options(&native.join("input.txt")),
+    );
     // Set by hand in the reference; ours follow from the programme (see below).
     let by_hand = ["tmax", "interConf"];
     for (k, v) in &theirs {
@@ -86,7 +92,11 @@ fn the_export_reproduces_the_native_reference_input() {
             .map(String::from)
             .collect()
     };
-    assert_eq!(lines(&d.join("input.txt")), lines(&native.join("input.txt")), "particles, interactions, interfaces");
+    assert_eq!(
+        lines(&d.join("input.txt")),
+        lines(&native.join("input.txt")),
+        "particles, interactions, interfaces"
+    );
     assert_eq!(
         std::fs::read_to_string(d.join("shapes.shp")).unwrap(),
         std::fs::read_to_string(native.join("shapes.shp")).unwrap()
@@ -106,7 +116,11 @@ fn the_export_reproduces_the_native_reference_input() {
     let num = |m: &BTreeMap<String, Vec<String>>, k: &str| m[k][0].parse::<f64>().unwrap();
     let (t0, h0) = (num(&ours, "t"), 0.034267);
     let expected = t0 + h0 * (1.0 - (-0.5f64).exp()) / 0.05;
-    assert!((num(&ours, "tmax") / expected - 1.0).abs() < 1e-5, "{}", num(&ours, "tmax"));
+    assert!(
+        (num(&ours, "tmax") / expected - 1.0).abs() < 1e-5,
+        "{}",
+        num(&ours, "tmax")
+    );
     assert!((num(&theirs, "tmax") / num(&ours, "tmax") - 1.0).abs() < 0.03);
     // A snapshot every 0.01 of strain.
     let every = h0 * (1.0 - (-0.01f64).exp()) / 0.05;
@@ -129,11 +143,18 @@ fn what_the_native_driving_cannot_express_is_refused() {
     ];
     for (k, (line, needle)) in cases.iter().enumerate() {
         let cfg = d.join(format!("c{k}.toml"));
-        std::fs::write(&cfg, format!("[links]\nweibull_modulus = \"none\"\n[oedometer]\n{line}")).unwrap();
+        std::fs::write(
+            &cfg,
+            format!("[links]\nweibull_modulus = \"none\"\n[oedometer]\n{line}"),
+        )
+        .unwrap();
         assert_one_line_error(&export(&d.join(format!("o{k}")), &cfg), &[needle]);
     }
     // The oedometer's default Weibull strengths cannot be carried by one native f_I*.
     let cfg = d.join("weibull.toml");
     std::fs::write(&cfg, "[engine]\ndt = 9.5e-8\n").unwrap();
-    assert_one_line_error(&export(&d.join("w"), &cfg), &["links.weibull_modulus", "none"]);
+    assert_one_line_error(
+        &export(&d.join("w"), &cfg),
+        &["links.weibull_modulus", "none"],
+    );
 }

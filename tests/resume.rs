@@ -63,7 +63,12 @@ fn pool(threads: usize) -> rayon::ThreadPool {
         .unwrap()
 }
 
-fn run(cfg: &OedometerConfig, dir: &Path, resume: bool, stop: Option<u64>) -> oedometer::OedometerSummary {
+fn run(
+    cfg: &OedometerConfig,
+    dir: &Path,
+    resume: bool,
+    stop: Option<u64>,
+) -> oedometer::OedometerSummary {
     let opts = RunOptions {
         resume,
         stop_after_steps: stop,
@@ -93,9 +98,10 @@ fn assert_same(a: &Path, b: &Path, what: &str) {
 /// Steps at which interfaces broke in a finished run (from its final checkpoint).
 fn break_steps(dir: &Path) -> Vec<u64> {
     let cp: serde_json::Value = serde_json::from_slice(&bytes(dir, "checkpoint.json")).unwrap();
-    let dt = serde_json::from_slice::<serde_json::Value>(&bytes(dir, "summary.json")).unwrap()["dt_s"]
-        .as_f64()
-        .unwrap();
+    let dt =
+        serde_json::from_slice::<serde_json::Value>(&bytes(dir, "summary.json")).unwrap()["dt_s"]
+            .as_f64()
+            .unwrap();
     let mut steps: Vec<u64> = cp["state"]["broken_at"]
         .as_array()
         .unwrap()
@@ -137,12 +143,20 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
         pool(threads).install(|| {
             for (k, &s) in splits.iter().enumerate() {
                 let r = run(&cfg, &chain, k > 0, Some(s));
-                assert!(r.interrupted && r.steps == s, "stopped at {} for {s}", r.steps);
+                assert!(
+                    r.interrupted && r.steps == s,
+                    "stopped at {} for {s}",
+                    r.steps
+                );
             }
             let r = run(&cfg, &chain, true, None);
             assert_eq!(r.steps, total);
         });
-        assert_same(&straight, &chain, &format!("split at {splits:?} on {threads} threads"));
+        assert_same(
+            &straight,
+            &chain,
+            &format!("split at {splits:?} on {threads} threads"),
+        );
     }
 
     // Checkpoints written often or rarely change no row and no state.
@@ -156,10 +170,14 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
             "checkpoint_every = {every}: rows differ"
         );
         let state = |d: &Path| {
-            let v: serde_json::Value = serde_json::from_slice(&bytes(d, "checkpoint.json")).unwrap();
+            let v: serde_json::Value =
+                serde_json::from_slice(&bytes(d, "checkpoint.json")).unwrap();
             v["state"].clone()
         };
-        assert!(state(&straight) == state(&dir), "checkpoint_every = {every}: final state differs");
+        assert!(
+            state(&straight) == state(&dir),
+            "checkpoint_every = {every}: final state differs"
+        );
     }
 
     // A finished run extended by an appended phase ends as the longer programme run at once.

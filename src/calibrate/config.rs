@@ -120,14 +120,18 @@ impl CalibrationConfig {
     /// What every key but `[measurements]` (which has no default) stands for when a file omits it.
     pub fn defaults_table() -> Result<toml::Table, String> {
         let mut t = toml::Table::new();
-        let mut put = |name: &str, v: Result<toml::Value, toml::ser::Error>| -> Result<(), String> {
-            t.insert(
-                name.into(),
-                v.map_err(|e| format!("calibration defaults as TOML: {e}"))?,
-            );
-            Ok(())
-        };
-        put("calibrate", toml::Value::try_from(CalibrateParams::default()))?;
+        let mut put =
+            |name: &str, v: Result<toml::Value, toml::ser::Error>| -> Result<(), String> {
+                t.insert(
+                    name.into(),
+                    v.map_err(|e| format!("calibration defaults as TOML: {e}"))?,
+                );
+                Ok(())
+            };
+        put(
+            "calibrate",
+            toml::Value::try_from(CalibrateParams::default()),
+        )?;
         put("tube", toml::Value::try_from(TubeGeometry::default()))?;
         put("links", toml::Value::try_from(LinkConfig::default()))?;
         put("contact", toml::Value::try_from(ContactsConfig::default()))?;

@@ -112,12 +112,7 @@ pub fn calibrate(
         c.bootstrap_replicates,
         c.seed,
     )
-    .map_err(|e| {
-        format!(
-            "{} (peak_force_n): {e}",
-            cfg.measurements.urc_csv.display()
-        )
-    })?;
+    .map_err(|e| format!("{} (peak_force_n): {e}", cfg.measurements.urc_csv.display()))?;
     let target = match (c.target_stiffness, meas.mean_displacement()) {
         (Some(k), _) => (k, "calibrate.target_stiffness".to_string()),
         (None, Some(d)) => (

@@ -121,9 +121,7 @@ impl NeighbourList {
         }
         let n = bodies as u32;
         if let Some(p) = s.pairs.iter().find(|&&(a, b)| !(a < b && b < n)) {
-            return Err(format!(
-                "neighbours: pair {p:?} is not (a < b < {n})"
-            ));
+            return Err(format!("neighbours: pair {p:?} is not (a < b < {n})"));
         }
         if !s.pairs.windows(2).all(|w| w[0] < w[1]) {
             return Err("neighbours: pairs are not sorted and unique".into());

@@ -108,7 +108,10 @@ impl EngineState {
                 ("torque", b.torque),
             ];
             if let Some((name, v)) = vectors.iter().find(|(_, v)| !v.is_finite()) {
-                return Err(format!("sector {i}: {name} {:?} is not finite", v.to_array()));
+                return Err(format!(
+                    "sector {i}: {name} {:?} is not finite",
+                    v.to_array()
+                ));
             }
         }
         if let Some(k) = self
@@ -125,7 +128,9 @@ impl EngineState {
                 && l.point.is_finite()
                 && !l.yield_value.is_nan())
         }) {
-            return Err(format!("link {k}: a force, point or yield value is not finite"));
+            return Err(format!(
+                "link {k}: a force, point or yield value is not finite"
+            ));
         }
         let n = self.bodies.len() as u32;
         if let Some(k) = self.contacts.iter().position(|c| {
@@ -143,12 +148,12 @@ impl EngineState {
                 "contact {k}: a body index out of range (of {n} sectors) or a number not finite"
             ));
         }
-        if let Some(k) = self
-            .walls
-            .iter()
-            .position(|w| !(w.position.is_finite() && w.velocity.is_finite() && w.force.is_finite()))
-        {
-            return Err(format!("wall {k}: a position, velocity or force is not finite"));
+        if let Some(k) = self.walls.iter().position(|w| {
+            !(w.position.is_finite() && w.velocity.is_finite() && w.force.is_finite())
+        }) {
+            return Err(format!(
+                "wall {k}: a position, velocity or force is not finite"
+            ));
         }
         let walls = self.walls.len() as u32;
         if let Some(k) = self.wall_contacts.iter().position(|c| {

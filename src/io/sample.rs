@@ -179,9 +179,8 @@ impl Sample {
             }
             // Centres lie inside the cell: a sector's core is within the walls, its surface at most
             // r beyond them (an overlap).
-            let inside = |p: DVec3| {
-                p.truncate().length() < c.radius && p.z > c.bottom && p.z < c.top
-            };
+            let inside =
+                |p: DVec3| p.truncate().length() < c.radius && p.z > c.bottom && p.z < c.top;
             if let Some(i) = self.state.bodies.iter().position(|b| !inside(b.position)) {
                 let p = self.state.bodies[i].position;
                 return Err(format!(

@@ -406,10 +406,16 @@ pub fn plot_run(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>), String> {
     }
     let compare = dir.join("compare").join("compare.csv");
     if compare.exists() {
-        figures.push((
-            "compare_force_displacement".into(),
-            compare_figure(&Table::read(&compare)?)?,
-        ));
+        let t = Table::read(&compare)?;
+        // An oedometer comparison (strain columns) draws its own figures in compare/.
+        if t.column("displacement_m").is_ok() {
+            figures.push(("compare_force_displacement".into(), compare_figure(&t)?));
+        } else {
+            notes.push(format!(
+                "{}: an oedometer comparison; its figures are compare/compare.png and compare_broken.png",
+                compare.display()
+            ));
+        }
     }
     if figures.is_empty() {
         return Err(format!(

@@ -29,8 +29,8 @@ use crate::config::{
 use crate::engine::Engine;
 use crate::engine::state::EngineState;
 use crate::engine::walls::{AxisDrive, Wall};
-use crate::io::vtk::VtkSeries;
 use crate::io::sample::CellGeometry;
+use crate::io::vtk::VtkSeries;
 use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::scene::StrengthScatter;
@@ -285,7 +285,9 @@ impl Checkpoint {
             p.max_stress,
         ];
         if numbers.iter().any(|x| !x.is_finite()) || !(p.speed > 0.0) {
-            return Err("progress: a stress, time or speed is not finite (or the speed not > 0)".into());
+            return Err(
+                "progress: a stress, time or speed is not finite (or the speed not > 0)".into(),
+            );
         }
         self.state.check().map_err(|e| format!("state: {e}"))
     }
@@ -598,9 +600,7 @@ pub fn run(
                 cp.progress.phase
             )));
         }
-        engine
-            .restore(&cp.state)
-            .map_err(|e| bad(e.to_string()))?;
+        engine.restore(&cp.state).map_err(|e| bad(e.to_string()))?;
         let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
         (cp.progress, csv)
     } else {
@@ -665,20 +665,20 @@ pub fn run(
                       csv: &CsvSeries,
                       observed: bool|
      -> Result<(), RunError> {
-            progress.csv_bytes = csv.bytes()?;
-            progress.observed = observed;
-            let cp = Checkpoint {
-                format: CHECKPOINT_FORMAT.into(),
-                version: CHECKPOINT_VERSION,
-                config: cfg.clone(),
-                n_tubes: sample.n_tubes,
-                sample_fingerprint: fingerprint.clone(),
-                progress: progress.clone(),
-                state: engine.state(),
-            };
-            write_json_atomic(&checkpoint_path, &cp)?;
-            Ok(())
+        progress.csv_bytes = csv.bytes()?;
+        progress.observed = observed;
+        let cp = Checkpoint {
+            format: CHECKPOINT_FORMAT.into(),
+            version: CHECKPOINT_VERSION,
+            config: cfg.clone(),
+            n_tubes: sample.n_tubes,
+            sample_fingerprint: fingerprint.clone(),
+            progress: progress.clone(),
+            state: engine.state(),
         };
+        write_json_atomic(&checkpoint_path, &cp)?;
+        Ok(())
+    };
     while progress.phase < o.phases.len() {
         let height = engine.walls()[TOP].position.z - cell.bottom;
         let strain = (h0 / height).ln();

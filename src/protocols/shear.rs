@@ -114,9 +114,7 @@ impl ShearConfig {
         let model = self.model();
         model.engine_params()?;
         model.strength_model()?;
-        self.control()
-            .validate("shear")
-            .map_err(|e| e.to_string())
+        self.control().validate("shear").map_err(|e| e.to_string())
     }
 
     /// The model part of the config (everything but the `[shear]` section).

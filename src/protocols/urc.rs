@@ -117,9 +117,7 @@ impl UrcConfig {
         let model = self.model();
         model.engine_params()?;
         model.strength_model()?;
-        self.control()
-            .validate("urc")
-            .map_err(|e| e.to_string())
+        self.control().validate("urc").map_err(|e| e.to_string())
     }
 
     /// The model part of the config (everything but the `[urc]` section).

@@ -60,7 +60,8 @@ impl Curve {
         let mut best = (f64::NEG_INFINITY, 0.0);
         for k in 0..self.force.len() {
             let f = self.force[k];
-            if k > 0 && best.0 > BREAK_SEARCH_FROM * largest && f < (1.0 - drop) * self.force[k - 1] {
+            if k > 0 && best.0 > BREAK_SEARCH_FROM * largest && f < (1.0 - drop) * self.force[k - 1]
+            {
                 break;
             }
             if f > best.0 {
@@ -243,9 +244,17 @@ pub fn read_ours(dir: &Path) -> Result<(Curve, Vec<BreakageRecord>, (f64, f64)),
             broken_interfaces: k + 1,
         })
         .collect();
-    let peak = match (v["peak_force_n"].as_f64(), v["displacement_at_peak_m"].as_f64()) {
+    let peak = match (
+        v["peak_force_n"].as_f64(),
+        v["displacement_at_peak_m"].as_f64(),
+    ) {
         (Some(f), Some(d)) => (f, d),
-        _ => return Err(io_err(&summary, "no peak_force_n and displacement_at_peak_m")),
+        _ => {
+            return Err(io_err(
+                &summary,
+                "no peak_force_n and displacement_at_peak_m",
+            ));
+        }
     };
     Ok((c, events, peak))
 }
@@ -456,7 +465,9 @@ mod tests {
     /// A URC curve: elastic rise to 94.9 N, the break, then a fragment hitting the plate at 279 N.
     #[test]
     fn the_peak_is_the_one_before_the_first_break_not_a_later_rebound() {
-        let force = [0.0, 1.0, 0.5, 20.0, 50.0, 80.0, 94.9, 12.0, 3.0, 279.0, 40.0];
+        let force = [
+            0.0, 1.0, 0.5, 20.0, 50.0, 80.0, 94.9, 12.0, 3.0, 279.0, 40.0,
+        ];
         let c = Curve {
             displacement: (0..force.len()).map(|k| k as f64).collect(),
             force: force.to_vec(),

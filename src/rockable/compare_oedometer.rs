@@ -57,9 +57,7 @@ use super::import::{ImportOptions, import};
 use super::shape_file::{RockableShape, read_shapes};
 use super::tokens::Tokens;
 use crate::analysis::packing::{PackingState, TubeLayout, measure};
-use crate::analysis::void_ratio::{
-    breakage_ratio, enclosed_void, modified_void_ratio, void_ratio,
-};
+use crate::analysis::void_ratio::{breakage_ratio, enclosed_void, modified_void_ratio, void_ratio};
 use crate::engine::Engine;
 use crate::io::{CsvSeries, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
@@ -188,6 +186,10 @@ pub struct OedometerComparison {
     pub stress_log10_rms_to_first_break: Option<f64>,
     /// Strain of our first broken interface (the first row of oedometer.csv with one; null if none).
     pub first_break_strain_ours: Option<f64>,
+    /// Ours at the native resolution: the strain of the first native snapshot at which our run (read
+    /// as in the rows) has a broken interface (null if none): the like-for-like counterpart of
+    /// `first_break_strain_theirs`.
+    pub first_break_strain_ours_at_snapshots: Option<f64>,
     /// Strain of the first native snapshot with a broken interface (null if none).
     pub first_break_strain_theirs: Option<f64>,
     /// Strain of the snapshot before it (the first break happened in between; null if it is the first).
@@ -196,6 +198,9 @@ pub struct OedometerComparison {
     pub broken_interfaces_threshold: usize,
     /// Strain at which our broken interfaces first reach the threshold (null if never).
     pub strain_at_10_percent_broken_ours: Option<f64>,
+    /// Ours at the native resolution: the first native snapshot's strain at which our run has reached
+    /// the threshold (null if none).
+    pub strain_at_10_percent_broken_ours_at_snapshots: Option<f64>,
     /// Strain of the first native snapshot at the threshold (null if none).
     pub strain_at_10_percent_broken_theirs: Option<f64>,
     /// Strain of the snapshot before it (null if it is the first).
@@ -480,7 +485,8 @@ fn track_files(dir: &Path) -> Result<Vec<(usize, PathBuf)>, String> {
 
 /// A TrackBody file: (time s, z m, force z N) per record.
 fn read_track(path: &Path) -> Result<Vec<(f64, f64, f64)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, format!("cannot read: {e}")))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| io_err(path, format!("cannot read: {e}")))?;
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
@@ -594,7 +600,8 @@ fn measure_by_import(
     let model = imported.config.model();
     let params = model.engine_params().map_err(fail)?;
     let mut strengths = model.strength_model().map_err(fail)?;
-    let packing = sample_scene(&imported.sample, &mut strengths).map_err(|e| fail(e.to_string()))?;
+    let packing =
+        sample_scene(&imported.sample, &mut strengths).map_err(|e| fail(e.to_string()))?;
     let mut engine = Engine::new(packing.scene, params).map_err(|e| fail(e.to_string()))?;
     engine
         .restore(&imported.sample.state)
@@ -724,7 +731,11 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
             let (z, up) = plate_face(p, s, inside, &input)?;
             let slot = if up > 0.0 { &mut bottom } else { &mut top };
             if slot.is_some() {
-                return Err(twice(if up > 0.0 { "bottom plate" } else { "top plate" }));
+                return Err(twice(if up > 0.0 {
+                    "bottom plate"
+                } else {
+                    "top plate"
+                }));
             }
             *slot = Some((k, z));
         } else {
@@ -837,7 +848,10 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
 
     // Snapshots.
     let mut paths = Vec::new();
-    for e in std::fs::read_dir(dir).map_err(|e| io_err(dir, e))?.flatten() {
+    for e in std::fs::read_dir(dir)
+        .map_err(|e| io_err(dir, e))?
+        .flatten()
+    {
         let name = e.file_name().to_string_lossy().to_string();
         // The native snapshot names: conf<N>, conf<N>_initial, conf_final.
         let tail = name.strip_prefix("conf").unwrap_or("x");
@@ -868,9 +882,7 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
                 ),
             ));
         }
-        let time = c
-            .number("t")
-            .ok_or_else(|| io_err(&path, "no time t"))?;
+        let time = c.number("t").ok_or_else(|| io_err(&path, "no time t"))?;
         let (zb, zt) = plate_faces(&c, [bottom, top], &shapes, &path, &shapes_path)?;
         let h = zt - zb;
         if !(h > 0.0) {
@@ -902,8 +914,7 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
             },
             Err(m) => {
                 notes.push(format!(
-                    "b, e, e* of {} from its Interfaces block: {m}",
-                    path.display()
+                    "{m}; its b, e, e* are counted from its Interfaces block instead"
                 ));
                 Measured {
                     b,
@@ -971,7 +982,7 @@ fn snapshot_event(s: &[Snapshot], n: usize) -> (Option<f64>, Option<f64>) {
 /// out/compare.csv, out/compare.png and out/compare.svg; returns what it wrote to compare.json.
 ///
 /// compare.png/.svg: the top-plate stress against the natural strain, both runs, log stress axis
-/// (stresses above [`STRESS_FLOOR_PA`]). A second figure, compare_broken.png/.svg, draws the broken
+/// (stresses below [`STRESS_FLOOR_PA`] drawn at it). A second figure, compare_broken.png/.svg, draws the broken
 /// interfaces against the strain (ours up to the last native snapshot's strain).
 pub fn compare_oedometer(
     ours: &Path,
@@ -1013,18 +1024,21 @@ pub fn compare_oedometer(
         ));
     }
     let threshold = (BROKEN_FRACTION * t.interfaces as f64).ceil() as usize;
-    let ours_event = |n: f64| {
-        o.broken
+    let ours_event = |n: f64| o.broken.iter().position(|&b| b >= n).map(|k| o.strain[k]);
+    let ours_at_snapshots = |n: f64| {
+        t.snapshots
             .iter()
-            .position(|&b| b >= n)
-            .map(|k| o.strain[k])
+            .find(|s| o.curve.step_at(BROKEN, s.strain).is_some_and(|b| b >= n))
+            .map(|s| s.strain)
     };
     let first_ours = ours_event(1.0);
     let (first_theirs, first_theirs_after) = snapshot_event(&t.snapshots, 1);
     let (tenth_theirs, tenth_theirs_after) = snapshot_event(&t.snapshots, threshold);
     let (rms, rms_points) = log_rms(&o.curve, &t.curve, from, to);
     let rms_to_break = match (first_ours, first_theirs) {
-        (Some(a), Some(b)) if a.min(b) > from => log_rms(&o.curve, &t.curve, from, a.min(b).min(to)).0,
+        (Some(a), Some(b)) if a.min(b) > from => {
+            log_rms(&o.curve, &t.curve, from, a.min(b).min(to)).0
+        }
         _ => None,
     };
     let stress_at = REPORT_STRAINS
@@ -1087,10 +1101,12 @@ pub fn compare_oedometer(
         stress_log10_rms_points: rms_points,
         stress_log10_rms_to_first_break: rms_to_break,
         first_break_strain_ours: first_ours,
+        first_break_strain_ours_at_snapshots: ours_at_snapshots(1.0),
         first_break_strain_theirs: first_theirs,
         first_break_strain_theirs_after: first_theirs_after,
         broken_interfaces_threshold: threshold,
         strain_at_10_percent_broken_ours: ours_event(threshold as f64),
+        strain_at_10_percent_broken_ours_at_snapshots: ours_at_snapshots(threshold as f64),
         strain_at_10_percent_broken_theirs: tenth_theirs,
         strain_at_10_percent_broken_theirs_after: tenth_theirs_after,
         snapshot_measure_max_difference: t
@@ -1136,12 +1152,12 @@ fn write_csv(path: &Path, rows: &[OedometerRow]) -> Result<(), crate::io::Output
 
 /// The stress figure (log stress against strain) and the broken-interfaces figure.
 fn figures(o: &Ours, t: &Theirs) -> [Figure; 2] {
+    // Below the floor (a loose packing, or one that has just collapsed) the stress is drawn on it.
     let stress = |s: &StrainSeries| -> Vec<(f64, f64)> {
         s.strain
             .iter()
             .zip(&s.columns[TOP])
-            .filter(|(_, p)| **p > STRESS_FLOOR_PA)
-            .map(|(&x, &p)| (x, p * 1e-6))
+            .map(|(&x, &p)| (x, p.max(STRESS_FLOOR_PA) * 1e-6))
             .collect()
     };
     let series = |label: &str, points, style| Series {
@@ -1166,7 +1182,7 @@ fn figures(o: &Ours, t: &Theirs) -> [Figure; 2] {
         Figure {
             title: "oedometer: shellcrush vs Rockable".into(),
             x_label: "natural axial strain ln(H0/H)".into(),
-            y_label: "axial stress, top plate (MPa)".into(),
+            y_label: "axial stress, top plate (MPa; below 1 kPa drawn at 1 kPa)".into(),
             log_y: true,
             series: vec![
                 series("Rockable", stress(&t.curve), Style::Line),

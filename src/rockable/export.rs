@@ -29,9 +29,9 @@ use crate::io::run_record::civil_from_days;
 use crate::io::sample::SampleWall;
 use crate::io::{OutputError, Sample, ensure_dir};
 use crate::math::{DQuat, DVec3};
+use crate::protocols::oedometer::{OedometerConfig, Phase, RateControl};
 use crate::protocols::packing::sample_scene;
 use crate::protocols::single_shell::RunError;
-use crate::protocols::oedometer::{OedometerConfig, Phase, RateControl};
 use crate::protocols::urc::UrcConfig;
 use crate::scene::StrengthModel;
 use serde::Serialize;
@@ -198,7 +198,9 @@ pub fn export_oedometer(
     let refuse = |m: String| Err(RunError::Config(m));
     let o = &cfg.oedometer;
     let Some(cell) = sample.cell else {
-        return refuse("the sample has no cell: an oedometer export needs a sample made by `deposit`".into());
+        return refuse(
+            "the sample has no cell: an oedometer export needs a sample made by `deposit`".into(),
+        );
     };
     if o.control != RateControl::Constant {
         return refuse("oedometer.control = \"inertial\": the native driving system moves the plate at one constant velocity; use control = \"constant\"".into());
@@ -522,7 +524,12 @@ fn write_case(
         ("numericalDampingCoeff", num(model.engine.cundall_damping)),
         (
             "gravity",
-            model.engine.gravity.iter().map(|g| format!("{g}")).collect(),
+            model
+                .engine
+                .gravity
+                .iter()
+                .map(|g| format!("{g}"))
+                .collect(),
         ),
         ("forceLaw", vec!["StickedLinks".into()]),
         ("ParamsInInterfaces", num(0.0)),
