@@ -251,8 +251,9 @@ pub fn run() -> Result<(), String> {
                 .map_err(|e| run_error(&config, e));
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "urc", &cfg, steps)?;
-            print_summary(&s?, &out, "f_I*");
-            draw_plots(&out)?;
+            let s = s?;
+            print_summary(&s, &out, "f_I*");
+            draw_plots_recorded(&clock, &out, "urc", &cfg, s.steps)?;
         }
         Command::Shear { config, out } => {
             let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
@@ -261,8 +262,9 @@ pub fn run() -> Result<(), String> {
             let s = shear::run(&cfg, Some(&out), progress).map_err(|e| run_error(&config, e));
             let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
             recorded(&clock, &out, "shear", &cfg, steps)?;
-            print_summary(&s?, &out, "f_II*");
-            draw_plots(&out)?;
+            let s = s?;
+            print_summary(&s, &out, "f_II*");
+            draw_plots_recorded(&clock, &out, "shear", &cfg, s.steps)?;
         }
         Command::Deposit { config, out } => {
             let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
@@ -380,7 +382,7 @@ pub fn run() -> Result<(), String> {
                 min.0,
                 out.display()
             );
-            draw_plots(&out)?;
+            draw_plots_recorded(&clock, &out, "oedometer", &cfg, s.steps)?;
         }
         Command::Plot { dir } => draw_plots(&dir)?,
         Command::Bench {
@@ -753,6 +755,22 @@ fn recorded<C: Serialize>(
 }
 
 /// Draws the run's figures and says where they are.
+/// Draws a run's figures once its run.json is written; a failure (a full disk) is recorded there as
+/// the run's error, so that run.json never says `ok` for a run whose figures are missing.
+fn draw_plots_recorded<C: Serialize>(
+    clock: &RunClock,
+    dir: &std::path::Path,
+    command: &str,
+    config: &C,
+    steps: u64,
+) -> Result<(), String> {
+    let drawn = draw_plots(dir);
+    if let Err(e) = &drawn {
+        clock.write(dir, command, config, Some(steps), Err(e))?;
+    }
+    drawn
+}
+
 fn draw_plots(dir: &std::path::Path) -> Result<(), String> {
     let (files, notes) = crate::plot::plot_run(dir)?;
     for n in notes {

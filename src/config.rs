@@ -331,6 +331,12 @@ impl Model<'_> {
         })
     }
 
+    /// Checks every value of the model (laws and strengths) before any work.
+    pub fn validate(&self) -> Result<(), String> {
+        self.engine_params()?;
+        self.strength_model().map(|_| ())
+    }
+
     /// The nominal link strength after the axial scaling rule (f_I* / N_axial relative to the reference).
     pub fn nominal_strength(&self) -> Result<LinkStrength, String> {
         let l = self.links;

@@ -563,3 +563,27 @@ fn bad_options_and_outputs_are_refused_at_once() {
         "refused only after the deposit"
     );
 }
+
+/// A run whose figures cannot be written (a file where plots/ should be, as a full disk would) exits 1
+/// and says so in run.json instead of `ok`.
+#[test]
+fn a_run_whose_figures_fail_is_recorded_as_failed() {
+    let d = scratch("plots");
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    std::fs::write(d.join("out/plots"), "in the way").unwrap();
+    let cfg = d.join("urc.toml");
+    std::fs::write(&cfg, "[urc]\nmax_displacement = 1e-5\n").unwrap();
+    refused(
+        &[
+            os("--quiet"),
+            os("urc"),
+            cfg.as_os_str(),
+            os("--out"),
+            d.join("out").as_os_str(),
+        ],
+        &["plots"],
+    );
+    let run = read_json(&d.join("out/run.json"));
+    assert_eq!(run["exit_status"], "error", "{run}");
+    assert!(run["error"].as_str().unwrap().contains("plots"), "{run}");
+}

@@ -358,12 +358,7 @@ impl Engine {
         self.contacts = fresh;
         self.refresh_hot_pairs();
         self.wall_contacts = fresh_walls;
-        self.incidence = Incidence::build(
-            self.bodies.len(),
-            &self.links,
-            &self.contacts,
-            &self.wall_contacts,
-        );
+        self.refresh_incidence();
         self.rebuild_requested = false;
         self.counters.rebuilds += 1;
         self.counters.rebuild += t0.elapsed();
@@ -488,14 +483,19 @@ impl Engine {
         self.hot
             .extend(self.contacts[listed..].iter().map(HotPair::of));
         self.touching.resize(self.contacts.len(), false);
+        self.refresh_incidence();
+        self.counters.breaks += 1;
+        self.counters.rebuild += t0.elapsed();
+    }
+
+    /// Rebuilds the per-body lists of interactions the reduction reads, after any list changed.
+    fn refresh_incidence(&mut self) {
         self.incidence = Incidence::build(
             self.bodies.len(),
             &self.links,
             &self.contacts,
             &self.wall_contacts,
         );
-        self.counters.breaks += 1;
-        self.counters.rebuild += t0.elapsed();
     }
 
     /// Rebuilds the compact per-step view of the sub-contacts and their touching flags.
@@ -804,12 +804,7 @@ impl Engine {
             self.neighbours
                 .restore(n, self.bodies.len(), self.walls.len())
                 .map_err(EngineError::Invalid)?;
-            self.incidence = Incidence::build(
-                self.bodies.len(),
-                &self.links,
-                &self.contacts,
-                &self.wall_contacts,
-            );
+            self.refresh_incidence();
             self.rebuild_requested = false;
         }
         Ok(())

@@ -392,14 +392,13 @@ impl OedometerConfig {
     pub fn validate(&self, e0: Option<f64>) -> Result<(), String> {
         if e0.is_none() {
             let tube = crate::protocols::deposit::oedometer_shell();
-            let model = Model {
+            Model {
                 tube: &tube,
                 links: &self.links,
                 contact: &self.contact,
                 engine: &self.engine,
-            };
-            model.engine_params()?;
-            model.strength_model()?;
+            }
+            .validate()?;
         }
         let o = &self.oedometer;
         positive("oedometer.plate_velocity", o.plate_velocity, "m/s")?;

@@ -111,9 +111,7 @@ impl ShearConfig {
 
     /// Checks every value before any work: the model's laws and strengths, and `[shear]`.
     pub fn validate(&self) -> Result<(), String> {
-        let model = self.model();
-        model.engine_params()?;
-        model.strength_model()?;
+        self.model().validate()?;
         self.control().validate("shear").map_err(|e| e.to_string())
     }
 

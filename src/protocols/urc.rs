@@ -114,9 +114,7 @@ impl UrcConfig {
 
     /// Checks every value before any work: the model's laws and strengths, and `[urc]`.
     pub fn validate(&self) -> Result<(), String> {
-        let model = self.model();
-        model.engine_params()?;
-        model.strength_model()?;
+        self.model().validate()?;
         self.control().validate("urc").map_err(|e| e.to_string())
     }
 
