@@ -175,6 +175,7 @@ fn bench_prints_its_performance_lines_and_json() {
         "3 x 2000 steps",
         "ms/step",
         "steps/s",
+        "simulated s/wall s",
         "body-steps/s",
         "sub-contact-steps/s",
         "rebuild",
@@ -197,6 +198,14 @@ fn bench_prints_its_performance_lines_and_json() {
     assert_eq!(records[0]["links"], 48);
     assert!(records[0]["active_sub_contacts"].as_u64().unwrap() > 0);
     assert!(records[0]["ms_per_step"].as_f64().unwrap() > 0.0);
+    for r in records {
+        let (dt, rate) = (
+            r["dt_s"].as_f64().unwrap(),
+            r["steps_per_s"].as_f64().unwrap(),
+        );
+        let simulated = r["simulated_s_per_wall_s"].as_f64().unwrap();
+        assert!((simulated / (dt * rate) - 1.0).abs() < 1e-12, "{r}");
+    }
     assert_eq!(records[2]["bonds"], "broken");
     assert_eq!(records[2]["links"], 0);
 }

@@ -67,6 +67,9 @@ pub struct BenchRecord {
     pub ms_per_step_range: (f64, f64),
     /// Steps per second.
     pub steps_per_s: f64,
+    /// Simulated seconds per wall-clock second (dt times steps per second): what a run's length
+    /// depends on, as much through dt as through the cost of a step.
+    pub simulated_s_per_wall_s: f64,
     /// Bodies times steps per second.
     pub body_steps_per_s: f64,
     /// Neighbour-list entries times steps per second.
@@ -187,6 +190,7 @@ pub fn measure(
                 per_step(repeats[repeats.len() - 1].wall_s) * 1e3,
             ),
             steps_per_s: rate,
+            simulated_s_per_wall_s: rate * engine.dt(),
             body_steps_per_s: rate * bodies as f64,
             entry_steps_per_s: rate * entries as f64,
             sub_contact_steps_per_s: rate * active as f64,
@@ -236,7 +240,7 @@ impl BenchRecord {
     /// The performance line.
     pub fn line(&self) -> String {
         let mut s = format!(
-            "{} {} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds) | {:.0} B/body",
+            "{} {} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds) | {:.0} B/body",
             self.scene,
             match self.bonds {
                 Bonds::Intact => "intact",
@@ -256,6 +260,7 @@ impl BenchRecord {
             self.ms_per_step_range.0,
             self.ms_per_step_range.1,
             self.steps_per_s,
+            self.simulated_s_per_wall_s,
             self.body_steps_per_s,
             self.sub_contact_steps_per_s,
             self.entry_steps_per_s,
