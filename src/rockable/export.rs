@@ -157,7 +157,7 @@ pub fn export(
     };
     let d = sample.tube.outer_diameter;
     let urc = &cfg.urc;
-    write_case(sample, &cfg.model(), true, out, |case| {
+    write_case(sample, &cfg.model(), out, |case| {
         let urc_like = sample.walls.len() == 2 && case.cell.is_none();
         let tmax = tmax.unwrap_or(if urc_like {
             case.t + urc.max_displacement / urc.plate_velocity
@@ -244,7 +244,7 @@ pub fn export_oedometer(
     };
     let v = o.plate_velocity;
     let h0 = cell.top - cell.bottom;
-    write_case(sample, &model, false, out, |case| {
+    write_case(sample, &model, out, |case| {
         // The plate moves at v: H = H0 - v (t - t0), strain ln(H0/H).
         let travel = |strain: f64| h0 * (1.0 - (-strain).exp());
         let steps = o.output_every;
@@ -283,12 +283,11 @@ struct Case {
 }
 
 /// Writes the native files of `sample` with the laws of `model` into `out`, driven as `drive` says.
-/// `nominal_weibull`: Weibull strengths are written as their nominal value with a warning (else the
-/// caller has refused them).
+/// Weibull strengths are written as their nominal value with a warning (the oedometer export refuses
+/// them before).
 fn write_case(
     sample: &Sample,
     model: &Model,
-    nominal_weibull: bool,
     out: &Path,
     drive: impl FnOnce(&Case) -> Result<Drive, RunError>,
 ) -> Result<ExportReport, RunError> {
@@ -297,7 +296,6 @@ fn write_case(
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
     let mut warnings = Vec::new();
     if !matches!(strengths, StrengthModel::Uniform(_)) {
-        debug_assert!(nominal_weibull);
         warnings.push(format!(
             "link strengths are Weibull-distributed here; the native file gets the nominal f_I* = {} N for every bond (ParamsInInterfaces 0)",
             strength.normal
