@@ -3,7 +3,7 @@
 //! The vector library is glam (f64), the one parry and rapier use, re-exported through parry so that
 //! there is exactly one vector type in the hot path.
 
-pub use parry3d_f64::glamx::{DMat3, DQuat, DVec3};
+pub use parry3d_f64::glamx::{DMat3, DQuat, DVec3, Vec3};
 
 /// Median of a non-empty slice (the mean of the two middle values for an even length).
 pub fn median(v: &[f64]) -> f64 {

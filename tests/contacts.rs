@@ -257,3 +257,93 @@ fn detection_lists_exactly_the_pairs_of_the_plain_loops() {
     );
     assert!(total > 50_000, "{total} pairs in all");
 }
+
+/// The engine's lists between refreshes: in a packing of broken tubes (the 20-tube fixture with every
+/// interface broken) where a few sectors are thrown at 2 m/s while the rest settle, the lists are
+/// refreshed only for the bodies that moved, and after every step the feature pairs the engine found
+/// touching are exactly those that touch by a brute-force search over every pair of sectors.
+#[test]
+fn refreshing_the_moved_bodies_keeps_every_touching_pair_listed() {
+    use shellcrush::engine::walls::AxisDrive;
+    use shellcrush::io::Sample;
+    use shellcrush::protocols::oedometer::{OedometerConfig, TOP, build_cell};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sample = Sample::read(&root.join("data/rockable/oedometer-20/sample.json")).unwrap();
+    let mut engine = build_cell(&OedometerConfig::default(), &sample)
+        .unwrap()
+        .engine;
+    let mut state = engine.state();
+    state.neighbours = None;
+    for b in &mut state.broken_at {
+        b.get_or_insert(state.time);
+    }
+    state.links.clear();
+    let thrown = [3usize, 57, 120, 181, 230];
+    for (k, &i) in thrown.iter().enumerate() {
+        let angle = k as f64 * 1.3;
+        state.bodies[i].velocity = DVec3::new(angle.cos(), angle.sin(), 0.3) * 2.0;
+    }
+    engine.restore(&state).unwrap();
+    engine.wall_mut(TOP).drive = [AxisDrive::Velocity(0.0); 3];
+    let shapes = engine.shapes().to_vec();
+    let reach: Vec<f64> = shapes.iter().map(|s| s.bounding_radius()).collect();
+    let mut checked = 0usize;
+    for step in 0..1200 {
+        engine.step();
+        if step % 4 != 0 {
+            continue;
+        }
+        let b = engine.bodies();
+        let mut starts = Vec::with_capacity(b.len() + 1);
+        let mut wv = Vec::new();
+        for i in 0..b.len() {
+            starts.push(wv.len() as u32);
+            let s = &shapes[b.shape[i] as usize];
+            wv.extend(s.vertices.iter().map(|v| b.position[i] + b.orientation[i] * *v));
+        }
+        let k = Kinematics::of(b, &shapes, &starts, &wv);
+        let mut touching_brute = HashSet::new();
+        for i in 0..b.len() as u32 {
+            for j in i + 1..b.len() as u32 {
+                let (si, sj) = (b.shape[i as usize] as usize, b.shape[j as usize] as usize);
+                let d = (b.position[i as usize] - b.position[j as usize]).length();
+                if d > reach[si] + reach[sj] {
+                    continue;
+                }
+                let contact = shapes[si].radius + shapes[sj].radius;
+                for mut c in all_pairs(&shapes[si]) {
+                    (c.a, c.b) = if c.a == 0 { (i, j) } else { (j, i) };
+                    if let Some((dist, _, _)) = c.geometry(&k)
+                        && contact - dist > 0.0
+                    {
+                        touching_brute.insert(c.key());
+                    }
+                }
+            }
+        }
+        let touching_engine: HashSet<_> = engine
+            .contacts()
+            .iter()
+            .filter(|c| c.overlap > 0.0)
+            .map(|c| c.key())
+            .collect();
+        let missed: Vec<_> = touching_brute.difference(&touching_engine).take(5).collect();
+        let extra: Vec<_> = touching_engine.difference(&touching_brute).take(5).collect();
+        assert!(
+            missed.is_empty() && extra.is_empty(),
+            "step {step}: touching by brute force but not in the engine {missed:?}; in the engine but not touching {extra:?} ({} refreshes, {} rebuilds)",
+            engine.counters().partial_rebuilds,
+            engine.counters().rebuilds
+        );
+        checked += touching_brute.len();
+    }
+    let c = engine.counters();
+    assert!(checked > 10_000, "only {checked} touching pairs checked");
+    assert!(c.partial_rebuilds >= 5, "{} refreshes", c.partial_rebuilds);
+    assert!(
+        c.refreshed_bodies < c.partial_rebuilds * engine.bodies().len() as u64 / 4,
+        "refreshes took {} bodies in {} refreshes",
+        c.refreshed_bodies,
+        c.partial_rebuilds
+    );
+}

@@ -27,8 +27,8 @@ fn sample() -> &'static Sample {
     })
 }
 
-/// Table 3 laws (Weibull strengths), a fast plate so that interfaces break within a few 10,000 steps,
-/// and a load-unload-reload programme.
+/// Table 3 laws (Weibull strengths), a fast plate so that interfaces break within a few thousand steps
+/// (about 9,300 steps in all at the automatic step), and a load-unload-reload programme.
 fn programme() -> OedometerConfig {
     let mut cfg = OedometerConfig::default();
     let o = &mut cfg.oedometer;
@@ -121,7 +121,7 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
     let total = pool(2).install(|| run(&cfg, &straight, false, None)).steps;
     let breaks = break_steps(&straight);
     assert!(breaks.len() >= 3, "only {} break steps", breaks.len());
-    assert!(total > 20_000, "{total} steps");
+    assert!(total > 8_000, "{total} steps");
 
     // Many splits in one chain: right after breaks (and the step after), in the middle of neighbour-list
     // intervals, at an output step, and near the end.

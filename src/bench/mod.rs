@@ -78,8 +78,10 @@ pub struct BenchRecord {
     pub sub_contact_steps_per_s: f64,
     /// Share of the median repeat's time spent in neighbour-list rebuilds.
     pub rebuild_share: f64,
-    /// Rebuilds in the median repeat.
+    /// Full rebuilds in the median repeat.
     pub rebuilds: u64,
+    /// Refreshes of the lists of the bodies that moved, in the median repeat.
+    pub partial_rebuilds: u64,
     /// Milliseconds per step and stage in the median repeat.
     pub stage_ms_per_step: std::collections::BTreeMap<String, f64>,
     /// Heap bytes of the engine (state and lists).
@@ -196,6 +198,7 @@ pub fn measure(
             sub_contact_steps_per_s: rate * active as f64,
             rebuild_share: median.rebuild_s / median.wall_s,
             rebuilds: median.rebuilds,
+            partial_rebuilds: median.partial_rebuilds,
             stage_ms_per_step: median
                 .stage_ms
                 .iter()
@@ -214,6 +217,7 @@ struct Repeat {
     wall_s: f64,
     rebuild_s: f64,
     rebuilds: u64,
+    partial_rebuilds: u64,
     stage_ms: std::collections::BTreeMap<String, f64>,
 }
 
@@ -231,6 +235,7 @@ impl Repeat {
             wall_s,
             rebuild_s: (after.rebuild - before.rebuild).as_secs_f64(),
             rebuilds: after.rebuilds - before.rebuilds,
+            partial_rebuilds: after.partial_rebuilds - before.partial_rebuilds,
             stage_ms: a.iter().map(|(k, v)| (k.clone(), v - b[k])).collect(),
         }
     }
@@ -240,7 +245,7 @@ impl BenchRecord {
     /// The performance line.
     pub fn line(&self) -> String {
         let mut s = format!(
-            "{} {} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds) | {:.0} B/body",
+            "{} {} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds, {} refreshes) | {:.0} B/body",
             self.scene,
             match self.bonds {
                 Bonds::Intact => "intact",
@@ -266,6 +271,7 @@ impl BenchRecord {
             self.entry_steps_per_s,
             self.rebuild_share * 100.0,
             self.rebuilds,
+            self.partial_rebuilds,
             self.bytes_per_body,
         );
         if let (Some(x), Some(e)) = (self.speedup, self.parallel_efficiency) {

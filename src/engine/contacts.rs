@@ -15,7 +15,7 @@ use super::features::{
     line_line, point_polygon, point_segment, projects_inside, segment_segment_distance,
 };
 use super::kinematics::Kinematics;
-use crate::math::DVec3;
+use crate::math::{DVec3, Vec3};
 
 /// Which features of the two bodies meet. The first feature (of body `a`) is always a vertex, except for
 /// edge-edge.
@@ -244,12 +244,15 @@ impl HotPair {
     }
 
     /// Evaluates the pair for this step, writing its record `c` only if it touches or opens; returns
-    /// whether it touches. Unless the motion of its bodies since the list was built (bounds in `motion`)
-    /// may have closed the gap measured then, the pair is open without evaluation.
+    /// whether it touches, and then writes the unit contact normal (from a to b) into `normal`, which the
+    /// damping-implicit kick reads (in single precision: it only conditions the update). Unless the
+    /// motion of its bodies since the list was built (bounds in `motion`) may have closed the gap
+    /// measured then, the pair is open without evaluation.
     #[inline]
     pub fn update(
         &mut self,
         c: &mut SubContact,
+        normal: &mut Vec3,
         k: &Kinematics,
         law: &ContactLaw,
         dt: f64,
@@ -271,6 +274,7 @@ impl HotPair {
             return false;
         }
         c.touch(overlap, n, pa, ra, k, law, dt);
+        *normal = n.as_vec3();
         self.open = false;
         true
     }

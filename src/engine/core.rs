@@ -1,20 +1,20 @@
 //! The DEM engine: owns the state and advances it one explicit step at a time.
 
 use super::bodies::BodyStore;
-use super::contacts::{HotPair, MAX_FEATURES, SubContact, detect_pair, detect_pair_since};
+use super::contacts::{HotPair, MAX_FEATURES, SubContact, SubContactKey, detect_pair_since};
 use super::counters::Counters;
-use super::gather::Incidence;
+use super::gather::{Environment, Incidence};
 use super::integrator;
 use super::kinematics::Kinematics;
 use super::links::{Interface, Link};
-use super::neighbours::NeighbourList;
+use super::neighbours::{NeighbourList, RefreshedPair, Refresh};
 use super::params::{EngineParams, TimeStep};
 use super::state::{BodyState, EngineState, LinkState, WallState};
 use super::timestep::critical_time_step;
-use super::wall_contacts::WallContact;
+use super::wall_contacts::{WallContact, WallContactKey};
 use super::walls::Wall;
 use crate::geometry::SpheroPolyhedron;
-use crate::math::DVec3;
+use crate::math::{DVec3, Vec3};
 use crate::scene::{Scene, SceneInterface};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -22,12 +22,18 @@ use std::time::Instant;
 /// Interactions below this count are evaluated on one thread.
 const PARALLEL_MIN: usize = 1024;
 
+/// Per sub-contact items zipped for the force loop: ((hot part, record), (touching flag, normal)).
+type PairItem<'a> = (
+    (&'a mut HotPair, &'a mut SubContact),
+    (&'a mut bool, &'a mut Vec3),
+);
+
 /// Why an engine cannot be built.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
     /// The explicit time step is above the critical estimate.
     #[error(
-        "engine.dt = {dt:e} s is above the critical time step {critical:.3e} s (vertex stiffness {k_max:.3e} N/m, damping ratio {zeta:.2}, smallest body {m_min:.3e} kg); use dt <= {critical:.3e} or dt = \"auto\""
+        "engine.dt = {dt:e} s is above the critical time step {critical:.3e} s (vertex stiffness {k_max:.3e} N/m, smallest body {m_min:.3e} kg); use dt <= {critical:.3e} or dt = \"auto\""
     )]
     TimeStepTooLarge {
         /// Requested step.
@@ -36,8 +42,6 @@ pub enum EngineError {
         critical: f64,
         /// Stiffness one vertex may carry.
         k_max: f64,
-        /// Largest damping ratio.
-        zeta: f64,
         /// Smallest body mass.
         m_min: f64,
     },
@@ -72,6 +76,8 @@ pub struct Engine {
     /// Per sub-contact, whether it carried a force in the last evaluation (read by the reduction, which
     /// so touches only the records of touching pairs).
     touching: Vec<bool>,
+    /// Per sub-contact, the unit normal of its last touching evaluation (read with `touching`).
+    normals: Vec<Vec3>,
     rebuild_requested: bool,
     broken_last_step: Vec<u32>,
     counters: Counters,
@@ -131,7 +137,6 @@ impl Engine {
             }
         }
         let k_max = params.max_vertex_stiffness();
-        let zeta = params.max_damping_ratio();
         let mut critical_dt = f64::INFINITY;
         let mut m_min = f64::INFINITY;
         for b in &scene.bodies {
@@ -140,7 +145,7 @@ impl Engine {
         for (s, shape) in scene.shapes.iter().enumerate() {
             if let Some(b) = scene.bodies.iter().find(|b| b.shape as usize == s) {
                 critical_dt =
-                    critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max, zeta));
+                    critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max));
             }
         }
         let dt = match params.time_step {
@@ -163,7 +168,6 @@ impl Engine {
                         dt,
                         critical: critical_dt,
                         k_max,
-                        zeta,
                         m_min,
                     });
                 }
@@ -205,6 +209,7 @@ impl Engine {
             incidence: Incidence::default(),
             hot: Vec::new(),
             touching: Vec::new(),
+            normals: Vec::new(),
             rebuild_requested: true,
             broken_last_step: Vec::new(),
             counters: Counters::default(),
@@ -274,21 +279,42 @@ impl Engine {
         self.counters.integration += t0.elapsed();
     }
 
-    /// Rebuilds the body-pair list and every feature pair when motion could have closed the skin (or a
-    /// rebuild was requested: after a restore or at a checkpoint), carrying the tangential history of
-    /// surviving feature pairs over. Broken interfaces do not need one (see `break_yielded_interfaces`).
+    /// Keeps the lists valid: when motion could have closed the skin, refreshes the pairs of the bodies
+    /// that moved (or rebuilds every list: first build, walls moved, many bodies moved, or a rebuild
+    /// requested after restoring a sample), carrying the tangential history of surviving feature pairs
+    /// over. Broken interfaces do not need either (see `break_yielded_interfaces`).
     fn update_neighbours(&mut self) {
         let skin = self.params.skin;
         let t0 = Instant::now();
-        let needed = self.rebuild_requested
-            || self
-                .neighbours
-                .needs_rebuild(&self.bodies, &self.vertex_reach, &self.walls, skin);
+        let plan = if self.rebuild_requested {
+            Refresh::Full
+        } else {
+            self.neighbours
+                .plan(&self.bodies, &self.vertex_reach, &self.walls, skin)
+        };
         self.counters.neighbour_check += t0.elapsed();
-        if !needed {
-            return;
-        }
         let t0 = Instant::now();
+        match plan {
+            Refresh::None => return,
+            Refresh::Full => {
+                self.rebuild_lists();
+                self.counters.rebuilds += 1;
+            }
+            Refresh::Bodies(moved) => {
+                self.refresh_lists_of(&moved);
+                self.counters.partial_rebuilds += 1;
+                self.counters.refreshed_bodies += moved.len() as u64;
+            }
+        }
+        self.refresh_hot_pairs();
+        self.refresh_incidence();
+        self.rebuild_requested = false;
+        self.counters.rebuild += t0.elapsed();
+    }
+
+    /// Rebuilds the body-pair list, every feature pair and every wall contact.
+    fn rebuild_lists(&mut self) {
+        let skin = self.params.skin;
         // The old list's history is kept compactly and the list freed before the new one is made: with
         // every interface broken the list holds ~90 pairs per body, and two copies would double the peak.
         let history = history_of(&self.contacts, SubContact::key, |c| c.tangential);
@@ -301,6 +327,74 @@ impl Engine {
             skin,
             |a, b| glued.binary_search(&(a, b)).is_err(),
         );
+        let pairs: Vec<RefreshedPair> = self
+            .neighbours
+            .pairs
+            .iter()
+            .map(|&(a, b)| RefreshedPair { a, b, moved: 0.0 })
+            .collect();
+        self.contacts = self.detect_feature_pairs(&pairs, &history);
+        drop(history);
+        let wall_history = history_of(&self.wall_contacts, WallContact::key, |c| c.tangential);
+        let everyone: Vec<u32> = (0..self.bodies.len() as u32).collect();
+        self.wall_contacts = self.detect_wall_contacts(&everyone, 0.0, &wall_history);
+    }
+
+    /// Refreshes the pairs and wall contacts of the bodies `moved` (sorted), whose references restart
+    /// from their current poses; the other bodies' lists stay as they are.
+    fn refresh_lists_of(&mut self, moved: &[u32]) {
+        let mut in_set = vec![false; self.bodies.len()];
+        for &i in moved {
+            in_set[i as usize] = true;
+        }
+        let involved = |a: u32, b: u32| in_set[a as usize] || in_set[b as usize];
+        let history = history_of(
+            &self
+                .contacts
+                .iter()
+                .filter(|c| involved(c.a, c.b))
+                .copied()
+                .collect::<Vec<_>>(),
+            SubContact::key,
+            |c| c.tangential,
+        );
+        self.contacts.retain(|c| !involved(c.a, c.b));
+        let glued = &self.glued_pairs;
+        let pairs = self.neighbours.refresh_bodies(
+            &self.bodies,
+            &self.bounding_radius,
+            self.params.skin,
+            &in_set,
+            |a, b| glued.binary_search(&(a, b)).is_err(),
+        );
+        let fresh = self.detect_feature_pairs(&pairs, &history);
+        self.contacts.extend_from_slice(&fresh);
+        // The walls keep their references: a refreshed body's wall contacts are listed within the skin
+        // plus the walls' displacement since then.
+        let wall_motion = self.neighbours.wall_motion(&self.walls);
+        let wall_history = history_of(
+            &self
+                .wall_contacts
+                .iter()
+                .filter(|c| in_set[c.body as usize])
+                .copied()
+                .collect::<Vec<_>>(),
+            WallContact::key,
+            |c| c.tangential,
+        );
+        self.wall_contacts.retain(|c| !in_set[c.body as usize]);
+        let fresh_walls = self.detect_wall_contacts(moved, wall_motion, &wall_history);
+        self.wall_contacts.extend_from_slice(&fresh_walls);
+    }
+
+    /// The feature pairs of body pairs listed with motion bounds `moved` (see [`detect_pair_since`]), in
+    /// the order of `pairs`, with the tangential history of `history`.
+    fn detect_feature_pairs(
+        &self,
+        pairs: &[RefreshedPair],
+        history: &[(SubContactKey, DVec3)],
+    ) -> Vec<SubContact> {
+        let skin = self.params.skin;
         let k = Kinematics::of(
             &self.bodies,
             &self.shapes,
@@ -309,15 +403,14 @@ impl Engine {
         );
         let law = &self.params.sector_contact;
         let mass = &self.bodies.mass;
-        let found: Vec<Vec<SubContact>> = self
-            .neighbours
-            .pairs
+        let found: Vec<Vec<SubContact>> = pairs
             .par_iter()
             .with_min_len(64)
-            .map(|&(a, b)| {
-                let (ma, mb) = (mass[a as usize], mass[b as usize]);
+            .map(|p| {
+                let (ma, mb) = (mass[p.a as usize], mass[p.b as usize]);
                 let mut out = Vec::new();
-                detect_pair(&k, a, b, skin, law.viscosity(ma * mb / (ma + mb)), &mut out);
+                let viscosity = law.viscosity(ma * mb / (ma + mb));
+                detect_pair_since(&k, p.a, p.b, skin, p.moved, viscosity, &mut out);
                 out
             })
             .collect();
@@ -325,43 +418,52 @@ impl Engine {
         for part in found {
             fresh.extend_from_slice(&part);
         }
-        carry_history(&history, &mut fresh, SubContact::key, |c, t| {
+        carry_history(history, &mut fresh, SubContact::key, |c, t| {
             c.tangential = t
         });
-        drop(history);
         // A pair apart at the build is open in its first evaluation, which forgets its history.
         for c in fresh.iter_mut().filter(|c| c.gap > 0.0) {
             c.tangential = DVec3::ZERO;
         }
-        let mut fresh_walls = Vec::new();
+        fresh
+    }
+
+    /// The wall contacts of `bodies`: every vertex sphere within the skin plus `wall_motion` of a wall,
+    /// wall by wall, with the tangential history of `history`.
+    fn detect_wall_contacts(
+        &self,
+        bodies: &[u32],
+        wall_motion: f64,
+        history: &[(WallContactKey, DVec3)],
+    ) -> Vec<WallContact> {
+        let cutoff = self.params.skin + wall_motion;
+        let k = Kinematics::of(
+            &self.bodies,
+            &self.shapes,
+            &self.vertex_start,
+            &self.world_vertices,
+        );
+        let law = &self.params.wall_contact;
+        let mut fresh = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
-            let visc_law = &self.params.wall_contact;
-            for i in 0..self.bodies.len() {
-                let shape = &self.shapes[self.bodies.shape[i] as usize];
-                let reach = self.bounding_radius[self.bodies.shape[i] as usize];
-                if wall.signed_distance(self.bodies.position[i]) - reach >= skin {
+            for &i in bodies {
+                let shape = &self.shapes[self.bodies.shape[i as usize] as usize];
+                let reach = self.bounding_radius[self.bodies.shape[i as usize] as usize];
+                if wall.signed_distance(self.bodies.position[i as usize]) - reach >= cutoff {
                     continue;
                 }
                 for v in 0..shape.vertices.len() as u16 {
-                    let p = k.vertex(i as u32, v);
-                    if wall.signed_distance(p) - shape.radius < skin {
-                        let visc = visc_law.viscosity(self.bodies.mass[i]);
-                        fresh_walls.push(WallContact::new(w as u32, i as u32, v, visc));
+                    if wall.signed_distance(k.vertex(i, v)) - shape.radius < cutoff {
+                        let visc = law.viscosity(self.bodies.mass[i as usize]);
+                        fresh.push(WallContact::new(w as u32, i, v, visc));
                     }
                 }
             }
         }
-        let wall_history = history_of(&self.wall_contacts, WallContact::key, |c| c.tangential);
-        carry_history(&wall_history, &mut fresh_walls, WallContact::key, |c, t| {
+        carry_history(history, &mut fresh, WallContact::key, |c, t| {
             c.tangential = t
         });
-        self.contacts = fresh;
-        self.refresh_hot_pairs();
-        self.wall_contacts = fresh_walls;
-        self.refresh_incidence();
-        self.rebuild_requested = false;
-        self.counters.rebuilds += 1;
-        self.counters.rebuild += t0.elapsed();
+        fresh
     }
 
     /// Evaluates every interaction, with tangential increments over `dt`, and sums the resultants on
@@ -383,20 +485,21 @@ impl Engine {
             let motion = &self.neighbours.motion;
             debug_assert_eq!(self.touching.len(), self.contacts.len());
             debug_assert_eq!(self.hot.len(), self.contacts.len());
-            let update = |((h, c), touching): ((&mut HotPair, &mut SubContact), &mut bool)| {
-                *touching = h.update(c, &k, law, dt, motion);
+            debug_assert_eq!(self.normals.len(), self.contacts.len());
+            let update = |((h, c), (touching, normal)): PairItem| {
+                *touching = h.update(c, normal, &k, law, dt, motion);
             };
             if self.contacts.len() < PARALLEL_MIN {
                 self.hot
                     .iter_mut()
                     .zip(self.contacts.iter_mut())
-                    .zip(self.touching.iter_mut())
+                    .zip(self.touching.iter_mut().zip(self.normals.iter_mut()))
                     .for_each(update);
             } else {
                 self.hot
                     .par_iter_mut()
                     .zip(self.contacts.par_iter_mut())
-                    .zip(self.touching.par_iter_mut())
+                    .zip(self.touching.par_iter_mut().zip(self.normals.par_iter_mut()))
                     .with_min_len(256)
                     .for_each(update);
             }
@@ -419,11 +522,14 @@ impl Engine {
     fn scatter_forces(&mut self) {
         self.incidence.reduce(
             &mut self.bodies,
-            self.params.gravity,
-            self.params.cundall_damping,
+            &Environment {
+                gravity: self.params.gravity,
+                cundall: self.params.cundall_damping,
+                dt: self.dt,
+                walls: &self.walls,
+            },
             &self.links,
-            &self.contacts,
-            &self.touching,
+            (&self.contacts, &self.touching, &self.normals),
             &self.wall_contacts,
         );
         for w in &mut self.walls {
@@ -483,6 +589,7 @@ impl Engine {
         self.hot
             .extend(self.contacts[listed..].iter().map(HotPair::of));
         self.touching.resize(self.contacts.len(), false);
+        self.normals.resize(self.contacts.len(), Vec3::ZERO);
         self.refresh_incidence();
         self.counters.breaks += 1;
         self.counters.rebuild += t0.elapsed();
@@ -505,6 +612,8 @@ impl Engine {
             .par_extend(self.contacts.par_iter().map(HotPair::of));
         self.touching.clear();
         self.touching.resize(self.contacts.len(), false);
+        self.normals.clear();
+        self.normals.resize(self.contacts.len(), Vec3::ZERO);
     }
 
     fn refresh_glued_pairs(&mut self) {
@@ -635,6 +744,7 @@ impl Engine {
             + self.incidence.memory_bytes()
             + bytes(&self.hot)
             + bytes(&self.touching)
+            + bytes(&self.normals)
     }
 
     /// Kinetic energy of all bodies, J.

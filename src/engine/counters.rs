@@ -8,12 +8,16 @@ use std::time::Duration;
 pub struct Counters {
     /// Steps taken.
     pub steps: u64,
-    /// Neighbour-list rebuilds (including sub-contact detection).
+    /// Full neighbour-list rebuilds (including sub-contact detection).
     pub rebuilds: u64,
+    /// Refreshes of the lists of the bodies that moved (the others' lists kept).
+    pub partial_rebuilds: u64,
+    /// Bodies refreshed by those refreshes, in all.
+    pub refreshed_bodies: u64,
     /// Steps in which interfaces broke (their pairs are added to the lists without a rebuild).
     pub breaks: u64,
-    /// Time in neighbour-list rebuilds and sub-contact detection (including the pairs of broken
-    /// interfaces).
+    /// Time in neighbour-list rebuilds and refreshes and sub-contact detection (including the pairs of
+    /// broken interfaces).
     pub rebuild: Duration,
     /// Time checking whether motion requires a rebuild (every step).
     pub neighbour_check: Duration,

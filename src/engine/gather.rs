@@ -8,9 +8,11 @@
 
 use super::bodies::BodyStore;
 use super::contacts::SubContact;
+use super::implicit_damping::DampingMatrix;
 use super::links::Link;
 use super::wall_contacts::WallContact;
-use crate::math::DVec3;
+use super::walls::Wall;
+use crate::math::{DVec3, Vec3};
 use rayon::prelude::*;
 
 /// Bodies below this count are reduced on one thread.
@@ -22,6 +24,21 @@ const LINK: u32 = 0;
 const WALL: u32 = 2;
 const OPPOSITE: u32 = 1 << 29;
 const INDEX_MASK: u32 = OPPOSITE - 1;
+
+/// What the reduction needs besides the interaction records.
+pub struct Environment<'a> {
+    /// Gravity, m/s^2.
+    pub gravity: DVec3,
+    /// Cundall damping coefficient.
+    pub cundall: f64,
+    /// Time step, s: the damping-implicit kick depends on it.
+    pub dt: f64,
+    /// The walls, whose normals at the wall contacts the damping-implicit kick reads.
+    pub walls: &'a [Wall],
+}
+
+/// Sub-contact records with their touching flags and normals.
+pub type ContactView<'a> = (&'a [SubContact], &'a [bool], &'a [Vec3]);
 
 /// For every body, the interaction records that act on it, in reduction order (CSR tables).
 ///
@@ -106,31 +123,41 @@ impl Incidence {
     /// bodies (Rockable's vector form: each resultant scaled by 1 - alpha sign(F . v), the torque likewise
     /// with the angular velocity). Only sub-contacts flagged in `touching` and wall contacts with overlap
     /// act. Per body: links, then sub-contacts, then wall contacts, each in list order.
-    #[allow(clippy::too_many_arguments)]
+    ///
+    /// A free body with damped contacts then gets the force and torque of its damping-implicit kick (see
+    /// [`super::implicit_damping`]): what the half kicks integrate, not the bare resultant (which
+    /// [`super::core::Engine::unbalanced_force_ratio`] recomputes from the records).
     pub fn reduce(
         &self,
         bodies: &mut BodyStore,
-        gravity: DVec3,
-        cundall: f64,
+        env: &Environment,
         links: &[Link],
-        contacts: &[SubContact],
-        touching: &[bool],
+        (contacts, touching, normals): ContactView,
         wall_contacts: &[WallContact],
     ) {
         let BodyStore {
             position,
+            orientation,
             velocity,
             angular_velocity,
             mass,
+            principal_inertia,
             driven,
             force,
             torque,
             ..
         } = bodies;
+        let Environment {
+            gravity,
+            cundall,
+            dt,
+            walls,
+        } = *env;
         let one = |i: usize, f_out: &mut DVec3, t_out: &mut DVec3| {
             let x = position[i];
             let mut f = gravity * mass[i];
             let mut t = DVec3::ZERO;
+            let mut damping = DampingMatrix::default();
             let entries = &self.entries[self.start[i] as usize..self.start[i + 1] as usize];
             // Links come first in the table, wall contacts last.
             let walls_from = entries.partition_point(|tag| tag >> KIND_SHIFT == LINK);
@@ -159,6 +186,9 @@ impl Incidence {
                         f -= c.force;
                         t -= (c.point - x).cross(c.force);
                     }
+                    if c.viscosity > 0.0 {
+                        damping.add(c.viscosity, normals[k].as_dvec3(), c.point - x);
+                    }
                 }
             }
             for &tag in &entries[walls_from..] {
@@ -166,11 +196,27 @@ impl Incidence {
                 if c.overlap > 0.0 {
                     f += c.force;
                     t += (c.point - x).cross(c.force);
+                    if c.viscosity > 0.0 {
+                        let (_, n) = walls[c.wall as usize].distance_and_normal(c.point);
+                        damping.add(c.viscosity, n, c.point - x);
+                    }
                 }
             }
-            if cundall != 0.0 && !driven[i] {
-                f *= 1.0 - cundall * sign(f.dot(velocity[i]));
-                t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
+            if !driven[i] {
+                if cundall != 0.0 {
+                    f *= 1.0 - cundall * sign(f.dot(velocity[i]));
+                    t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
+                }
+                if !damping.is_zero() {
+                    (f, t) = damping.kick_force(
+                        dt,
+                        mass[i],
+                        orientation[i],
+                        principal_inertia[i],
+                        f,
+                        t,
+                    );
+                }
             }
             *f_out = f;
             *t_out = t;

@@ -10,6 +10,7 @@ pub mod core;
 pub mod counters;
 pub mod features;
 pub mod gather;
+pub mod implicit_damping;
 pub mod integrator;
 pub mod kinematics;
 pub mod link_law;

@@ -10,6 +10,36 @@ use std::collections::HashMap;
 /// Bodies below this count are checked on one thread.
 const PARALLEL_MIN: usize = 2048;
 
+/// A refresh takes every body whose motion bound reached this fraction of the skin, so that the bodies
+/// about to need one come along (refreshes are batched).
+const REFRESH_FRACTION: f64 = 0.25;
+
+/// Above this fraction of the bodies, a refresh rebuilds the whole list (cheaper than picking pairs).
+const FULL_REBUILD_FRACTION: f64 = 0.125;
+
+/// What the motion since the last build asks of the lists.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Refresh {
+    /// Every listed pair is still valid.
+    None,
+    /// Rebuild every list (first build, walls moved by half the skin, or many bodies to refresh).
+    Full,
+    /// Refresh only the pairs of these bodies (sorted), whose motion used up their share of the skin.
+    Bodies(Vec<u32>),
+}
+
+/// A body pair found by a refresh, with the motion bound its bodies had since their references then
+/// (the other body's, as the refreshed body starts again from 0): the feature pairs are listed with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefreshedPair {
+    /// First body (a < b).
+    pub a: u32,
+    /// Second body.
+    pub b: u32,
+    /// Motion bound since the references, m.
+    pub moved: f64,
+}
+
 /// Candidate body pairs and the reference state they were built from.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
@@ -42,7 +72,9 @@ impl NeighbourList {
         let bound = |(i, m): (usize, &mut f64)| {
             let dx = (bodies.position[i] - reference_position[i]).length();
             let dq = reference_orientation[i].inverse() * bodies.orientation[i];
-            let angle = 2.0 * dq.w.abs().min(1.0).acos();
+            // atan2 of the vector part: 2 acos(w) loses every rotation below ~2e-8 rad (w rounds to
+            // 1), which at the vertex reach is a motion of 1e-10 m, far above the gaps' margin.
+            let angle = 2.0 * DVec3::new(dq.x, dq.y, dq.z).length().atan2(dq.w.abs());
             *m = dx + vertex_reach[bodies.shape[i] as usize] * angle;
         };
         if bodies.len() < PARALLEL_MIN {
@@ -64,17 +96,101 @@ impl NeighbourList {
         (body, wall)
     }
 
-    /// Updates the motion bounds and says whether the list must be rebuilt: two bodies may have closed
-    /// the skin, or a body and a wall.
-    pub fn needs_rebuild(
+    /// Updates the motion bounds and says what must be refreshed. Every body has its own reference
+    /// pose, so a listed pair stays valid while the motion bounds of its two bodies sum to less than the
+    /// skin, and a body and a wall while the body's bound plus the wall's displacement does: the lists
+    /// hold while every body moved less than half the skin and the walls less than half the skin. When a
+    /// body reaches half the skin only the pairs of the bodies past [`REFRESH_FRACTION`] of it are
+    /// refreshed; a wall past half the skin (or too many bodies) rebuilds everything.
+    pub fn plan(
         &mut self,
         bodies: &BodyStore,
         vertex_reach: &[f64],
         walls: &[Wall],
         skin: f64,
-    ) -> bool {
+    ) -> Refresh {
         let (body, wall) = self.update_motion(bodies, vertex_reach, walls);
-        2.0 * body >= skin || body + wall >= skin
+        if 2.0 * body < skin {
+            return Refresh::None;
+        }
+        if !body.is_finite() || 2.0 * wall >= skin {
+            return Refresh::Full;
+        }
+        let moved: Vec<u32> = (0..self.motion.len() as u32)
+            .filter(|&i| self.motion[i as usize] >= REFRESH_FRACTION * skin)
+            .collect();
+        if moved.len() as f64 > FULL_REBUILD_FRACTION * self.motion.len() as f64 {
+            Refresh::Full
+        } else {
+            Refresh::Bodies(moved)
+        }
+    }
+
+    /// Largest displacement of a wall since the last full build, m.
+    pub fn wall_motion(&self, walls: &[Wall]) -> f64 {
+        walls
+            .iter()
+            .zip(&self.reference_wall_position)
+            .map(|(w, p)| (w.position - *p).length())
+            .fold(0.0, f64::max)
+    }
+
+    /// Refreshes the pairs of the bodies `refreshed` (sorted, `in_set` flags them): drops their pairs,
+    /// lists the pairs they now have (a pair with a body outside the set needs its bounding spheres
+    /// within the skin plus that body's motion bound, since that body keeps its reference), resets their
+    /// references and returns the pairs found, sorted, with the motion bound each was listed with. The
+    /// pair list stays sorted. Deterministic.
+    pub fn refresh_bodies(
+        &mut self,
+        bodies: &BodyStore,
+        bounding: &[f64],
+        skin: f64,
+        in_set: &[bool],
+        keep: impl Fn(u32, u32) -> bool + Sync,
+    ) -> Vec<RefreshedPair> {
+        let n = bodies.len();
+        let motion = &self.motion;
+        let moved_of = |j: u32| if in_set[j as usize] { 0.0 } else { motion[j as usize] };
+        let rmax = bounding.iter().copied().fold(0.0, f64::max);
+        // Bodies outside the set moved less than REFRESH_FRACTION of the skin.
+        let grid = Grid::of(bodies, 2.0 * rmax + skin * (1.0 + REFRESH_FRACTION));
+        let refreshed: Vec<u32> = (0..n as u32).filter(|&i| in_set[i as usize]).collect();
+        let found: Vec<Vec<RefreshedPair>> = refreshed
+            .par_iter()
+            .with_min_len(64)
+            .map(|&i| {
+                let pi = bodies.position[i as usize];
+                let ri = bounding[bodies.shape[i as usize] as usize];
+                let mut mine = Vec::new();
+                grid.for_each_near(pi, |j| {
+                    // A pair of two refreshed bodies is found once, from its first body.
+                    if j == i || (in_set[j as usize] && j < i) {
+                        return;
+                    }
+                    let rj = bounding[bodies.shape[j as usize] as usize];
+                    let moved = moved_of(j);
+                    let d = (bodies.position[j as usize] - pi).length();
+                    let (a, b) = (i.min(j), i.max(j));
+                    if d < ri + rj + skin + moved && keep(a, b) {
+                        mine.push(RefreshedPair { a, b, moved });
+                    }
+                });
+                mine
+            })
+            .collect();
+        let mut fresh: Vec<RefreshedPair> = found.into_iter().flatten().collect();
+        fresh.sort_unstable_by_key(|p| (p.a, p.b));
+        self.pairs
+            .retain(|&(a, b)| !in_set[a as usize] && !in_set[b as usize]);
+        self.pairs.extend(fresh.iter().map(|p| (p.a, p.b)));
+        self.pairs.sort_unstable();
+        for &i in &refreshed {
+            let i = i as usize;
+            self.reference_position[i] = bodies.position[i];
+            self.reference_orientation[i] = bodies.orientation[i];
+            self.motion[i] = 0.0;
+        }
+        fresh
     }
 
     /// Adds the pair (a < b) if absent, keeping the list sorted; returns whether it was added.
@@ -171,48 +287,67 @@ impl NeighbourList {
             return;
         }
         let rmax = bounding.iter().copied().fold(0.0, f64::max);
-        let cell = 2.0 * rmax + skin;
-        let key = |p: DVec3| {
-            let c = (p / cell).floor();
-            (c.x as i64, c.y as i64, c.z as i64)
-        };
-        let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
-        for i in 0..n {
-            grid.entry(key(bodies.position[i]))
-                .or_default()
-                .push(i as u32);
-        }
+        let grid = Grid::of(bodies, 2.0 * rmax + skin);
         let found: Vec<Vec<(u32, u32)>> = (0..n as u32)
             .into_par_iter()
             .with_min_len(256)
             .map(|i| {
                 let pi = bodies.position[i as usize];
                 let ri = bounding[bodies.shape[i as usize] as usize];
-                let (cx, cy, cz) = key(pi);
                 let mut mine = Vec::new();
-                for dx in -1..=1 {
-                    for dy in -1..=1 {
-                        for dz in -1..=1 {
-                            let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
-                                continue;
-                            };
-                            for &j in list {
-                                if j <= i {
-                                    continue;
-                                }
-                                let rj = bounding[bodies.shape[j as usize] as usize];
-                                let d = (bodies.position[j as usize] - pi).length();
-                                if d < ri + rj + skin && keep(i, j) {
-                                    mine.push((i, j));
-                                }
-                            }
-                        }
+                grid.for_each_near(pi, |j| {
+                    if j <= i {
+                        return;
                     }
-                }
+                    let rj = bounding[bodies.shape[j as usize] as usize];
+                    let d = (bodies.position[j as usize] - pi).length();
+                    if d < ri + rj + skin && keep(i, j) {
+                        mine.push((i, j));
+                    }
+                });
                 mine.sort_unstable();
                 mine
             })
             .collect();
         self.pairs = found.into_iter().flatten().collect();
+    }
+}
+
+/// A uniform grid of body centres: any two centres closer than the cell size are in neighbouring cells.
+struct Grid {
+    cell: f64,
+    cells: HashMap<(i64, i64, i64), Vec<u32>>,
+}
+
+impl Grid {
+    fn of(bodies: &BodyStore, cell: f64) -> Self {
+        let mut grid = Self {
+            cell,
+            cells: HashMap::new(),
+        };
+        for (i, &p) in bodies.position.iter().enumerate() {
+            grid.cells.entry(grid.key(p)).or_default().push(i as u32);
+        }
+        grid
+    }
+
+    fn key(&self, p: DVec3) -> (i64, i64, i64) {
+        let c = (p / self.cell).floor();
+        (c.x as i64, c.y as i64, c.z as i64)
+    }
+
+    /// Calls `f` with every body in the 27 cells around `p`, cell by cell in a fixed order, each cell's
+    /// bodies in increasing index.
+    fn for_each_near(&self, p: DVec3, mut f: impl FnMut(u32)) {
+        let (cx, cy, cz) = self.key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = self.cells.get(&(cx + dx, cy + dy, cz + dz)) {
+                        list.iter().copied().for_each(&mut f);
+                    }
+                }
+            }
+        }
     }
 }

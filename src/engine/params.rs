@@ -76,9 +76,8 @@ impl Default for EngineParams {
 /// Sub-springs that may act at one vertex at once, for the critical step. Two flat faces pressed together
 /// (the faces of a broken interface, or two tubes' flat faces) meet corner to corner through a
 /// vertex-vertex pair and a vertex-face pair each way, three springs at one point, and the vertex may
-/// touch a third body. Their dampers act in parallel: N springs of stiffness k with dampers c have the
-/// damping ratio sqrt(N) times that of one. With one spring per vertex, a packing whose interfaces are all
-/// broken was measured to blow up within 15 steps at the automatic step (damping ratio 0.95).
+/// touch a third body. With one spring per vertex, a packing whose interfaces are all broken was
+/// measured to blow up within 15 steps at the automatic step (damping ratio 0.95, explicit dashpots).
 pub const SUBSPRINGS_PER_VERTEX: f64 = 4.0;
 
 impl EngineParams {
@@ -91,16 +90,5 @@ impl EngineParams {
             .map(|c| c.kn.max(c.kt))
             .fold(0.0, f64::max);
         SUBSPRINGS_PER_VERTEX * link.max(contact)
-    }
-
-    /// Damping ratio of the springs of one vertex together: sqrt([`SUBSPRINGS_PER_VERTEX`]) times the
-    /// largest ratio of the contact laws (links carry none).
-    pub fn max_damping_ratio(&self) -> f64 {
-        SUBSPRINGS_PER_VERTEX.sqrt()
-            * self
-                .sector_contact
-                .damping
-                .critical_fraction()
-                .max(self.wall_contact.damping.critical_fraction())
     }
 }

@@ -5,15 +5,15 @@ use crate::math::DVec3;
 
 /// Critical step of one rigid body: omega_max^2 = 2 lambda_max(M^-1/2 K M^-1/2), where K is the 6x6
 /// stiffness of an isotropic spring of stiffness `k_vertex` on every core vertex (neighbours held fixed)
-/// and M = diag(m, m, m, I1, I2, I3); the factor 2 covers neighbours moving in antiphase. Undamped,
-/// velocity Verlet is stable for omega dt < 2; a viscous damping ratio zeta evaluated at the half-step
-/// velocity lowers the limit to omega dt < 2 (sqrt(1 + zeta^2) - zeta), which this returns.
+/// and M = diag(m, m, m, I1, I2, I3); the factor 2 covers neighbours moving in antiphase. Velocity
+/// Verlet is stable for omega dt < 2. Viscous damping does not lower this limit: the engine integrates
+/// the dashpots implicitly (see [`super::implicit_damping`]); explicitly, a damping ratio zeta would lower
+/// it to omega dt < 2 (sqrt(1 + zeta^2) - zeta).
 pub fn critical_time_step(
     shape: &SpheroPolyhedron,
     mass: f64,
     inertia: DVec3,
     k_vertex: f64,
-    zeta: f64,
 ) -> f64 {
     let k_max = k_vertex;
     let mut k = [[0.0f64; 6]; 6];
@@ -41,7 +41,7 @@ pub fn critical_time_step(
         }
     }
     let lambda = largest_eigenvalue(&a);
-    (2.0 / lambda).sqrt() * ((1.0 + zeta * zeta).sqrt() - zeta)
+    (2.0 / lambda).sqrt()
 }
 
 /// Largest eigenvalue of a symmetric positive semi-definite 6x6 matrix by power iteration.
@@ -75,10 +75,7 @@ mod tests {
         // A tiny box (vertices at ~0) behaves as 8 springs on a point mass: lambda = 8k/m,
         // dt_crit = sqrt(2/lambda) = sqrt(m/(4k)).
         let s = SpheroPolyhedron::sphero_box(DVec3::splat(1e-9), 1.0).unwrap();
-        let dt = critical_time_step(&s, 1.0, DVec3::splat(1.0), 4.0, 0.0);
+        let dt = critical_time_step(&s, 1.0, DVec3::splat(1.0), 4.0);
         assert!((dt - (1.0f64 / 16.0).sqrt()).abs() < 1e-6, "{dt}");
-        // Damping ratio 0.75: the limit shrinks by sqrt(1 + 0.5625) - 0.75 = 0.5.
-        let damped = critical_time_step(&s, 1.0, DVec3::splat(1.0), 4.0, 0.75);
-        assert!((damped / dt - 0.5).abs() < 1e-9);
     }
 }

@@ -355,8 +355,11 @@ pub struct OedometerSummary {
     pub wall_time_s: f64,
     /// Milliseconds per engine stage.
     pub stage_ms: std::collections::BTreeMap<String, f64>,
-    /// Neighbour-list rebuilds.
+    /// Full neighbour-list rebuilds.
     pub neighbour_rebuilds: u64,
+    /// Refreshes of the neighbour lists of the bodies that moved (the others' lists kept).
+    #[serde(default)]
+    pub neighbour_refreshes: u64,
     /// Whether the run stopped early on request (`--stop-after-steps`).
     pub interrupted: bool,
 }
@@ -912,6 +915,7 @@ pub fn run(
         wall_time_s: started.elapsed().as_secs_f64(),
         stage_ms: engine.counters().stage_ms(),
         neighbour_rebuilds: engine.counters().rebuilds,
+        neighbour_refreshes: engine.counters().partial_rebuilds,
         interrupted,
     };
     write_json_atomic(&out.join("summary.json"), &summary)?;

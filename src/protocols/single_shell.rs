@@ -128,8 +128,11 @@ pub struct TestSummary {
     pub critical_dt_s: f64,
     /// Steps taken.
     pub steps: u64,
-    /// Neighbour-list rebuilds.
+    /// Full neighbour-list rebuilds.
     pub neighbour_rebuilds: u64,
+    /// Refreshes of the neighbour lists of the bodies that moved (the others' lists kept).
+    #[serde(default)]
+    pub neighbour_refreshes: u64,
     /// Wall-clock milliseconds per stage of the step (rebuild, links, contacts, walls, scatter, integration).
     pub stage_ms: std::collections::BTreeMap<String, f64>,
     /// Wall-clock time of the loop, s.
@@ -339,6 +342,7 @@ pub fn run_test(
         critical_dt_s: engine.critical_dt(),
         steps: engine.counters().steps,
         neighbour_rebuilds: engine.counters().rebuilds,
+        neighbour_refreshes: engine.counters().partial_rebuilds,
         stage_ms: engine.counters().stage_ms(),
         wall_time_s: wall_time,
         time_per_step_us: wall_time * 1e6 / engine.counters().steps.max(1) as f64,

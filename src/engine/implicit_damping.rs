@@ -1,0 +1,200 @@
+//! Damping-implicit velocity update: the contact dashpots do not limit the time step.
+//!
+//! With explicit viscous damping the stable step shrinks with the damping ratio, to
+//! 2 (sqrt(1 + zeta^2) - zeta) / omega, and a vertex pressed by several feature pairs at once carries their
+//! dampers in parallel (ratio sqrt(N) zeta): at the paper's zeta = 0.95 the step was a quarter of the
+//! undamped one. Here the dashpots of each body are treated implicitly in that body's own velocity (a
+//! block-Jacobi splitting): the step's velocity increment is h P^-1 F instead of h M^-1 F, with
+//! P = M + h D and D = sum over the body's touching contacts of c u u^T, u = (n, r x n) the generalised
+//! direction of the contact normal n at lever arm r. F is the explicit resultant (springs, dashpots at the
+//! half-step velocity, Cundall damping), as before.
+//!
+//! Why this is stable whatever the damping: the system's damping matrix satisfies C <= 2 blockdiag(D)
+//! (each contact's (u_a.x_a + u_b.x_b)^2 <= 2 (u_a.x_a)^2 + 2 (u_b.x_b)^2), so h P^-1 C has its
+//! eigenvalues in [0, 2 hD / (M + hD)) and never reaches the explicit limit 2; P >= M only lowers the
+//! frequencies of the springs. The step is then set by the stiffness alone. Where h D << M (a lightly
+//! damped contact, or the small steps of the explicit scheme) P = M and nothing changes; equilibria are
+//! those of the explicit scheme, since F = 0 there whatever P. What changes is the transient of
+//! heavily overdamped modes, whose effective mass grows: they relax as fast as their dashpots let them
+//! instead of overshooting. Momentum is conserved only to O(hD/M): the two bodies of a contact divide
+//! its equal and opposite forces by different P.
+
+use crate::math::{DMat3, DQuat, DVec3};
+
+/// The damping matrix D of one body (6x6, symmetric, packed lower triangle), in the world frame, with
+/// translation first and rotation about the centre of mass second. N s/m, N s, N s m.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DampingMatrix {
+    lower: [f64; 21],
+    dashpots: u32,
+}
+
+/// Index of entry (r, c), r >= c, in the packed lower triangle.
+#[inline]
+const fn packed(r: usize, c: usize) -> usize {
+    r * (r + 1) / 2 + c
+}
+
+impl DampingMatrix {
+    /// Adds a dashpot of coefficient `viscosity` acting along the unit `normal` at lever arm `arm` (contact
+    /// point minus centre of mass).
+    #[inline]
+    pub fn add(&mut self, viscosity: f64, normal: DVec3, arm: DVec3) {
+        let m = arm.cross(normal);
+        let u = [normal.x, normal.y, normal.z, m.x, m.y, m.z];
+        self.dashpots += 1;
+        let d = &mut self.lower;
+        // Written out row by row (packed lower triangle): this runs for every touching contact.
+        let c0 = viscosity * u[0];
+        d[0] += c0 * u[0];
+        let c1 = viscosity * u[1];
+        d[1] += c1 * u[0];
+        d[2] += c1 * u[1];
+        let c2 = viscosity * u[2];
+        d[3] += c2 * u[0];
+        d[4] += c2 * u[1];
+        d[5] += c2 * u[2];
+        let c3 = viscosity * u[3];
+        d[6] += c3 * u[0];
+        d[7] += c3 * u[1];
+        d[8] += c3 * u[2];
+        d[9] += c3 * u[3];
+        let c4 = viscosity * u[4];
+        d[10] += c4 * u[0];
+        d[11] += c4 * u[1];
+        d[12] += c4 * u[2];
+        d[13] += c4 * u[3];
+        d[14] += c4 * u[4];
+        let c5 = viscosity * u[5];
+        d[15] += c5 * u[0];
+        d[16] += c5 * u[1];
+        d[17] += c5 * u[2];
+        d[18] += c5 * u[3];
+        d[19] += c5 * u[4];
+        d[20] += c5 * u[5];
+    }
+
+    /// Whether no dashpot was added.
+    #[inline]
+    pub fn is_zero(&self) -> bool {
+        self.dashpots == 0
+    }
+
+    /// The force and torque whose explicit kick equals the damping-implicit one: with
+    /// P = diag(m, m, m, I_world) + h D, solves P (a, alpha) = (force, torque) and returns (m a, I_world alpha),
+    /// so that v += h F'/m and L += h T' give the velocity increment h P^-1 (F, T). `inertia` holds the
+    /// principal moments, `orientation` turns the principal frame to the world.
+    pub fn kick_force(
+        &self,
+        h: f64,
+        mass: f64,
+        orientation: DQuat,
+        inertia: DVec3,
+        force: DVec3,
+        torque: DVec3,
+    ) -> (DVec3, DVec3) {
+        let rot = DMat3::from_quat(orientation);
+        let inertia_world = rot * DMat3::from_diagonal(inertia) * rot.transpose();
+        let mut p = self.lower.map(|x| h * x);
+        for k in 0..3 {
+            p[packed(k, k)] += mass;
+            for c in 0..=k {
+                p[packed(3 + k, 3 + c)] += inertia_world.col(c)[k];
+            }
+        }
+        let x = solve_spd(&mut p, [force.x, force.y, force.z, torque.x, torque.y, torque.z]);
+        let a = DVec3::new(x[0], x[1], x[2]);
+        let alpha = DVec3::new(x[3], x[4], x[5]);
+        (a * mass, inertia_world * alpha)
+    }
+}
+
+/// Solves A x = b for a symmetric positive definite 6x6 A given as its packed lower triangle (overwritten
+/// by its Cholesky factor).
+fn solve_spd(a: &mut [f64; 21], b: [f64; 6]) -> [f64; 6] {
+    for j in 0..6 {
+        let mut d = a[packed(j, j)];
+        for k in 0..j {
+            d -= a[packed(j, k)] * a[packed(j, k)];
+        }
+        let d = d.sqrt();
+        a[packed(j, j)] = d;
+        for i in j + 1..6 {
+            let mut s = a[packed(i, j)];
+            for k in 0..j {
+                s -= a[packed(i, k)] * a[packed(j, k)];
+            }
+            a[packed(i, j)] = s / d;
+        }
+    }
+    let mut y = b;
+    for i in 0..6 {
+        for k in 0..i {
+            y[i] -= a[packed(i, k)] * y[k];
+        }
+        y[i] /= a[packed(i, i)];
+    }
+    for i in (0..6).rev() {
+        for k in i + 1..6 {
+            y[i] -= a[packed(k, i)] * y[k];
+        }
+        y[i] /= a[packed(i, i)];
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_dashpots_the_kick_is_the_explicit_one() {
+        let q = DQuat::from_rotation_y(0.7) * DQuat::from_rotation_x(-0.3);
+        let (f, t) = (DVec3::new(1.0, -2.0, 3.0), DVec3::new(1e-3, 2e-3, -5e-4));
+        let (fe, te) = DampingMatrix::default().kick_force(1e-7, 2e-3, q, DVec3::new(1e-8, 2e-8, 3e-8), f, t);
+        assert!((fe - f).length() < 1e-12 * f.length());
+        assert!((te - t).length() < 1e-12 * t.length());
+    }
+
+    /// One dashpot through the centre along x: the x kick is that of mass m + h c, the others unchanged.
+    #[test]
+    fn central_dashpot_adds_h_c_to_the_mass_along_its_normal() {
+        let (m, c, h) = (2e-3, 30.0, 1e-5);
+        let mut d = DampingMatrix::default();
+        d.add(c, DVec3::X, DVec3::ZERO);
+        let f = DVec3::new(4.0, 5.0, 6.0);
+        let (fe, te) = d.kick_force(h, m, DQuat::IDENTITY, DVec3::splat(1e-8), f, DVec3::ZERO);
+        // m a = m f / (m + h c) = 2e-3 * 4 / (2e-3 + 3e-4)
+        assert!((fe.x - 4.0 * 2e-3 / 2.3e-3).abs() < 1e-12, "{fe}");
+        assert!((fe.y - 5.0).abs() < 1e-12 && (fe.z - 6.0).abs() < 1e-12);
+        assert!(te.length() < 1e-18);
+    }
+
+    /// A dashpot off the centre couples translation and rotation: the kick solves the full system.
+    #[test]
+    fn the_kick_solves_the_coupled_system() {
+        let (m, h) = (3e-3, 2e-6);
+        let inertia = DVec3::new(1e-7, 2e-7, 4e-7);
+        let q = DQuat::from_rotation_z(1.1) * DQuat::from_rotation_x(0.4);
+        let mut d = DampingMatrix::default();
+        d.add(50.0, DVec3::new(0.0, 0.6, 0.8), DVec3::new(5e-3, -2e-3, 1e-3));
+        d.add(20.0, DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 4e-3, -3e-3));
+        let (f, t) = (DVec3::new(0.3, -1.0, 2.0), DVec3::new(1e-3, -4e-3, 2e-3));
+        let (fe, te) = d.kick_force(h, m, q, inertia, f, t);
+        // Check P (a, alpha) = (f, t) with a = fe / m, alpha = I_w^-1 te.
+        let rot = DMat3::from_quat(q);
+        let iw = rot * DMat3::from_diagonal(inertia) * rot.transpose();
+        let x = [fe / m, iw.inverse() * te];
+        let full = |r: usize, c: usize| {
+            let (r, c) = if r >= c { (r, c) } else { (c, r) };
+            d.lower[packed(r, c)]
+        };
+        let xs = [x[0].x, x[0].y, x[0].z, x[1].x, x[1].y, x[1].z];
+        let rhs = [f.x, f.y, f.z, t.x, t.y, t.z];
+        for r in 0..6 {
+            let mut lhs = (0..6).map(|c| h * full(r, c) * xs[c]).sum::<f64>();
+            lhs += if r < 3 { m * xs[r] } else { (iw * x[1])[r - 3] };
+            assert!((lhs - rhs[r]).abs() < 1e-9 * rhs[r].abs().max(1e-3), "row {r}: {lhs} vs {}", rhs[r]);
+        }
+    }
+}
