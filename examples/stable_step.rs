@@ -30,7 +30,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let sample = Sample::read(&sample_path)?;
-    println!("sample {} ({} sectors), damping ratio {damping}, {steps} steps", sample_path.display(), sample.state.bodies.len());
+    println!(
+        "sample {} ({} sectors), damping ratio {damping}, {steps} steps",
+        sample_path.display(),
+        sample.state.bodies.len()
+    );
     println!("dt_safety,dt_s,critical_dt_s,max_speed_m_s,kinetic_energy_j,stable");
     for safety in [0.35, 0.5, 0.7, 0.85, 1.0] {
         let mut cfg = OedometerConfig::default();
@@ -57,7 +61,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for k in 0..steps {
             engine.step();
             if k % 100 == 0 || k + 1 == steps {
-                let v = engine.bodies().velocity.iter().map(|v| v.length()).fold(0.0, f64::max);
+                let v = engine
+                    .bodies()
+                    .velocity
+                    .iter()
+                    .map(|v| v.length())
+                    .fold(0.0, f64::max);
                 max_speed = max_speed.max(v);
                 if !(v < UNSTABLE_SPEED) {
                     break;

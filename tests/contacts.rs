@@ -299,7 +299,11 @@ fn refreshing_the_moved_bodies_keeps_every_touching_pair_listed() {
         for i in 0..b.len() {
             starts.push(wv.len() as u32);
             let s = &shapes[b.shape[i] as usize];
-            wv.extend(s.vertices.iter().map(|v| b.position[i] + b.orientation[i] * *v));
+            wv.extend(
+                s.vertices
+                    .iter()
+                    .map(|v| b.position[i] + b.orientation[i] * *v),
+            );
         }
         let k = Kinematics::of(b, &shapes, &starts, &wv);
         let mut touching_brute = HashSet::new();
@@ -327,8 +331,14 @@ fn refreshing_the_moved_bodies_keeps_every_touching_pair_listed() {
             .filter(|c| c.overlap > 0.0)
             .map(|c| c.key())
             .collect();
-        let missed: Vec<_> = touching_brute.difference(&touching_engine).take(5).collect();
-        let extra: Vec<_> = touching_engine.difference(&touching_brute).take(5).collect();
+        let missed: Vec<_> = touching_brute
+            .difference(&touching_engine)
+            .take(5)
+            .collect();
+        let extra: Vec<_> = touching_engine
+            .difference(&touching_brute)
+            .take(5)
+            .collect();
         assert!(
             missed.is_empty() && extra.is_empty(),
             "step {step}: touching by brute force but not in the engine {missed:?}; in the engine but not touching {extra:?} ({} refreshes, {} rebuilds)",

@@ -7,7 +7,7 @@ use super::gather::{Environment, Incidence};
 use super::integrator;
 use super::kinematics::Kinematics;
 use super::links::{Interface, Link};
-use super::neighbours::{NeighbourList, RefreshedPair, Refresh};
+use super::neighbours::{NeighbourList, Refresh, RefreshedPair};
 use super::params::{EngineParams, TimeStep};
 use super::state::{BodyState, EngineState, LinkState, WallState};
 use super::timestep::critical_time_step;
@@ -144,8 +144,7 @@ impl Engine {
         }
         for (s, shape) in scene.shapes.iter().enumerate() {
             if let Some(b) = scene.bodies.iter().find(|b| b.shape as usize == s) {
-                critical_dt =
-                    critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max));
+                critical_dt = critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max));
             }
         }
         let dt = match params.time_step {
@@ -364,6 +363,7 @@ impl Engine {
             &self.bodies,
             &self.bounding_radius,
             self.params.skin,
+            moved,
             &in_set,
             |a, b| glued.binary_search(&(a, b)).is_err(),
         );
@@ -387,6 +387,16 @@ impl Engine {
         self.wall_contacts.extend_from_slice(&fresh_walls);
     }
 
+    /// The bodies' kinematics for the geometry kernels (positions, velocities, world vertices).
+    fn kinematics(&self) -> Kinematics<'_> {
+        Kinematics::of(
+            &self.bodies,
+            &self.shapes,
+            &self.vertex_start,
+            &self.world_vertices,
+        )
+    }
+
     /// The feature pairs of body pairs listed with motion bounds `moved` (see [`detect_pair_since`]), in
     /// the order of `pairs`, with the tangential history of `history`.
     fn detect_feature_pairs(
@@ -395,12 +405,7 @@ impl Engine {
         history: &[(SubContactKey, DVec3)],
     ) -> Vec<SubContact> {
         let skin = self.params.skin;
-        let k = Kinematics::of(
-            &self.bodies,
-            &self.shapes,
-            &self.vertex_start,
-            &self.world_vertices,
-        );
+        let k = self.kinematics();
         let law = &self.params.sector_contact;
         let mass = &self.bodies.mass;
         let found: Vec<Vec<SubContact>> = pairs
@@ -437,12 +442,7 @@ impl Engine {
         history: &[(WallContactKey, DVec3)],
     ) -> Vec<WallContact> {
         let cutoff = self.params.skin + wall_motion;
-        let k = Kinematics::of(
-            &self.bodies,
-            &self.shapes,
-            &self.vertex_start,
-            &self.world_vertices,
-        );
+        let k = self.kinematics();
         let law = &self.params.wall_contact;
         let mut fresh = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
@@ -499,7 +499,11 @@ impl Engine {
                 self.hot
                     .par_iter_mut()
                     .zip(self.contacts.par_iter_mut())
-                    .zip(self.touching.par_iter_mut().zip(self.normals.par_iter_mut()))
+                    .zip(
+                        self.touching
+                            .par_iter_mut()
+                            .zip(self.normals.par_iter_mut()),
+                    )
                     .with_min_len(256)
                     .for_each(update);
             }

@@ -208,14 +208,8 @@ impl Incidence {
                     t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
                 }
                 if !damping.is_zero() {
-                    (f, t) = damping.kick_force(
-                        dt,
-                        mass[i],
-                        orientation[i],
-                        principal_inertia[i],
-                        f,
-                        t,
-                    );
+                    (f, t) =
+                        damping.kick_force(dt, mass[i], orientation[i], principal_inertia[i], f, t);
                 }
             }
             *f_out = f;

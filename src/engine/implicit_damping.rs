@@ -40,38 +40,15 @@ impl DampingMatrix {
     /// point minus centre of mass).
     #[inline]
     pub fn add(&mut self, viscosity: f64, normal: DVec3, arm: DVec3) {
+        self.dashpots += 1;
         let m = arm.cross(normal);
         let u = [normal.x, normal.y, normal.z, m.x, m.y, m.z];
-        self.dashpots += 1;
-        let d = &mut self.lower;
-        // Written out row by row (packed lower triangle): this runs for every touching contact.
-        let c0 = viscosity * u[0];
-        d[0] += c0 * u[0];
-        let c1 = viscosity * u[1];
-        d[1] += c1 * u[0];
-        d[2] += c1 * u[1];
-        let c2 = viscosity * u[2];
-        d[3] += c2 * u[0];
-        d[4] += c2 * u[1];
-        d[5] += c2 * u[2];
-        let c3 = viscosity * u[3];
-        d[6] += c3 * u[0];
-        d[7] += c3 * u[1];
-        d[8] += c3 * u[2];
-        d[9] += c3 * u[3];
-        let c4 = viscosity * u[4];
-        d[10] += c4 * u[0];
-        d[11] += c4 * u[1];
-        d[12] += c4 * u[2];
-        d[13] += c4 * u[3];
-        d[14] += c4 * u[4];
-        let c5 = viscosity * u[5];
-        d[15] += c5 * u[0];
-        d[16] += c5 * u[1];
-        d[17] += c5 * u[2];
-        d[18] += c5 * u[3];
-        d[19] += c5 * u[4];
-        d[20] += c5 * u[5];
+        for r in 0..6 {
+            let cu = viscosity * u[r];
+            for c in 0..=r {
+                self.lower[packed(r, c)] += cu * u[c];
+            }
+        }
     }
 
     /// Whether no dashpot was added.
@@ -102,7 +79,10 @@ impl DampingMatrix {
                 p[packed(3 + k, 3 + c)] += inertia_world.col(c)[k];
             }
         }
-        let x = solve_spd(&mut p, [force.x, force.y, force.z, torque.x, torque.y, torque.z]);
+        let x = solve_spd(
+            &mut p,
+            [force.x, force.y, force.z, torque.x, torque.y, torque.z],
+        );
         let a = DVec3::new(x[0], x[1], x[2]);
         let alpha = DVec3::new(x[3], x[4], x[5]);
         (a * mass, inertia_world * alpha)
@@ -151,7 +131,8 @@ mod tests {
     fn without_dashpots_the_kick_is_the_explicit_one() {
         let q = DQuat::from_rotation_y(0.7) * DQuat::from_rotation_x(-0.3);
         let (f, t) = (DVec3::new(1.0, -2.0, 3.0), DVec3::new(1e-3, 2e-3, -5e-4));
-        let (fe, te) = DampingMatrix::default().kick_force(1e-7, 2e-3, q, DVec3::new(1e-8, 2e-8, 3e-8), f, t);
+        let (fe, te) =
+            DampingMatrix::default().kick_force(1e-7, 2e-3, q, DVec3::new(1e-8, 2e-8, 3e-8), f, t);
         assert!((fe - f).length() < 1e-12 * f.length());
         assert!((te - t).length() < 1e-12 * t.length());
     }
@@ -177,8 +158,16 @@ mod tests {
         let inertia = DVec3::new(1e-7, 2e-7, 4e-7);
         let q = DQuat::from_rotation_z(1.1) * DQuat::from_rotation_x(0.4);
         let mut d = DampingMatrix::default();
-        d.add(50.0, DVec3::new(0.0, 0.6, 0.8), DVec3::new(5e-3, -2e-3, 1e-3));
-        d.add(20.0, DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 4e-3, -3e-3));
+        d.add(
+            50.0,
+            DVec3::new(0.0, 0.6, 0.8),
+            DVec3::new(5e-3, -2e-3, 1e-3),
+        );
+        d.add(
+            20.0,
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.0, 4e-3, -3e-3),
+        );
         let (f, t) = (DVec3::new(0.3, -1.0, 2.0), DVec3::new(1e-3, -4e-3, 2e-3));
         let (fe, te) = d.kick_force(h, m, q, inertia, f, t);
         // Check P (a, alpha) = (f, t) with a = fe / m, alpha = I_w^-1 te.
@@ -194,7 +183,11 @@ mod tests {
         for r in 0..6 {
             let mut lhs = (0..6).map(|c| h * full(r, c) * xs[c]).sum::<f64>();
             lhs += if r < 3 { m * xs[r] } else { (iw * x[1])[r - 3] };
-            assert!((lhs - rhs[r]).abs() < 1e-9 * rhs[r].abs().max(1e-3), "row {r}: {lhs} vs {}", rhs[r]);
+            assert!(
+                (lhs - rhs[r]).abs() < 1e-9 * rhs[r].abs().max(1e-3),
+                "row {r}: {lhs} vs {}",
+                rhs[r]
+            );
         }
     }
 }

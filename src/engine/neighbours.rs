@@ -135,7 +135,7 @@ impl NeighbourList {
             .fold(0.0, f64::max)
     }
 
-    /// Refreshes the pairs of the bodies `refreshed` (sorted, `in_set` flags them): drops their pairs,
+    /// Refreshes the pairs of the bodies `refreshed` (sorted; `in_set` flags them): drops their pairs,
     /// lists the pairs they now have (a pair with a body outside the set needs its bounding spheres
     /// within the skin plus that body's motion bound, since that body keeps its reference), resets their
     /// references and returns the pairs found, sorted, with the motion bound each was listed with. The
@@ -145,16 +145,21 @@ impl NeighbourList {
         bodies: &BodyStore,
         bounding: &[f64],
         skin: f64,
+        refreshed: &[u32],
         in_set: &[bool],
         keep: impl Fn(u32, u32) -> bool + Sync,
     ) -> Vec<RefreshedPair> {
-        let n = bodies.len();
         let motion = &self.motion;
-        let moved_of = |j: u32| if in_set[j as usize] { 0.0 } else { motion[j as usize] };
+        let moved_of = |j: u32| {
+            if in_set[j as usize] {
+                0.0
+            } else {
+                motion[j as usize]
+            }
+        };
         let rmax = bounding.iter().copied().fold(0.0, f64::max);
         // Bodies outside the set moved less than REFRESH_FRACTION of the skin.
         let grid = Grid::of(bodies, 2.0 * rmax + skin * (1.0 + REFRESH_FRACTION));
-        let refreshed: Vec<u32> = (0..n as u32).filter(|&i| in_set[i as usize]).collect();
         let found: Vec<Vec<RefreshedPair>> = refreshed
             .par_iter()
             .with_min_len(64)
@@ -184,7 +189,7 @@ impl NeighbourList {
             .retain(|&(a, b)| !in_set[a as usize] && !in_set[b as usize]);
         self.pairs.extend(fresh.iter().map(|p| (p.a, p.b)));
         self.pairs.sort_unstable();
-        for &i in &refreshed {
+        for &i in refreshed {
             let i = i as usize;
             self.reference_position[i] = bodies.position[i];
             self.reference_orientation[i] = bodies.orientation[i];
