@@ -256,7 +256,7 @@ fn killed_run_is_reported_then_resumed_without_redoing_the_finished_one() {
          [[parameter]]\nkey = \"oedometer.phases.0.until_strain\"\nvalues = [0.01, 0.04]\n",
         sample.display()
     );
-    let base = "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 300\nstress_levels = []\nphases = [{ action = \"load\", until_strain = 0.3 }]\n";
+    let base = "[oedometer]\ncontrol = \"constant\"\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 300\nstress_levels = []\nphases = [{ action = \"load\", until_strain = 0.3 }]\n";
     write_files(&dir, &[("sweep.toml", &sweep), ("oedometer.toml", base)]);
     let runs = dir.join("out/runs");
     let (short, long) = (

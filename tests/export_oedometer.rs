@@ -133,11 +133,11 @@ fn what_the_native_driving_cannot_express_is_refused() {
     let cases = [
         ("control = \"inertial\"\n", "oedometer.control"),
         (
-            "phases = [{ action = \"load\", until_strain = 0.2 }, { action = \"unload\", until_stress_fraction = 0.5 }]\n",
+            "control = \"constant\"\nphases = [{ action = \"load\", until_strain = 0.2 }, { action = \"unload\", until_stress_fraction = 0.5 }]\n",
             "oedometer.phases[1]",
         ),
         (
-            "phases = [{ action = \"load\", until_stress = 1e6 }]\n",
+            "control = \"constant\"\nphases = [{ action = \"load\", until_stress = 1e6 }]\n",
             "oedometer.phases[0].until_stress",
         ),
     ];

@@ -348,7 +348,7 @@ fn bad_samples_and_tests_give_one_line_errors() {
     );
     assert_one_line_error(&out, &["phases[0].until_strain", "ln(1 + e0)"]);
     // A stress never reached before max_strain.
-    let toml = "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\nmax_strain = 0.004\noutput_every = 100\nphases = [{ action = \"load\", until_stress = 1e9 }]\n";
+    let toml = "[oedometer]\ncontrol = \"constant\"\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\nmax_strain = 0.004\noutput_every = 100\nphases = [{ action = \"load\", until_stress = 1e9 }]\n";
     let out = oedometer_cli("stress", &good, toml);
     assert_one_line_error(&out, &["until_stress", "not reached", "max_strain"]);
     let rows = std::fs::read_to_string(dir.parent().unwrap().join(format!(
@@ -397,7 +397,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     let cfg = dir.join("oedometer.toml");
     std::fs::write(
         &cfg,
-        "[oedometer]\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 400\nvtk_every = 300\nstress_levels = [1e3]\nphases = [{ action = \"load\", until_strain = 0.03 }]\n",
+        "[oedometer]\ncontrol = \"constant\"\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\noutput_every = 50\ncheckpoint_every = 400\nvtk_every = 300\nstress_levels = [1e3]\nphases = [{ action = \"load\", until_strain = 0.03 }]\n",
     )
     .unwrap();
     let args = |out: &str| {
@@ -428,7 +428,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     for line in rows.lines().skip(1) {
         assert_eq!(
             line.split(',').filter(|v| v.parse::<f64>().is_ok()).count(),
-            15,
+            oedometer::COLUMNS.len(),
             "{line}"
         );
     }
@@ -466,6 +466,73 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     assert_eq!(run["exit_status"], "ok");
     assert_eq!(run["command"], "oedometer");
     assert_eq!(run["config"]["oedometer"]["vtk_every"], 300);
+    // A series written by a version with other columns (same length) cannot take this version's rows.
+    let csv = dir.join("killed/oedometer.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    std::fs::write(&csv, text.replacen("inertial_number_paper", "inertial_number_older", 1)).unwrap();
+    let out = args("killed").arg("--resume").output().unwrap();
+    assert_one_line_error(&out, &["oedometer.csv", "columns", "another version"]);
+}
+
+/// The named columns of a CSV file, row by row.
+fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let index: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).unwrap())
+        .collect();
+    lines
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            index.iter().map(|&i| v[i].parse().unwrap()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn inertial_control_holds_the_chosen_inertial_number() {
+    use shellcrush::analysis::inertial_number::InertialNumber;
+    let (sample, _) = sample20();
+    for (kind, column, target) in [
+        (InertialNumber::Paper, "inertial_number_paper", 1e-3),
+        (InertialNumber::Dimensionless, "inertial_number", 1e-2),
+    ] {
+        let mut cfg = OedometerConfig::default();
+        let o = &mut cfg.oedometer;
+        o.control = RateControl::Inertial;
+        o.inertial_number = kind;
+        o.inertial_target = target;
+        o.plate_velocity = 0.2;
+        o.min_plate_velocity = 1e-3;
+        o.max_plate_velocity = 0.5;
+        o.output_every = 100;
+        o.phases = vec![Phase::Load {
+            until_strain: Some(0.02),
+            until_stress: None,
+        }];
+        let dir = scratch(&format!("inertial-{column}"));
+        oedometer::run(&cfg, sample, &dir, &RunOptions::default()).unwrap();
+        let rows = csv_columns(&dir.join("oedometer.csv"), &[column, "plate_velocity_m_s"]);
+        // The second half, after the speed has followed the stress (5 % per output step at most).
+        let late = &rows[rows.len() / 2..];
+        assert!(late.len() > 20, "{} rows", rows.len());
+        // The median: a row where the plate has just lost its last contact has I = inf.
+        let mut values: Vec<f64> = late.iter().map(|r| r[0]).collect();
+        values.sort_by(f64::total_cmp);
+        let median = values[values.len() / 2];
+        assert!(
+            (median / target - 1.0).abs() < 0.25,
+            "{kind:?}: median {column} {median:.3e} against the target {target:e}"
+        );
+        // The speed moved away from its start and stayed inside its bounds: the controller set it.
+        let speed = late.last().unwrap()[1].abs();
+        assert!(
+            (speed / 0.2 - 1.0).abs() > 0.2 && speed < 0.5 && speed > 1e-3,
+            "{kind:?}: final speed {speed} m/s"
+        );
+    }
 }
 
 #[test]
@@ -473,6 +540,7 @@ fn servo_holds_the_top_stress() {
     let (sample, _) = sample20();
     let mut cfg = OedometerConfig::default();
     let o = &mut cfg.oedometer;
+    o.control = RateControl::Constant;
     o.plate_velocity = 0.2;
     o.output_every = 50;
     o.servo_gain = 5e-6;
@@ -488,17 +556,14 @@ fn servo_holds_the_top_stress() {
     ];
     let dir = scratch("servo");
     oedometer::run(&cfg, sample, &dir, &RunOptions::default()).unwrap();
-    let text = std::fs::read_to_string(dir.join("oedometer.csv")).unwrap();
-    let hold: Vec<(f64, f64)> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse::<f64>().unwrap())
-                .collect::<Vec<_>>()
-        })
-        .filter(|r| r[13] == 1.0)
-        .map(|r| (r[0], r[2]))
+    let rows = csv_columns(
+        &dir.join("oedometer.csv"),
+        &["time_s", "stress_top_pa", "phase"],
+    );
+    let hold: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r[2] == 1.0)
+        .map(|r| (r[0], r[1]))
         .collect();
     let t0 = hold[0].0;
     let late: Vec<f64> = hold

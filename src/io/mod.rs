@@ -121,8 +121,28 @@ pub use sample::{CellGeometry, Sample};
 
 impl CsvSeries {
     /// Reopens an existing series to continue it: the file is cut to `bytes` (its length when the
-    /// checkpoint was written) and rows are appended after it.
-    pub fn resume(path: &Path, bytes: u64) -> Result<Self, OutputError> {
+    /// checkpoint was written) and rows are appended after it. Its header must be `columns` (a series
+    /// written by another version cannot take this version's rows).
+    pub fn resume(path: &Path, bytes: u64, columns: &[&str]) -> Result<Self, OutputError> {
+        let mut header = String::new();
+        std::io::BufRead::read_line(
+            &mut std::io::BufReader::new(File::open(path).map_err(wrap(path))?),
+            &mut header,
+        )
+        .map_err(wrap(path))?;
+        let header = header.trim_end();
+        if header != columns.join(",") {
+            return Err(OutputError::new(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!(
+                        "its columns ({header}) are not this version's ({}): the run was written by another version; start it again",
+                        columns.join(",")
+                    ),
+                ),
+            ));
+        }
         let file = std::fs::OpenOptions::new()
             .write(true)
             .open(path)

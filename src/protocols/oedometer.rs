@@ -4,9 +4,10 @@
 //! grading and orientation distributions at given stress levels. Checkpoints allow an exact resume.
 //!
 //! Rate control (`oedometer.control`): `constant` moves the plate at `plate_velocity` (the paper's way:
-//! 0.05 m/s in its driving-system file, with the inertial number I = strain rate x d x sqrt(rho/sigma)
-//! kept below 1e-3). `inertial` sets the plate speed at every output step to what keeps I at
-//! `inertial_target` for the current top stress (smoothed), within [min, max]_plate_velocity: the allowed
+//! 0.05 m/s in its driving-system file, with its inertial number I = strain rate x sqrt(m/sigma) below
+//! 1e-3). `inertial` sets the plate speed at every output step to what keeps I at
+//! `inertial_target` for the current top stress (smoothed), within [min, max]_plate_velocity; which I is
+//! `inertial_number` (the paper's, or the dimensionless strain rate x d x sqrt(rho/sigma)). The allowed
 //! speed grows like sqrt(sigma), so a run spends its steps where the stress is low and races where it is
 //! high, which saves most of the steps of a constant-rate run at the same quasi-static bound.
 //!
@@ -17,6 +18,7 @@
 
 use super::packing::scene_from_state;
 use super::single_shell::RunError;
+use crate::analysis::inertial_number::{InertialNumber, TubeScale};
 use crate::analysis::orientation::abs_cos_pdf;
 use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes, measure};
 use crate::analysis::prediction::fit_breakage_slope;
@@ -39,7 +41,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Columns of oedometer.csv.
-pub const COLUMNS: [&str; 15] = [
+pub const COLUMNS: [&str; 16] = [
     "time_s",
     "strain_axial",
     "stress_top_pa",
@@ -51,6 +53,7 @@ pub const COLUMNS: [&str; 15] = [
     "bonded_fraction",
     "coordination",
     "inertial_number",
+    "inertial_number_paper",
     "kinetic_energy_j",
     "plate_velocity_m_s",
     "phase",
@@ -101,12 +104,16 @@ pub enum RateControl {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct OedometerParams {
-    /// Plate speed of `constant` control, m/s (the paper's 0.05).
+    /// Plate speed of `constant` control, and the start of `inertial` control, m/s (the paper's 0.05).
     pub plate_velocity: f64,
     /// `constant` or `inertial`.
     pub control: RateControl,
     /// Inertial number kept by `inertial` control.
     pub inertial_target: f64,
+    /// Which inertial number `inertial_target` is: `dimensionless` (strain rate x d x sqrt(rho / sigma)) or
+    /// `paper` (strain rate x sqrt(m / sigma) in SI units, the paper's; 1e-3 of it is about 1.2e-2 of the
+    /// dimensionless one, too fast for a quasi-static response: docs/rate-sensitivity-200). The CSV has both.
+    pub inertial_number: InertialNumber,
     /// Lower bound of the plate speed, m/s.
     pub min_plate_velocity: f64,
     /// Upper bound of the plate speed, m/s.
@@ -135,6 +142,7 @@ impl Default for OedometerParams {
             plate_velocity: 0.05,
             control: RateControl::Constant,
             inertial_target: 1e-3,
+            inertial_number: InertialNumber::Dimensionless,
             min_plate_velocity: 1e-3,
             max_plate_velocity: 0.5,
             servo_gain: 5e-7,
@@ -520,6 +528,8 @@ pub struct CellSetup {
     pub h0: f64,
     /// Initial void ratio e0.
     pub e0: f64,
+    /// Mass, diameter and density of one tube, for the inertial number.
+    pub tube_scale: TubeScale,
 }
 
 /// Puts `sample` in the oedometer cell with the laws of `cfg` and checks the test against it.
@@ -532,6 +542,14 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
     let layout: TubeLayout = packing.layout;
     let mut scene = packing.scene;
     sample.apply_sector_mass(&mut scene);
+    let tube_scale = TubeScale {
+        mass: scene.bodies[..layout.sectors_per_tube()]
+            .iter()
+            .map(|b| b.mass)
+            .sum(),
+        diameter: sample.tube.outer_diameter,
+        density: sample.tube.density,
+    };
     let area = std::f64::consts::PI * cell.radius.powi(2);
     let h0 = cell.top - cell.bottom;
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
@@ -564,6 +582,7 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
         area,
         h0,
         e0,
+        tube_scale,
     })
 }
 
@@ -580,6 +599,7 @@ pub fn run(
         area,
         h0,
         e0,
+        tube_scale,
     } = build_cell(cfg, sample)?;
     let cell = sample.cell().map_err(RunError::Config)?;
     let o = &cfg.oedometer;
@@ -603,7 +623,7 @@ pub fn run(
             )));
         }
         engine.restore(&cp.state).map_err(|e| bad(e.to_string()))?;
-        let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes)?;
+        let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes, &COLUMNS)?;
         (cp.progress, csv)
     } else {
         let progress = Progress {
@@ -641,8 +661,6 @@ pub fn run(
         })
         .fold(0.0, f64::max)
         .max(1e-9);
-    let rho = sample.tube.density;
-    let d = sample.tube.outer_diameter;
     // (strain, stress, b, e*) of the rows written, for the virgin modulus before an unload.
     let mut history: Vec<(f64, f64, f64, f64)> = if opts.resume {
         read_series(&csv_path)?
@@ -797,7 +815,9 @@ pub fn run(
                 cell.volume_to(engine.walls()[TOP].position.z),
             );
             let sigma = stress_top.max(0.0);
-            let inertial = vz.abs() / height * d * (rho / sigma).sqrt();
+            let strain_rate = vz / height;
+            let inertial = InertialNumber::Dimensionless.value(strain_rate, sigma, &tube_scale);
+            let inertial_paper = InertialNumber::Paper.value(strain_rate, sigma, &tube_scale);
             progress.smoothed_stress = if step == 0 {
                 sigma
             } else {
@@ -815,6 +835,7 @@ pub fn run(
                 state.bonded_fraction,
                 state.coordination,
                 inertial,
+                inertial_paper,
                 engine.kinetic_energy(),
                 vz,
                 progress.phase as f64,
@@ -828,7 +849,12 @@ pub fn run(
             ));
             if o.control == RateControl::Inertial {
                 // Speed that gives I = target at the smoothed stress; at most 5 % change per output step.
-                let want = o.inertial_target * height * (progress.smoothed_stress / rho).sqrt() / d;
+                let want = height
+                    * o.inertial_number.strain_rate_for(
+                        o.inertial_target,
+                        progress.smoothed_stress,
+                        &tube_scale,
+                    );
                 let limited = want.clamp(progress.speed * 0.95, progress.speed * 1.05);
                 progress.speed = limited.clamp(o.min_plate_velocity, o.max_plate_velocity);
             }
