@@ -313,8 +313,30 @@ fn a_fresh_run_of_ours_compares_with_the_native_run() {
         rows(&fixture("ours/oedometer.csv")),
     );
     assert!(fresh.len() > 400);
+    // Every column of the shipped file (written before the CSV gained inertial_number_paper), by name.
+    let header =
+        |rows: &[String]| -> Vec<String> { rows[0].split(',').map(String::from).collect() };
+    let (fresh_header, shipped_header) = (header(&fresh), header(&shipped));
+    let picked: Vec<usize> = shipped_header
+        .iter()
+        .map(|name| {
+            fresh_header
+                .iter()
+                .position(|h| h == name)
+                .unwrap_or_else(|| panic!("the fresh run has no column {name}"))
+        })
+        .collect();
+    let shared = |row: &str| -> String {
+        let values: Vec<&str> = row.split(',').collect();
+        picked
+            .iter()
+            .map(|&k| values[k])
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let fresh_shared: Vec<String> = fresh.iter().map(|r| shared(r)).collect();
     assert_eq!(
-        fresh[..],
+        fresh_shared[..],
         shipped[..fresh.len()],
         "the shipped rows, bit for bit"
     );

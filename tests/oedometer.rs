@@ -469,7 +469,11 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     // A series written by a version with other columns (same length) cannot take this version's rows.
     let csv = dir.join("killed/oedometer.csv");
     let text = std::fs::read_to_string(&csv).unwrap();
-    std::fs::write(&csv, text.replacen("inertial_number_paper", "inertial_number_older", 1)).unwrap();
+    std::fs::write(
+        &csv,
+        text.replacen("inertial_number_paper", "inertial_number_older", 1),
+    )
+    .unwrap();
     let out = args("killed").arg("--resume").output().unwrap();
     assert_one_line_error(&out, &["oedometer.csv", "columns", "another version"]);
 }

@@ -33,19 +33,22 @@ impl InertialNumber {
     /// The inertial number at `strain_rate` (1/s, its magnitude is used) under `stress` (Pa); infinite at
     /// zero stress.
     pub fn value(self, strain_rate: f64, stress: f64, tube: &TubeScale) -> f64 {
-        strain_rate.abs() * self.rearrangement_time(stress, tube)
-    }
-
-    /// The strain rate (1/s) at which the inertial number under `stress` (Pa) is `target`.
-    pub fn strain_rate_for(self, target: f64, stress: f64, tube: &TubeScale) -> f64 {
-        target / self.rearrangement_time(stress, tube)
-    }
-
-    /// The factor that turns a strain rate into this number (s, or s m^(1/2) for the paper's).
-    fn rearrangement_time(self, stress: f64, tube: &TubeScale) -> f64 {
         match self {
-            InertialNumber::Paper => (tube.mass / stress).sqrt(),
-            InertialNumber::Dimensionless => tube.diameter * (tube.density / stress).sqrt(),
+            InertialNumber::Paper => strain_rate.abs() * (tube.mass / stress).sqrt(),
+            InertialNumber::Dimensionless => {
+                strain_rate.abs() * tube.diameter * (tube.density / stress).sqrt()
+            }
+        }
+    }
+
+    /// The plate speed (m/s) that strains a sample of height `height` (m) at the rate giving the
+    /// inertial number `target` under `stress` (Pa).
+    pub fn plate_speed(self, target: f64, stress: f64, height: f64, tube: &TubeScale) -> f64 {
+        match self {
+            InertialNumber::Paper => target * height * (stress / tube.mass).sqrt(),
+            InertialNumber::Dimensionless => {
+                target * height * (stress / tube.density).sqrt() / tube.diameter
+            }
         }
     }
 }
@@ -75,14 +78,21 @@ mod tests {
     }
 
     #[test]
-    fn strain_rate_for_a_target_gives_that_target_back() {
+    fn the_plate_speed_for_a_target_gives_that_target_back() {
         for kind in [InertialNumber::Paper, InertialNumber::Dimensionless] {
             for stress in [1e2, 3.7e5, 6.8e6] {
-                let rate = kind.strain_rate_for(1e-3, stress, &TUBE);
-                let back = kind.value(rate, stress, &TUBE);
+                let speed = kind.plate_speed(1e-3, stress, 0.07, &TUBE);
+                let back = kind.value(-speed / 0.07, stress, &TUBE);
                 assert!((back - 1e-3).abs() < 1e-15, "{kind:?} {stress}: {back}");
             }
         }
+    }
+
+    #[test]
+    fn the_dimensionless_plate_speed_by_hand() {
+        // 1e-3 x 0.07 m x sqrt(1e4 Pa / 2500 kg/m^3) / 0.02 m = 1e-3 x 0.07 x 2 / 0.02 = 7e-3 m/s.
+        let v = InertialNumber::Dimensionless.plate_speed(1e-3, 1e4, 0.07, &TUBE);
+        assert!((v - 7e-3).abs() < 1e-15, "{v}");
     }
 
     #[test]

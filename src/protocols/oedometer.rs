@@ -849,12 +849,12 @@ pub fn run(
             ));
             if o.control == RateControl::Inertial {
                 // Speed that gives I = target at the smoothed stress; at most 5 % change per output step.
-                let want = height
-                    * o.inertial_number.strain_rate_for(
-                        o.inertial_target,
-                        progress.smoothed_stress,
-                        &tube_scale,
-                    );
+                let want = o.inertial_number.plate_speed(
+                    o.inertial_target,
+                    progress.smoothed_stress,
+                    height,
+                    &tube_scale,
+                );
                 let limited = want.clamp(progress.speed * 0.95, progress.speed * 1.05);
                 progress.speed = limited.clamp(o.min_plate_velocity, o.max_plate_velocity);
             }
