@@ -478,20 +478,12 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     assert_one_line_error(&out, &["oedometer.csv", "columns", "another version"]);
 }
 
-/// The named columns of a CSV file, row by row.
+/// The named columns of a CSV file, row by row (through the program's own CSV reader).
 fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let index: Vec<usize> = names
-        .iter()
-        .map(|n| header.iter().position(|h| h == n).unwrap())
-        .collect();
-    lines
-        .map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            index.iter().map(|&i| v[i].parse().unwrap()).collect()
-        })
+    let table = shellcrush::plot::Table::read(path).unwrap();
+    let columns: Vec<Vec<f64>> = names.iter().map(|n| table.column(n).unwrap()).collect();
+    (0..columns[0].len())
+        .map(|k| columns.iter().map(|c| c[k]).collect())
         .collect()
 }
 
