@@ -8,7 +8,7 @@ use shellcrush::engine::contacts::{FeatureKind, SubContact, detect_pair};
 use shellcrush::engine::kinematics::Kinematics;
 use shellcrush::geometry::{SpheroPolyhedron, TubeGeometry};
 use shellcrush::math::{DQuat, DVec3};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 fn world_vertices(b: &BodyStore, shape: &SpheroPolyhedron) -> Vec<DVec3> {
     (0..b.len())
@@ -88,40 +88,60 @@ fn two_sectors(qa: DQuat, qb: DQuat, xb: DVec3) -> BodyStore {
     b
 }
 
+/// Between two rebuilds no feature pair touches unless it was listed, and none is skipped while it
+/// might touch: every touching pair's listed gap (its motion budget, from the feature distance or from
+/// how far its closest points lay outside the features) is below the motion the two bodies made.
+/// Every third trial starts from two neighbouring sectors of a tube, as a broken interface leaves
+/// them (coincident faces, where most pairs sit at the edge of being active), slightly displaced.
 #[test]
-fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
+fn no_feature_pair_touches_between_rebuilds_unless_listed_and_evaluated() {
     let tube = TubeGeometry::default();
-    let shape = tube.sector_body().unwrap().shape;
+    let sector = tube.sector_body().unwrap();
+    let shape = sector.shape.clone();
+    let neighbours = tube.placements(&sector, 0.0);
     let shapes = vec![shape.clone()];
     let starts = [0u32, 8];
     let skin = 5e-5;
     let reach = shape.bounding_radius() - shape.radius;
     let candidates = all_pairs(&shape);
     let mut rng = StdRng::seed_from_u64(11);
-    let (mut checked, mut active_seen) = (0usize, 0usize);
-    for trial in 0..6_000 {
-        let (qa, qb) = relative_rotations(&mut rng, trial, 0.3);
-        let dir = random_unit(&mut rng, DVec3::Y);
-        let mut b = two_sectors(qa, qb, DVec3::ZERO);
-        // Push b out along `dir` until the dilated surfaces are separated by a gap in [-0.3, 0.6] skin.
-        let target = rng.random_range(-0.3..0.6) * skin;
-        // Surface gap: the closest points of two convex cores are those of some active feature pair.
-        let gap = |b: &BodyStore| {
-            let wv = world_vertices(b, &shape);
-            let k = Kinematics::of(b, &shapes, &starts, &wv);
-            candidates
-                .iter()
-                .filter_map(|c| c.geometry(&k).map(|g| g.0))
-                .fold(f64::INFINITY, f64::min)
-                - 2.0 * shape.radius
+    let (mut checked, mut active_seen, mut interface_active, mut skippable) = (0, 0, 0, 0usize);
+    for trial in 0..9_000 {
+        let interface = trial % 3 == 2;
+        let mut b = if interface {
+            // Sectors 0 and 1 of a tube, b turned by up to 2e-3 rad and shifted by up to a skin.
+            let (p0, p1) = (neighbours[0], neighbours[1]);
+            let turn = random_rotation(&mut rng, 2e-3);
+            let shift = random_unit(&mut rng, DVec3::X) * (skin * rng.random_range(0.0..1.0));
+            let mut b = two_sectors(p0.orientation, turn * p1.orientation, DVec3::ZERO);
+            b.position[0] = p0.position;
+            b.position[1] = p1.position + shift;
+            b
+        } else {
+            let (qa, qb) = relative_rotations(&mut rng, trial, 0.3);
+            let dir = random_unit(&mut rng, DVec3::Y);
+            let mut b = two_sectors(qa, qb, DVec3::ZERO);
+            // Push b out along `dir` until the dilated surfaces are separated by a gap in [-0.3, 0.6]
+            // skin. Surface gap: the closest points of two convex cores are those of some active pair.
+            let target = rng.random_range(-0.3..0.6) * skin;
+            let gap = |b: &BodyStore| {
+                let wv = world_vertices(b, &shape);
+                let k = Kinematics::of(b, &shapes, &starts, &wv);
+                candidates
+                    .iter()
+                    .filter_map(|c| c.geometry(&k).map(|g| g.0))
+                    .fold(f64::INFINITY, f64::min)
+                    - 2.0 * shape.radius
+            };
+            let (mut lo, mut hi) = (0.0, 0.05);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                b.position[1] = dir * mid;
+                if gap(&b) < target { lo = mid } else { hi = mid }
+            }
+            b.position[1] = dir * hi;
+            b
         };
-        let (mut lo, mut hi) = (0.0, 0.05);
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            b.position[1] = dir * mid;
-            if gap(&b) < target { lo = mid } else { hi = mid }
-        }
-        b.position[1] = dir * hi;
         let wv = world_vertices(&b, &shape);
         let mut listed = Vec::new();
         detect_pair(
@@ -132,10 +152,12 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
             0.0,
             &mut listed,
         );
-        let keys: HashSet<_> = listed.iter().map(|c| c.key()).collect();
+        let gaps: HashMap<_, f64> = listed.iter().map(|c| (c.key(), c.gap)).collect();
         // Move each body by less than half the skin (|dx| + R theta < skin/2): no rebuild would happen.
+        let mut motion = 0.0;
         for i in 0..2 {
             let budget = 0.499 * skin * rng.random_range(0.0..1.0);
+            motion += budget;
             let share = rng.random_range(0.0..1.0);
             let dx = random_unit(&mut rng, DVec3::X);
             b.position[i] += dx * (budget * share);
@@ -143,6 +165,7 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
             b.orientation[i] =
                 DQuat::from_axis_angle(axis, budget * (1.0 - share) / reach) * b.orientation[i];
         }
+        skippable += listed.iter().filter(|c| c.gap >= motion).count();
         let wv = world_vertices(&b, &shape);
         let k = Kinematics::of(&b, &shapes, &starts, &wv);
         for c in &candidates {
@@ -150,23 +173,35 @@ fn no_feature_pair_becomes_active_between_rebuilds_without_being_listed() {
                 && 2.0 * shape.radius - d > 0.0
             {
                 active_seen += 1;
+                interface_active += usize::from(interface);
+                let what = || {
+                    format!(
+                        "trial {trial}: active {:?} {}-{} overlap {:e} m",
+                        c.kind,
+                        c.fa,
+                        c.fb,
+                        2.0 * shape.radius - d
+                    )
+                };
+                let gap = gaps
+                    .get(&c.key())
+                    .unwrap_or_else(|| panic!("{} not listed", what()));
                 assert!(
-                    keys.contains(&c.key()),
-                    "trial {trial}: active {:?} {}-{} overlap {:e} m was not listed",
-                    c.kind,
-                    c.fa,
-                    c.fb,
-                    2.0 * shape.radius - d
+                    *gap < motion,
+                    "{} listed with gap {gap:e} m, above the motion {motion:e} m",
+                    what()
                 );
             }
         }
         checked += 1;
     }
-    assert_eq!(checked, 6_000);
+    assert_eq!(checked, 9_000);
     assert!(
-        active_seen > 2_000,
-        "too few active pairs ({active_seen}) for the test to mean anything"
+        active_seen > 5_000 && interface_active > 2_000,
+        "too few active pairs ({active_seen}, {interface_active} at interfaces) to mean anything"
     );
+    // The budgets must also let pairs be skipped (else the gap check above is vacuous).
+    assert!(skippable > 100_000, "only {skippable} pairs skippable");
 }
 
 /// The feature pairs within the cutoff by the plain loops over every feature pair, in the order the

@@ -2,8 +2,17 @@
 //!
 //! A body pair in the neighbour list holds a persistent list of feature pairs (vertex-vertex,
 //! vertex-edge, vertex-face, edge-edge) whose core features are within r_a + r_b + skin (distances between
-//! the features themselves, clamped to them). Every step only these pairs are re-evaluated; a pair is
-//! active when its closest points lie inside both features, as in Rockable.
+//! the features themselves, clamped to them) and which could touch before the next refresh. Every step
+//! only these pairs are re-evaluated, and only those whose motion budget (see [`SubContact::gap`]) the
+//! motion of their bodies may have used up; a pair is active when its closest points lie inside both
+//! features, as in Rockable.
+//!
+//! The budget of a pair is the gap between its dilated features or, when larger, the motion needed to
+//! make it active: at a broken interface most feature pairs lie within a fraction of the skin of
+//! touching (the faces coincide), but their closest points lie beyond an edge's end or beside a face
+//! (a vertex over the neighbouring face, edges whose common perpendicular misses them), and would
+//! otherwise be evaluated every step to find them inactive. Pairs whose budget is a skin or more are
+//! not kept at all.
 //!
 //! Known limitation, shared with Rockable: the sum over feature pairs counts a flat face-to-face contact
 //! several times (a vertex near a face corner acts through vertex-face, vertex-edge and vertex-vertex
@@ -12,9 +21,11 @@
 
 use super::contact_law::ContactLaw;
 use super::features::{
-    line_line, point_polygon, point_segment, projects_inside, segment_segment_distance,
+    before_start, line_line, point_polygon, point_segment, projects_inside,
+    segment_segment_distance,
 };
 use super::kinematics::Kinematics;
+use crate::geometry::SpheroPolyhedron;
 use crate::math::{DVec3, Vec3};
 
 /// Which features of the two bodies meet. The first feature (of body `a`) is always a vertex, except for
@@ -52,8 +63,10 @@ pub struct SubContact {
     pub fa: u16,
     /// Feature index on b.
     pub fb: u16,
-    /// Gap between the dilated features when the list was built, m, less a round-off margin: the pair
-    /// cannot touch while the motion bounds of its bodies since then sum to less (0: always evaluate).
+    /// Motion budget of the pair when the list was built, m: the pair cannot touch while the motion
+    /// bounds of its bodies since then sum to less (0 or below: always evaluate). The gap between the
+    /// dilated features less a round-off margin, or, if larger, the motion that its vertex needs to
+    /// reach the region where the pair is active (see `detect_pair_since`).
     #[serde(default)]
     pub gap: f64,
     /// Overlap of the last evaluation, m, while touching; 0 (or below) when open.
@@ -214,7 +227,7 @@ impl FeaturePair {
 
 /// What the force loop reads of a sub-contact every step, kept in its own compact array beside the
 /// records: the features, the gap at the build (as f32, rounded down) and whether the record is open
-/// (no force, no history). With every interface broken ~90 feature pairs are listed per body and most
+/// (no force, no history). With every interface broken ~40 feature pairs are listed per body and most
 /// are open; the loop then streams 24 bytes per pair instead of the 112-byte record, which it touches
 /// only while the pair touches or when it opens.
 #[derive(Clone, Copy, Debug)]
@@ -322,11 +335,25 @@ pub fn detect_pair_since(
     let (sa, sb) = (k.shape_of(a), k.shape_of(b));
     let contact = sa.radius + sb.radius;
     let cutoff = contact + skin + moved;
+    let round_off = 1e-9 * cutoff;
+    let reach = |s: &SpheroPolyhedron| s.bounding_radius() - s.radius;
+    let (reach_a, reach_b) = (reach(sa), reach(sb));
     // A pair at feature distance d can touch only once its features have moved by d - r_a - r_b; the
     // margin covers the round-off between this distance and the one the force evaluation computes.
-    let found = |x: u32, y: u32, kind: FeatureKind, fx: u16, fy: u16, d: f64| SubContact {
-        gap: d - contact - moved - 1e-9 * cutoff,
-        ..SubContact::new(x, y, kind, fx, fy, viscosity)
+    // A pair whose closest points lie outside its features (a vertex beside an edge's end or beside a
+    // face, edges whose common perpendicular misses one of them) cannot touch before it is active,
+    // which needs the motion `budget` (see [`frame_factor`]); the larger of the two is the pair's gap.
+    let found = |x: u32, y: u32, kind: FeatureKind, fx: u16, fy: u16, d: f64, budget: f64| {
+        let touch = d - contact - moved - round_off;
+        let gap = if budget > 0.0 {
+            touch.max(budget - moved - round_off)
+        } else {
+            touch
+        };
+        SubContact {
+            gap,
+            ..SubContact::new(x, y, kind, fx, fy, viscosity)
+        }
     };
     let (Some(fa), Some(fb)) = (
         FeatureMasks::near(k, a, b, cutoff),
@@ -340,13 +367,14 @@ pub fn detect_pair_since(
         for vb in fb.vertices() {
             let d = (k.vertex(b, vb) - pa).length();
             if d < cutoff {
-                out.push(found(a, b, FeatureKind::VertexVertex, va, vb, d));
+                out.push(found(a, b, FeatureKind::VertexVertex, va, vb, d, 0.0));
             }
         }
     }
     // Vertex-edge and vertex-face, with the vertex on either body.
     for (x, y, mx, my) in [(a, b, &fa, &fb), (b, a, &fb, &fa)] {
         let sy = k.shape_of(y);
+        let factor = frame_factor(if y == a { reach_a } else { reach_b }, 0.0, cutoff);
         let start = k.vertex_start[y as usize] as usize;
         let verts = &k.world_vertices[start..start + sy.vertices.len()];
         for vx in mx.vertices() {
@@ -355,10 +383,21 @@ pub fn detect_pair_since(
                 if my.edges & (1 << ei) == 0 {
                     continue;
                 }
-                let (_, q) = point_segment(p, verts[e0], verts[e1]);
+                let (t, q) = point_segment(p, verts[e0], verts[e1]);
                 let d = (p - q).length();
                 if d < cutoff {
-                    out.push(found(x, y, FeatureKind::VertexEdge, vx, ei as u16, d));
+                    // Active while 0 < t < 1: the slab between the planes normal to the edge at its ends.
+                    let outside = (verts[e1] - verts[e0]).length() * (-t).max(t - 1.0).max(0.0);
+                    let budget = outside / factor;
+                    out.push(found(
+                        x,
+                        y,
+                        FeatureKind::VertexEdge,
+                        vx,
+                        ei as u16,
+                        d,
+                        budget,
+                    ));
                 }
             }
             for (fi, face) in sy.faces.iter().enumerate() {
@@ -366,12 +405,29 @@ pub fn detect_pair_since(
                     continue;
                 }
                 let n = k.orientation[y as usize] * face.normal;
-                if (p - verts[face.vertices[0]]).dot(n).abs() >= cutoff * (1.0 + 1e-9) {
+                let h = (p - verts[face.vertices[0]]).dot(n);
+                if h.abs() >= cutoff * (1.0 + 1e-9) {
                     continue;
                 }
                 let (d, _) = point_polygon(p, verts, &face.vertices, n);
                 if d < cutoff {
-                    out.push(found(x, y, FeatureKind::VertexFace, vx, fi as u16, d));
+                    // Active above the face and over it: the half prism on the face. Below the plane
+                    // its nearest point is on the face; above it, beside the face in the plane.
+                    let outside = if h < 0.0 {
+                        d
+                    } else {
+                        point_polygon(p - n * h, verts, &face.vertices, n).0
+                    };
+                    let budget = outside / factor;
+                    out.push(found(
+                        x,
+                        y,
+                        FeatureKind::VertexFace,
+                        vx,
+                        fi as u16,
+                        d,
+                        budget,
+                    ));
                 }
             }
         }
@@ -389,10 +445,41 @@ pub fn detect_pair_since(
             let (pb0, pb1) = (k.vertex(b, b0 as u16), k.vertex(b, b1 as u16));
             let d = segment_segment_distance(pa0, pa1, pb0, pb1);
             if d < cutoff {
-                out.push(found(a, b, FeatureKind::EdgeEdge, ea as u16, eb as u16, d));
+                // The motion of a relative to b that could bring the closest point on a's line
+                // inside a's edge, and of b relative to a for b's.
+                let (ua, ub) = (pa1 - pa0, pb1 - pb0);
+                let on_a = before_start(pa0 - pb0, ua, ub).max(before_start(pa1 - pb0, -ua, ub));
+                let on_b = before_start(pb0 - pa0, ub, ua).max(before_start(pb1 - pa0, -ub, ua));
+                let budget = (on_a / frame_factor(reach_b, ua.length(), cutoff))
+                    .max(on_b / frame_factor(reach_a, ub.length(), cutoff));
+                out.push(found(
+                    a,
+                    b,
+                    FeatureKind::EdgeEdge,
+                    ea as u16,
+                    eb as u16,
+                    d,
+                    budget,
+                ));
             }
         }
     }
+}
+
+/// How much faster than the motion bounds a feature of one body moves relative to the frame of the
+/// other body, `y`, whose core reaches `reach` from its centre: the motion needed to activate a pair is
+/// its features' relative displacement in that frame (where an edge or face of `y` is fixed) divided
+/// by this factor.
+///
+/// A core point moves by at most its body's bound, and the material point of `y` at distance rho from
+/// its centre by at most |dx| + rho theta <= (rho / R)(|dx| + R theta) for rho >= R, R = `reach`. The
+/// feature of the other body lies within the cutoff of `y`'s core at the listing, plus its own
+/// `extent` (an edge's length; 0 for a vertex), and moves by less than a cutoff before the next
+/// refresh, so rho < R + extent + 2 cutoff: the relative displacement is below f = 1 + (extent +
+/// 2 cutoff) / R times the sum of the two bounds.
+#[inline]
+fn frame_factor(reach: f64, extent: f64, cutoff: f64) -> f64 {
+    1.0 + (extent + 2.0 * cutoff) / reach
 }
 
 /// Largest number of vertices, edges or faces a shape may have (the feature masks are 64-bit).

@@ -315,7 +315,7 @@ impl Engine {
     fn rebuild_lists(&mut self) {
         let skin = self.params.skin;
         // The old list's history is kept compactly and the list freed before the new one is made: with
-        // every interface broken the list holds ~90 pairs per body, and two copies would double the peak.
+        // every interface broken the list holds ~40 pairs per body, and two copies would double the peak.
         let history = history_of(&self.contacts, SubContact::key, |c| c.tangential);
         self.contacts = Vec::new();
         let glued = &self.glued_pairs;
@@ -416,6 +416,7 @@ impl Engine {
                 let mut out = Vec::new();
                 let viscosity = law.viscosity(ma * mb / (ma + mb));
                 detect_pair_since(&k, p.a, p.b, skin, p.moved, viscosity, &mut out);
+                out.retain(|c| may_touch_before_refresh(c, skin));
                 out
             })
             .collect();
@@ -578,15 +579,17 @@ impl Engine {
                 let (ma, mb) = (self.bodies.mass[a as usize], self.bodies.mass[b as usize]);
                 let moved = self.neighbours.motion[a as usize] + self.neighbours.motion[b as usize];
                 let viscosity = self.params.sector_contact.viscosity(ma * mb / (ma + mb));
-                detect_pair_since(
-                    &k,
-                    a,
-                    b,
-                    self.params.skin,
-                    moved,
-                    viscosity,
-                    &mut self.contacts,
-                );
+                let listed = self.contacts.len();
+                let skin = self.params.skin;
+                detect_pair_since(&k, a, b, skin, moved, viscosity, &mut self.contacts);
+                let mut kept = listed;
+                for i in listed..self.contacts.len() {
+                    if may_touch_before_refresh(&self.contacts[i], skin) {
+                        self.contacts[kept] = self.contacts[i];
+                        kept += 1;
+                    }
+                }
+                self.contacts.truncate(kept);
             }
         }
         let listed = self.hot.len();
@@ -1005,6 +1008,14 @@ impl Engine {
             .filter(|&(i, &l)| i as u32 == l)
             .count()
     }
+}
+
+/// Whether a detected feature pair can touch before its bodies are refreshed: every body is
+/// refreshed before its motion bound reaches half the skin, so a pair whose gap (its motion budget) is
+/// a skin or more would only ever be skipped, and is not kept.
+#[inline]
+fn may_touch_before_refresh(c: &SubContact, skin: f64) -> bool {
+    c.gap < skin
 }
 
 fn for_each_maybe_parallel<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {

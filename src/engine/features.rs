@@ -69,6 +69,26 @@ pub fn line_line(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> Option<(f64, f64
     Some(((e * b - a * d) / f, (c * b - e * a) / f))
 }
 
+/// How far segment A = [a, a + ea] may move, every point by less than the result, with the line of
+/// direction `eb` through the origin fixed, before the closest point of A's line to that line can come
+/// past A's start `a` into A; 0 when it already has. Used for the edge-edge activation margins.
+///
+/// The closest point lies before the start (line parameter s <= 0) exactly when the squared distance
+/// to the fixed line grows along A from its start: G = |eb|^2 (a . ea) - (a . eb)(eb . ea) >= 0. G is
+/// a^T M ea with |M| = |eb|^2, so a displacement of A's points below delta (|da| < delta, |d ea| < 2
+/// delta) changes it by less than |eb|^2 delta (b + 2 delta), b = |ea| + 2 |a_perp|, a_perp the part of
+/// `a` normal to `eb`; it keeps its sign while delta < c b / (b^2 + 2 c), c = G / |eb|^2.
+#[inline]
+pub fn before_start(a: DVec3, ea: DVec3, eb: DVec3) -> f64 {
+    let eb2 = eb.length_squared();
+    let c = a.dot(ea) - a.dot(eb) * eb.dot(ea) / eb2;
+    if !(c > 0.0) {
+        return 0.0;
+    }
+    let b = ea.length() + 2.0 * (a - eb * (a.dot(eb) / eb2)).length();
+    c * b / (b * b + 2.0 * c)
+}
+
 /// Distance between segments [a0, a1] and [b0, b1] (closest points clamped to the segments; parallel
 /// segments included), after Ericson, Real-Time Collision Detection, 5.1.9.
 pub fn segment_segment_distance(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> f64 {
@@ -149,5 +169,63 @@ mod tests {
         .unwrap();
         assert!((s - 0.5).abs() < 1e-15 && (t - 0.5).abs() < 1e-15);
         assert!(line_line(DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn margin_before_an_edge_start_by_hand() {
+        // Fixed line: the z axis. A from (1, 1, 0) along +x, length 2: its line comes closest to the axis
+        // at (0, 1, 0), half a length before its start. c = a . ea = 2, b = |ea| + 2 |a_perp| = 2 + 2
+        // sqrt 2, margin = c b / (b^2 + 2 c).
+        let b = 2.0 + 2.0 * 2f64.sqrt();
+        let m = before_start(
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::Z,
+        );
+        assert!((m - 2.0 * b / (b * b + 4.0)).abs() < 1e-15, "{m}");
+        // Shifting A by 1 along -x brings the closest point to its start: the margin is below that.
+        assert!(m < 1.0);
+        // Closest point inside A, or A parallel to the line: no margin.
+        let inside = before_start(
+            DVec3::new(-1.0, 1.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::Z,
+        );
+        assert_eq!(inside, 0.0);
+        assert_eq!(before_start(DVec3::X, DVec3::Z, DVec3::Z), 0.0);
+    }
+
+    #[test]
+    fn no_displacement_within_the_margin_brings_the_closest_point_past_the_start() {
+        use rand::{Rng, SeedableRng, rngs::StdRng};
+        let mut rng = StdRng::seed_from_u64(3);
+        let v = |rng: &mut StdRng, scale: f64| {
+            DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ) * scale
+        };
+        let mut tested = 0;
+        for _ in 0..200_000 {
+            let (a, ea, eb) = (v(&mut rng, 1.0), v(&mut rng, 1.0), v(&mut rng, 1.0));
+            let margin = before_start(a, ea, eb);
+            if margin == 0.0 {
+                continue;
+            }
+            tested += 1;
+            // Each end of A moved by just under the margin, in random directions.
+            let end = a + ea;
+            let unit = |rng: &mut StdRng| v(rng, 1.0).normalize_or(DVec3::X);
+            let a2 = a + unit(&mut rng) * (0.999_999 * margin);
+            let end2 = end + unit(&mut rng) * (0.999_999 * margin);
+            let (ea2, eb2) = (end2 - a2, eb.length_squared());
+            let g = a2.dot(ea2) - a2.dot(eb) * eb.dot(ea2) / eb2;
+            assert!(
+                g > 0.0,
+                "a {a} ea {ea} eb {eb}: margin {margin} lets G reach {g}"
+            );
+        }
+        assert!(tested > 50_000, "{tested}");
     }
 }

@@ -45,7 +45,7 @@ pub type ContactView<'a> = (&'a [SubContact], &'a [bool], &'a [Vec3]);
 /// Links and wall contacts are listed one by one. Sub-contacts come in blocks, one per body pair (the
 /// list holds each pair's feature pairs together), and a body lists its blocks: the reduction scans a
 /// block's touching flags, which are contiguous, and reads only the records that touch. With every
-/// interface broken a body has ~90 sub-contacts in a handful of blocks.
+/// interface broken a body has ~40 sub-contacts in a handful of blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Incidence {
     start: Vec<u32>,
