@@ -415,8 +415,7 @@ impl Engine {
                 let (ma, mb) = (mass[p.a as usize], mass[p.b as usize]);
                 let mut out = Vec::new();
                 let viscosity = law.viscosity(ma * mb / (ma + mb));
-                detect_pair_since(&k, p.a, p.b, skin, p.moved, viscosity, &mut out);
-                out.retain(|c| may_touch_before_refresh(c, skin));
+                detect_kept_pairs(&k, p.a, p.b, skin, p.moved, viscosity, &mut out);
                 out
             })
             .collect();
@@ -579,17 +578,8 @@ impl Engine {
                 let (ma, mb) = (self.bodies.mass[a as usize], self.bodies.mass[b as usize]);
                 let moved = self.neighbours.motion[a as usize] + self.neighbours.motion[b as usize];
                 let viscosity = self.params.sector_contact.viscosity(ma * mb / (ma + mb));
-                let listed = self.contacts.len();
                 let skin = self.params.skin;
-                detect_pair_since(&k, a, b, skin, moved, viscosity, &mut self.contacts);
-                let mut kept = listed;
-                for i in listed..self.contacts.len() {
-                    if may_touch_before_refresh(&self.contacts[i], skin) {
-                        self.contacts[kept] = self.contacts[i];
-                        kept += 1;
-                    }
-                }
-                self.contacts.truncate(kept);
+                detect_kept_pairs(&k, a, b, skin, moved, viscosity, &mut self.contacts);
             }
         }
         let listed = self.hot.len();
@@ -1010,12 +1000,29 @@ impl Engine {
     }
 }
 
-/// Whether a detected feature pair can touch before its bodies are refreshed: every body is
-/// refreshed before its motion bound reaches half the skin, so a pair whose gap (its motion budget) is
-/// a skin or more would only ever be skipped, and is not kept.
-#[inline]
-fn may_touch_before_refresh(c: &SubContact, skin: f64) -> bool {
-    c.gap < skin
+/// Appends to `out` the feature pairs of bodies a and b found by [`detect_pair_since`] that can touch
+/// before their bodies are refreshed: every body is refreshed before its motion bound reaches half the
+/// skin, so a pair whose gap (its motion budget) is a skin or more would only ever be skipped, and is
+/// not kept.
+fn detect_kept_pairs(
+    k: &Kinematics,
+    a: u32,
+    b: u32,
+    skin: f64,
+    moved: f64,
+    viscosity: f64,
+    out: &mut Vec<SubContact>,
+) {
+    let listed = out.len();
+    detect_pair_since(k, a, b, skin, moved, viscosity, out);
+    let mut kept = listed;
+    for i in listed..out.len() {
+        if out[i].gap < skin {
+            out[kept] = out[i];
+            kept += 1;
+        }
+    }
+    out.truncate(kept);
 }
 
 fn for_each_maybe_parallel<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
