@@ -223,12 +223,18 @@ pub fn run() -> Result<(), String> {
             MAX_THREADS_PER_CORE * cores
         ));
     }
-    if cli.threads > 0 {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(cli.threads)
-            .build_global()
-            .map_err(|e| e.to_string())?;
-    }
+    // The command runs inside the pool, on one of its workers: a parallel loop called from outside a
+    // pool hands its work to the pool and sleeps until it is done, two thread switches per loop and
+    // several loops per step (12 % of a 1-thread oedometer run went to the kernel's scheduler).
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cli.threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    pool.install(|| run_command(cli))
+}
+
+/// Runs one parsed command.
+fn run_command(cli: Cli) -> Result<(), String> {
     let mode = match (cli.quiet, cli.verbose) {
         (true, _) => ProgressMode::Quiet,
         (_, true) => ProgressMode::Verbose,

@@ -185,10 +185,27 @@ impl NeighbourList {
             .collect();
         let mut fresh: Vec<RefreshedPair> = found.into_iter().flatten().collect();
         fresh.sort_unstable_by_key(|p| (p.a, p.b));
-        self.pairs
-            .retain(|&(a, b)| !in_set[a as usize] && !in_set[b as usize]);
-        self.pairs.extend(fresh.iter().map(|p| (p.a, p.b)));
-        self.pairs.sort_unstable();
+        // Both the kept pairs and the fresh ones are sorted: a merge keeps the list sorted in one pass
+        // (a sort of the whole list at every refresh took 7 % of a broken 200-tube compression).
+        let kept = std::mem::take(&mut self.pairs);
+        self.pairs.reserve(kept.len() + fresh.len());
+        let mut kept = kept
+            .into_iter()
+            .filter(|&(a, b)| !in_set[a as usize] && !in_set[b as usize])
+            .peekable();
+        let mut added = fresh.iter().map(|p| (p.a, p.b)).peekable();
+        while let (Some(&k), Some(&f)) = (kept.peek(), added.peek()) {
+            if k < f {
+                self.pairs.push(k);
+                kept.next();
+            } else {
+                self.pairs.push(f);
+                added.next();
+            }
+        }
+        self.pairs.extend(kept);
+        self.pairs.extend(added);
+        debug_assert!(self.pairs.windows(2).all(|w| w[0] < w[1]));
         for &i in refreshed {
             let i = i as usize;
             self.reference_position[i] = bodies.position[i];
@@ -352,6 +369,80 @@ impl Grid {
                         list.iter().copied().for_each(&mut f);
                     }
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    /// After refreshes of a few bodies that moved, the pair list is sorted, has no duplicate, and is
+    /// holds every pair a fresh build finds, and no pair farther apart than the moves allow.
+    #[test]
+    fn refreshed_pair_list_is_sorted_and_holds_every_pair_a_fresh_build_finds() {
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut bodies = BodyStore::default();
+        for k in 0..600 {
+            let p = DVec3::new(
+                rng.random_range(0.0..0.1),
+                rng.random_range(0.0..0.1),
+                rng.random_range(0.0..0.1),
+            );
+            bodies.push(
+                p,
+                DQuat::IDENTITY,
+                DVec3::ZERO,
+                DVec3::ZERO,
+                1.0,
+                DVec3::ONE,
+                0,
+                k,
+            );
+        }
+        let (bounding, skin) = ([0.006], 0.002);
+        let keep = |a: u32, b: u32| !(a + b).is_multiple_of(7);
+        let mut list = NeighbourList::default();
+        list.rebuild(&bodies, &bounding, &[], skin, keep);
+        for round in 0..20 {
+            let moved: Vec<u32> = (0..bodies.len() as u32)
+                .filter(|i| (i * 31 + round) % 17 == 0)
+                .collect();
+            let mut in_set = vec![false; bodies.len()];
+            for &i in &moved {
+                in_set[i as usize] = true;
+                let dir = DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                bodies.position[i as usize] += dir.normalize_or(DVec3::X) * 0.4 * skin;
+            }
+            list.update_motion(&bodies, &[0.0], &[]);
+            list.refresh_bodies(&bodies, &bounding, skin, &moved, &in_set, keep);
+            assert!(
+                list.pairs.windows(2).all(|w| w[0] < w[1]),
+                "round {round}: not sorted and unique"
+            );
+            // Every pair within the skin is listed; every listed pair is within the skin plus the
+            // motion its bodies may have made since their references.
+            let mut fresh = NeighbourList::default();
+            fresh.rebuild(&bodies, &bounding, &[], skin, keep);
+            for p in &fresh.pairs {
+                assert!(
+                    list.pairs.binary_search(p).is_ok(),
+                    "round {round}: {p:?} missing"
+                );
+            }
+            for &(a, b) in &list.pairs {
+                let d = (bodies.position[a as usize] - bodies.position[b as usize]).length();
+                assert!(
+                    d < 2.0 * bounding[0] + 3.0 * skin,
+                    "round {round}: ({a}, {b}) at {d}"
+                );
             }
         }
     }
