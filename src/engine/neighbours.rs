@@ -380,8 +380,8 @@ mod tests {
     use rand::rngs::StdRng;
     use rand::{Rng, SeedableRng};
 
-    /// After refreshes of a few bodies that moved, the pair list is sorted, has no duplicate, and is
-    /// holds every pair a fresh build finds, and no pair farther apart than the moves allow.
+    /// After refreshes of a few bodies that moved, the pair list is sorted, has no duplicate, holds
+    /// every pair a fresh build finds, and no pair farther apart than the moves allow.
     #[test]
     fn refreshed_pair_list_is_sorted_and_holds_every_pair_a_fresh_build_finds() {
         let mut rng = StdRng::seed_from_u64(3);
