@@ -10,8 +10,8 @@
 //! or the kinetic energy is not finite. Prints one line per step fraction.
 
 use shellcrush::config::DtSetting;
-use shellcrush::engine::walls::AxisDrive;
 use shellcrush::io::Sample;
+use shellcrush::model::walls::AxisDrive;
 use shellcrush::protocols::oedometer::{OedometerConfig, TOP, build_cell};
 use std::path::PathBuf;
 

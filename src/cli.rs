@@ -388,6 +388,13 @@ fn run_command(cli: Cli) -> Result<(), String> {
                 min.0,
                 out.display()
             );
+            // A prediction.csv of an earlier invocation stops at its final strain: the plots write it
+            // again from this run's rows.
+            let stale = out.join("prediction.csv");
+            if stale.exists() {
+                std::fs::remove_file(&stale)
+                    .map_err(|e| format!("cannot remove {}: {e}", stale.display()))?;
+            }
             draw_plots_recorded(&clock, &out, "oedometer", &cfg, s.steps)?;
         }
         Command::Plot { dir } => draw_plots(&dir)?,

@@ -1,14 +1,14 @@
 //! Run configurations: TOML files, SI units, every key documented, unknown keys rejected, defaults equal
-//! to the paper's values. See README.md for the full key list.
+//! to the paper's values. See docs/config.md for the full key list.
 
-use crate::engine::contact_law::{ContactLaw, NormalDamping};
-use crate::engine::link_law::{
-    LinkLaw, LinkStrength, scaled_link_stiffness, scaled_tensile_strength,
-};
 use crate::engine::params::DEFAULT_DT_SAFETY;
 use crate::engine::{EngineParams, TimeStep};
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
+use crate::model::contact_law::{ContactLaw, NormalDamping};
+use crate::model::link_law::{
+    LinkLaw, LinkStrength, scaled_link_stiffness, scaled_tensile_strength,
+};
 use crate::scene::{StrengthModel, StrengthScatter, TangentialStrength};
 
 /// f_II* when neither `strength_tangential` nor `strength_ratio` is given: the paper's URC calibration, N.

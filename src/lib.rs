@@ -21,6 +21,7 @@ pub mod engine;
 pub mod geometry;
 pub mod io;
 pub mod math;
+pub mod model;
 pub mod plot;
 pub mod protocols;
 pub mod rockable;

@@ -4,11 +4,11 @@
 //! [`Scene::add_tube`], which places the sectors and glues every pair of adjacent sectors by the four
 //! vertex pairs of their common face.
 
-use crate::engine::link_law::LinkStrength;
-use crate::engine::walls::Wall;
 use crate::geometry::tube::SectorBody;
 use crate::geometry::{SpheroPolyhedron, TubeGeometry};
 use crate::math::{DQuat, DVec3};
+use crate::model::link_law::LinkStrength;
+use crate::model::walls::Wall;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Weibull};

@@ -7,10 +7,10 @@ use common::{assert_one_line_error, bin, sample_of};
 use serde_json::Value;
 use shellcrush::config::Model;
 use shellcrush::engine::Engine;
-use shellcrush::engine::link_law::LinkStrength;
 use shellcrush::io::Sample;
 use shellcrush::io::sample::CellGeometry;
 use shellcrush::math::{DQuat, DVec3};
+use shellcrush::model::link_law::LinkStrength;
 use shellcrush::protocols::deposit::oedometer_shell;
 use shellcrush::protocols::oedometer::OedometerConfig;
 use shellcrush::protocols::packing::tube_scene;
@@ -368,6 +368,21 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
         "oedometer",
         "[oedometer]\nphases = [{ action = \"unload\", until_stress_fraction = 0.5 }]\n",
         &["oedometer.phases[0]", "unload"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"load\", until_strain = 0.1 }, { action = \"seat\", stress = 1e4 }]\n",
+        &["oedometer.phases[1]", "seat", "first"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = -1.0 }, { action = \"load\", until_strain = 0.1 }]\n",
+        &["oedometer.phases[0].stress"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4 }, { action = \"unload\", until_stress_fraction = 0.5 }]\n",
+        &["oedometer.phases[1]", "unload"],
     ),
     (
         "oedometer",

@@ -549,4 +549,12 @@ fn shipped_sweeps_resolve() {
         runs("quick-orientation-20.toml"),
         ["r000-orientation-random", "r001-orientation-vertical"]
     );
+    assert_eq!(
+        runs("wall-thickness-200.toml"),
+        [
+            "r000-wall_thickness-0.0024",
+            "r001-wall_thickness-0.0036",
+            "r002-wall_thickness-0.0048"
+        ]
+    );
 }

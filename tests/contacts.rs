@@ -208,7 +208,7 @@ fn no_feature_pair_touches_between_rebuilds_unless_listed_and_evaluated() {
 /// detection lists them (vertex-vertex; vertex-edge and vertex-face with the vertex on a, then on b;
 /// edge-edge).
 fn plain_detection(k: &Kinematics, s: &SpheroPolyhedron, cutoff: f64) -> Vec<SubContact> {
-    use shellcrush::engine::features::{point_polygon, point_segment, segment_segment_distance};
+    use shellcrush::geometry::features::{point_polygon, point_segment, segment_segment_distance};
     let v = |b: u32, i: usize| k.vertex(b, i as u16);
     let mut out = Vec::new();
     let mut keep = |c: SubContact, d: f64| {
@@ -299,8 +299,8 @@ fn detection_lists_exactly_the_pairs_of_the_plain_loops() {
 /// touching are exactly those that touch by a brute-force search over every pair of sectors.
 #[test]
 fn refreshing_the_moved_bodies_keeps_every_touching_pair_listed() {
-    use shellcrush::engine::walls::AxisDrive;
     use shellcrush::io::Sample;
+    use shellcrush::model::walls::AxisDrive;
     use shellcrush::protocols::oedometer::{OedometerConfig, TOP, build_cell};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let sample = Sample::read(&root.join("data/rockable/oedometer-20/sample.json")).unwrap();

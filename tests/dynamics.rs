@@ -1,9 +1,9 @@
 //! Integration and interaction physics: free rotation, energy in collisions, thread-count independence.
 
-use shellcrush::engine::contact_law::NormalDamping;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::geometry::TubeGeometry;
 use shellcrush::math::{DQuat, DVec3};
+use shellcrush::model::contact_law::NormalDamping;
 use shellcrush::scene::{Scene, SceneBody, StrengthModel, StrengthScatter, TangentialStrength};
 
 fn sector_scene(bodies: &[(DVec3, DQuat, DVec3, DVec3)]) -> Scene {

@@ -214,3 +214,92 @@ fn bad_shapes_are_rejected() {
     let err = bad.validate("tube.").unwrap_err();
     assert!(err.contains("tube.sphere_radius"), "{err}");
 }
+
+/// Distance from `p` to the convex polygon `poly` (counter-clockwise), 0 inside.
+fn distance_to_convex_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    let mut inside = true;
+    let mut best = f64::INFINITY;
+    for k in 0..n {
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let (px, py) = (p[0] - a[0], p[1] - a[1]);
+        if ex * py - ey * px < 0.0 {
+            inside = false;
+        }
+        let t = ((px * ex + py * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+        best = best.min(((px - t * ex).powi(2) + (py - t * ey).powi(2)).sqrt());
+    }
+    if inside { 0.0 } else { best }
+}
+
+#[test]
+fn model_enclosed_void_by_hand_and_by_grid() {
+    // Without rounding the hole is the regular N-gon inscribed in R_in: (N/2) R_in^2 sin(2 pi / N).
+    let sharp = TubeGeometry {
+        outer_diameter: 0.017,
+        length: 0.017,
+        sphere_radius: 1e-9,
+        ..TubeGeometry::default()
+    };
+    let r_in = sharp.inner_radius();
+    let polygon = 6.0 * r_in * r_in * (std::f64::consts::PI / 6.0).sin() * sharp.length;
+    let got = sharp.model_enclosed_void_volume();
+    assert!(rel(got, polygon) < 1e-6, "{got} vs {polygon}");
+
+    // The 17 mm shell (r = 0.5 mm): count grid points of the mid cross-section that are farther than r
+    // from every placed core and closer to the axis than the wall's mid radius.
+    let tube = TubeGeometry {
+        outer_diameter: 0.017,
+        length: 0.017,
+        ..TubeGeometry::default()
+    };
+    let core = tube.reference_core_vertices();
+    let quad: Vec<[f64; 2]> = core[..4].iter().map(|v| [v.x, v.y]).collect();
+    let cores: Vec<Vec<[f64; 2]>> = (0..tube.n_circ)
+        .map(|k| {
+            let (s, c) = tube.sector_mid_angle(k, 0.0).sin_cos();
+            quad.iter()
+                .map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]])
+                .collect()
+        })
+        .collect();
+    let r_mid = tube.inner_radius() + tube.wall_thickness / 2.0;
+    let n = 1200;
+    let cell = 2.0 * r_mid / n as f64;
+    let mut hole = 0usize;
+    for i in 0..n {
+        for j in 0..n {
+            let p = [
+                -r_mid + (i as f64 + 0.5) * cell,
+                -r_mid + (j as f64 + 0.5) * cell,
+            ];
+            if p[0].hypot(p[1]) < r_mid
+                && cores
+                    .iter()
+                    .all(|q| distance_to_convex_polygon(p, q) > tube.sphere_radius)
+            {
+                hole += 1;
+            }
+        }
+    }
+    let by_grid = hole as f64 * cell * cell * tube.length;
+    let got = tube.model_enclosed_void_volume();
+    assert!(
+        rel(got, by_grid) < 1e-3,
+        "{got} vs grid {by_grid}, circle {}",
+        tube.enclosed_void_volume()
+    );
+    // Below the circle of radius R_in, which the nominal E0 (1.062) assumes.
+    let circle = tube.enclosed_void_volume();
+    assert!(
+        got < circle * 0.995 && got > circle * 0.98,
+        "{got} vs {circle}"
+    );
+    let e0 = tube.model_cluster_void_ratio().unwrap();
+    println!(
+        "17 mm shell: model void {got:e} m^3 = {:.4} of pi R_in^2 H; E0 model {e0:.4}, nominal {:.4}",
+        got / circle,
+        tube.cluster_void_ratio()
+    );
+}

@@ -37,7 +37,7 @@ fn sample20() -> &'static (Sample, deposit::DepositSummary) {
 }
 
 fn uniform() -> StrengthModel {
-    StrengthModel::Uniform(shellcrush::engine::link_law::LinkStrength {
+    StrengthModel::Uniform(shellcrush::model::link_law::LinkStrength {
         normal: f64::INFINITY,
         tangential: f64::INFINITY,
     })
@@ -97,8 +97,8 @@ fn restored(sample: &Sample) -> (Engine, shellcrush::analysis::packing::TubeLayo
     let cfg = small_deposit(sample.n_tubes, 0.08, 3);
     let p = scene_from_state(&sample.tube, sample.n_tubes, &sample.state, &mut uniform()).unwrap();
     let mut scene = p.scene;
-    use shellcrush::engine::walls::Wall;
     use shellcrush::math::DVec3;
+    use shellcrush::model::walls::Wall;
     scene
         .walls
         .push(Wall::plane("bottom", DVec3::ZERO, DVec3::Z));
@@ -238,6 +238,67 @@ fn quick_oedometer() -> OedometerConfig {
         },
     ];
     cfg
+}
+
+#[test]
+fn a_seat_phase_sets_h0_where_the_plate_reaches_the_seating_stress() {
+    let (sample, _) = sample20();
+    let seat = 2e4;
+    let mut cfg = quick_oedometer();
+    cfg.oedometer.phases.insert(0, Phase::Seat { stress: seat });
+    let dir = scratch("seat");
+    let s = oedometer::run(&cfg, sample, &dir, &RunOptions::default()).unwrap();
+    let cell = sample.cell().unwrap();
+    assert_eq!(s.deposit_height_m, cell.top - cell.bottom);
+    assert!(
+        s.initial_height_m < s.deposit_height_m,
+        "seated {} m, deposit {} m",
+        s.initial_height_m,
+        s.deposit_height_m
+    );
+    assert!(s.initial_void_ratio < s.deposit_void_ratio);
+    // e0 at H0 on the same basis as the rows' e.
+    let text = std::fs::read_to_string(dir.join("oedometer.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (strain, stress, e, phase) = (1, 2, 5, 14);
+    // The seating rows come first, with strains from H0 (negative) and stresses below the seat.
+    let seating: Vec<&Vec<f64>> = rows.iter().filter(|r| r[phase] == 0.0).collect();
+    assert!(seating.len() >= 2, "{} seating rows", seating.len());
+    assert!(seating.iter().all(|r| r[strain] < 0.0 && r[stress] < seat));
+    assert_eq!(rows[0][phase], 0.0);
+    let first_test = rows.iter().find(|r| r[phase] == 1.0).unwrap();
+    assert!(first_test[strain] >= 0.0 && first_test[strain] < 0.01);
+    // e of the first seating row, carried back from e0 by the strain: (1 + e) = (1 + e0) exp(-strain).
+    let r0 = &rows[0];
+    let carried = (1.0 + s.initial_void_ratio) * (-r0[strain]).exp() - 1.0;
+    assert!((carried - r0[e]).abs() < 1e-9, "{carried} vs {}", r0[e]);
+    // The test's own strains count from H0: the final strain is the last load's target.
+    assert!((s.final_strain - 0.02).abs() < 2e-3, "{}", s.final_strain);
+
+    // Split inside the seat and resumed: the same bytes.
+    let split = scratch("seat-split");
+    let seat_steps = seating.last().unwrap()[15] as u64;
+    let stop = RunOptions {
+        stop_after_steps: Some(seat_steps / 2 + 1),
+        ..RunOptions::default()
+    };
+    let sb = oedometer::run(&cfg, sample, &split, &stop).unwrap();
+    assert!(sb.interrupted);
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    oedometer::run(&cfg, sample, &split, &resume).unwrap();
+    for f in ["oedometer.csv", "checkpoint.json"] {
+        assert!(
+            std::fs::read(dir.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
+            "{f} differs after a split in the seat"
+        );
+    }
 }
 
 #[test]

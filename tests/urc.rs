@@ -1,8 +1,8 @@
 //! URC reference case against the native code, and its independence of dt, rate and partition.
 
-use shellcrush::engine::walls::Wall;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::math::DVec3;
+use shellcrush::model::walls::Wall;
 use shellcrush::protocols::single_shell::{TestSummary, single_tube_scene};
 use shellcrush::protocols::urc::{Orientation, UrcConfig, run};
 

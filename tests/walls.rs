@@ -1,10 +1,10 @@
 //! Walls with imposed force, Cundall damping, and the neighbour-list skin.
 
-use shellcrush::engine::contact_law::NormalDamping;
-use shellcrush::engine::walls::{AxisDrive, Wall};
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::geometry::TubeGeometry;
 use shellcrush::math::DVec3;
+use shellcrush::model::contact_law::NormalDamping;
+use shellcrush::model::walls::{AxisDrive, Wall};
 use shellcrush::protocols::urc::{UrcConfig, run};
 use shellcrush::scene::{Scene, SceneBody};
 

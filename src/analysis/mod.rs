@@ -2,6 +2,7 @@
 //! simulated sieving, orientation statistics, and e*(strain). Pure functions; the oedometer protocol feeds
 //! them with what it observes of the engine.
 
+pub mod fit;
 pub mod inertial_number;
 pub mod orientation;
 pub mod packing;

@@ -40,7 +40,7 @@ impl TubeLayout {
             geom: geom.clone(),
             n_tubes,
             solid_per_tube,
-            void_per_tube: geom.enclosed_void_volume(),
+            void_per_tube: geom.model_enclosed_void_volume(),
             axis_in_body: body_to_reference.inverse() * DVec3::Z,
         }
     }

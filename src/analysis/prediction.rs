@@ -23,9 +23,33 @@ pub fn modified_void_ratio(e: f64, b: f64, tube_void_ratio: f64) -> f64 {
     (e - v) / (1.0 + v)
 }
 
-/// The model at `strain` for an initial void ratio e0, a breakage slope and E0.
-pub fn predict(strain: f64, e0: f64, slope: f64, tube_void_ratio: f64) -> Predicted {
-    let b = (slope * strain).clamp(0.0, 1.0);
+/// The model's breakage ratio: b = slope (strain - onset), clamped to [0, 1]. The paper's Eq. 18 is
+/// onset 0 and slope 2 ([`BreakageLine::PAPER`]); a run's own line is its phase-II fit, whose onset is
+/// where that fitted line crosses b = 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BreakageLine {
+    /// db / d strain.
+    pub slope: f64,
+    /// Strain at which b leaves 0.
+    pub onset: f64,
+}
+
+impl BreakageLine {
+    /// The paper's b = 2 strain (Eq. 18, "which corresponds to the slope 2.093" of its Fig. 18).
+    pub const PAPER: BreakageLine = BreakageLine {
+        slope: 2.0,
+        onset: 0.0,
+    };
+
+    /// b at `strain`.
+    pub fn breakage_ratio(&self, strain: f64) -> f64 {
+        (self.slope * (strain - self.onset)).clamp(0.0, 1.0)
+    }
+}
+
+/// The model at `strain` for an initial void ratio e0, a breakage line and E0.
+pub fn predict(strain: f64, e0: f64, breakage: BreakageLine, tube_void_ratio: f64) -> Predicted {
+    let b = breakage.breakage_ratio(strain);
     let e = (1.0 + e0) / strain.exp() - 1.0;
     Predicted {
         strain_axial: strain,
@@ -35,29 +59,38 @@ pub fn predict(strain: f64, e0: f64, slope: f64, tube_void_ratio: f64) -> Predic
     }
 }
 
-/// Least-squares line b = slope * strain + intercept through the points of phase II, where
-/// `b_min <= b <= b_max` (the paper's phase II lies between b = 0.05 and b = 0.8). None with fewer than
-/// two points or no spread in strain.
-pub fn fit_breakage_slope(strain: &[f64], b: &[f64], b_min: f64, b_max: f64) -> Option<(f64, f64)> {
-    let pts: Vec<(f64, f64)> = strain
+/// The points of phase II, where `b_min <= b <= b_max` (the paper's phase II lies between b = 0.05 and
+/// b = 0.8), on the virgin loading only: a row below the largest strain reached before it (an unload
+/// and its reload, at a constant b) is left out.
+fn phase_two(strain: &[f64], b: &[f64], b_min: f64, b_max: f64) -> Vec<(f64, f64)> {
+    let mut reached = f64::NEG_INFINITY;
+    strain
         .iter()
         .zip(b)
+        .filter(|&(&x, _)| {
+            let virgin = x >= reached;
+            reached = reached.max(x);
+            virgin
+        })
         .filter(|&(_, &b)| b >= b_min && b <= b_max)
         .map(|(&x, &y)| (x, y))
-        .collect();
-    if pts.len() < 2 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    if !(sxx > 0.0) {
-        return None;
-    }
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let slope = sxy / sxx;
-    Some((slope, my - slope * mx))
+        .collect()
+}
+
+/// Least-squares line b = slope * strain + intercept through the points of phase II. None with fewer
+/// than two points or no spread in strain.
+pub fn fit_breakage_slope(strain: &[f64], b: &[f64], b_min: f64, b_max: f64) -> Option<(f64, f64)> {
+    super::fit::line(&phase_two(strain, b, b_min, b_max))
+}
+
+/// The same points fitted through the origin, b = slope * strain: the form the paper's model applies.
+pub fn fit_breakage_slope_through_origin(
+    strain: &[f64],
+    b: &[f64],
+    b_min: f64,
+    b_max: f64,
+) -> Option<f64> {
+    super::fit::line_through_origin(&phase_two(strain, b, b_min, b_max))
 }
 
 #[cfg(test)]
@@ -68,14 +101,14 @@ mod tests {
     fn model_by_hand() {
         // e0 = 2, slope 2, E0 = 1.062 at strain 0.1: b = 0.2, e = 3/e^0.1 - 1 = 1.714512,
         // e* = (1.714512 - 0.8496)/(1.8496) = 0.467621.
-        let p = predict(0.1, 2.0, 2.0, 1.062);
+        let p = predict(0.1, 2.0, BreakageLine::PAPER, 1.062);
         assert!((p.breakage_ratio - 0.2).abs() < 1e-15);
         assert!((p.void_ratio - (3.0 / 0.1f64.exp() - 1.0)).abs() < 1e-15);
         assert!((p.modified_void_ratio - 0.467621).abs() < 1e-6);
         // At strain 0: e* = (e0 - E0)/(1 + E0); past b = 1, e* = e.
-        let p0 = predict(0.0, 2.0, 2.0, 1.062);
+        let p0 = predict(0.0, 2.0, BreakageLine::PAPER, 1.062);
         assert!((p0.modified_void_ratio - 0.938 / 2.062).abs() < 1e-12);
-        let p1 = predict(0.6, 2.0, 2.0, 1.062);
+        let p1 = predict(0.6, 2.0, BreakageLine::PAPER, 1.062);
         assert_eq!(p1.breakage_ratio, 1.0);
         assert_eq!(p1.modified_void_ratio, p1.void_ratio);
     }
@@ -97,5 +130,26 @@ mod tests {
         assert!((slope - 2.093).abs() < 1e-9, "{slope}");
         assert!((intercept + 2.093 * 0.03).abs() < 1e-9);
         assert!(fit_breakage_slope(&strain, &b, 2.0, 3.0).is_none());
+        // An unload-reload loop at strain 0.3 (b constant) does not bend the fit.
+        let (mut s2, mut b2) = (strain.clone(), b.clone());
+        let at = s2.iter().position(|&x| x > 0.3).unwrap();
+        let loop_strains = [0.29, 0.28, 0.27, 0.28, 0.29];
+        for (k, x) in loop_strains.iter().enumerate() {
+            s2.insert(at + k, *x);
+            b2.insert(at + k, b[at - 1]);
+        }
+        let (slope2, _) = fit_breakage_slope(&s2, &b2, 0.05, 0.8).unwrap();
+        assert!((slope2 - 2.093).abs() < 1e-9, "{slope2}");
+        // Through the origin the same points give a shallower line: the onset at 0.03 is folded in.
+        let origin = fit_breakage_slope_through_origin(&strain, &b, 0.05, 0.8).unwrap();
+        assert!(origin < slope && origin > 1.5, "{origin}");
+        // The fitted line as the model's: b leaves 0 at its onset.
+        let line = BreakageLine {
+            slope,
+            onset: -intercept / slope,
+        };
+        assert!((line.onset - 0.03).abs() < 1e-9);
+        assert_eq!(line.breakage_ratio(0.02), 0.0);
+        assert!((line.breakage_ratio(0.2) - 2.093 * 0.17).abs() < 1e-9);
     }
 }

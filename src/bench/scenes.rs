@@ -2,9 +2,9 @@
 //! 200 and 2,000 tubes in the oedometer cell, each with its links intact or all broken.
 
 use crate::engine::EngineParams;
-use crate::engine::walls::AxisDrive;
 use crate::engine::{Engine, EngineState};
 use crate::io::Sample;
+use crate::model::walls::AxisDrive;
 use crate::protocols::deposit::{CellConfig, DepositConfig, DepositParams, PackingConfig};
 use crate::protocols::oedometer::{self, OedometerConfig, TOP};
 use crate::protocols::single_shell::RunError;
@@ -66,9 +66,10 @@ pub enum Bonds {
     Broken,
 }
 
-/// Steps of URC loading before the timing: 85 % of the reference peak displacement (0.2235 mm at
-/// 0.01 m/s and dt 4.69e-7 s), so that links and plate contacts carry load.
-const URC_PRELOAD_STEPS: u64 = 40_500;
+/// Plate travel of the URC pre-load before the timing, m: 85 % of the reference shell's peak
+/// displacement (0.2235 mm), so that links and plate contacts carry load. The steps follow from the
+/// plate speed and the engine's time step.
+const URC_PRELOAD_DISPLACEMENT: f64 = 0.85 * 0.2235e-3;
 /// Steps of top-plate travel before the timing of a packing scene.
 const PACKING_PRELOAD_STEPS: u64 = 2_000;
 /// Plate speed of the packing pre-load and of the timed steps, m/s (the oedometer config's upper bound).
@@ -88,7 +89,8 @@ pub struct PreparedScene {
 }
 
 enum Source {
-    Urc(Box<(EngineParams, Scene)>),
+    /// The URC's engine parameters, scene and plate speed (m/s).
+    Urc(Box<(EngineParams, Scene, f64)>),
     Packing(Box<Sample>),
 }
 
@@ -98,16 +100,19 @@ impl PreparedScene {
     pub fn prepare(kind: SceneKind, bonds: Bonds, cache: &Path) -> Result<Self, RunError> {
         let source = match kind {
             SceneKind::Urc => {
-                let (params, mut scene, walls, _) = urc::setup(&UrcConfig::default())?;
+                let cfg = UrcConfig::default();
+                let (params, mut scene, walls, _) = urc::setup(&cfg)?;
                 scene.walls = walls;
-                Source::Urc(Box::new((params, scene)))
+                Source::Urc(Box::new((params, scene, cfg.urc.plate_velocity)))
             }
             _ => Source::Packing(Box::new(cached_sample(kind, cache)?)),
         };
         let mut engine = source.engine(None)?;
-        let preload = match kind {
-            SceneKind::Urc => URC_PRELOAD_STEPS,
-            _ => PACKING_PRELOAD_STEPS,
+        let preload = match &source {
+            Source::Urc(setup) => {
+                (URC_PRELOAD_DISPLACEMENT / (setup.2 * engine.dt())).round() as u64
+            }
+            Source::Packing(_) => PACKING_PRELOAD_STEPS,
         };
         for _ in 0..preload {
             engine.step();

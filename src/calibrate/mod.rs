@@ -17,8 +17,8 @@ pub mod strength_fits;
 pub mod synthetic;
 
 use crate::config::{ConfigError, read_table, resolve_over};
-use crate::engine::link_law::scaled_link_stiffness;
 use crate::io::run_record::RunClock;
+use crate::model::link_law::scaled_link_stiffness;
 use crate::scene::LINKS_PER_INTERFACE;
 use clap::Args;
 use config::{CalibrationConfig, WeibullMethod};
@@ -137,7 +137,7 @@ pub fn calibrate(
             cfg.links.reference_n_circ,
             tube.n_circ,
         ),
-        strength_normal: crate::engine::link_law::scaled_tensile_strength(
+        strength_normal: crate::model::link_law::scaled_tensile_strength(
             cfg.links.strength_normal,
             cfg.links.reference_n_axial,
             tube.n_axial,

@@ -437,7 +437,7 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
     let _ = writeln!(w, "## 6. Against the paper (its section 3)\n");
     let _ = writeln!(w, "| parameter | this calibration | paper |");
     let _ = writeln!(w, "|---|---|---|");
-    let k24 = crate::engine::link_law::scaled_link_stiffness(c.k_normal, t.n_circ, 24);
+    let k24 = crate::model::link_law::scaled_link_stiffness(c.k_normal, t.n_circ, 24);
     let ours = [
         format!("{:.3}", c.strength_normal_modulus),
         format!("{:.2}", c.strength_normal_scale),

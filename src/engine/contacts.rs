@@ -19,14 +19,14 @@
 //! pairs at once). Two coincident faces, as left by a broken interface, are 2.75 to 3.5 times stiffer in
 //! normal compression than four links, and which boundary pairs are active there depends on round-off.
 
-use super::contact_law::ContactLaw;
-use super::features::{
+use super::kinematics::Kinematics;
+use crate::geometry::SpheroPolyhedron;
+use crate::geometry::features::{
     before_start, line_line, point_polygon, point_segment, projects_inside,
     segment_segment_distance,
 };
-use super::kinematics::Kinematics;
-use crate::geometry::SpheroPolyhedron;
 use crate::math::{DVec3, Vec3};
+use crate::model::contact_law::ContactLaw;
 
 /// Which features of the two bodies meet. The first feature (of body `a`) is always a vertex, except for
 /// edge-edge.

@@ -12,9 +12,9 @@ use super::params::{EngineParams, TimeStep};
 use super::state::{BodyState, EngineState, LinkState, WallState};
 use super::timestep::critical_time_step;
 use super::wall_contacts::{WallContact, WallContactKey};
-use super::walls::Wall;
 use crate::geometry::SpheroPolyhedron;
 use crate::math::{DVec3, Vec3};
+use crate::model::walls::Wall;
 use crate::scene::{Scene, SceneInterface};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -128,7 +128,7 @@ impl Engine {
             let force_driven = w
                 .drive
                 .iter()
-                .any(|d| matches!(d, super::walls::AxisDrive::Force(_)));
+                .any(|d| matches!(d, crate::model::walls::AxisDrive::Force(_)));
             if force_driven && !(w.mass.is_finite() && w.mass > 0.0) {
                 return Err(EngineError::Invalid(format!(
                     "wall {}: mass = {} kg must be a positive number for a force-driven axis",
@@ -137,16 +137,26 @@ impl Engine {
             }
         }
         let k_max = params.max_vertex_stiffness();
-        let mut critical_dt = f64::INFINITY;
-        let mut m_min = f64::INFINITY;
+        // The lightest body of each shape sets that shape's step (the bodies of one shape may differ in
+        // mass, as an imported sample's can).
+        let mut lightest = vec![None; scene.shapes.len()];
         for b in &scene.bodies {
-            m_min = m_min.min(b.mass);
-        }
-        for (s, shape) in scene.shapes.iter().enumerate() {
-            if let Some(b) = scene.bodies.iter().find(|b| b.shape as usize == s) {
-                critical_dt = critical_dt.min(critical_time_step(shape, b.mass, b.inertia, k_max));
+            let slot = &mut lightest[b.shape as usize];
+            if slot.is_none_or(|l: &crate::scene::SceneBody| b.mass < l.mass) {
+                *slot = Some(b);
             }
         }
+        let m_min = scene
+            .bodies
+            .iter()
+            .map(|b| b.mass)
+            .fold(f64::INFINITY, f64::min);
+        let critical_dt = scene
+            .shapes
+            .iter()
+            .zip(&lightest)
+            .filter_map(|(shape, b)| b.map(|b| critical_time_step(shape, b.mass, b.inertia, k_max)))
+            .fold(f64::INFINITY, f64::min);
         let dt = match params.time_step {
             TimeStep::Auto { safety } => {
                 if !(safety > 0.0 && safety <= 1.0) {

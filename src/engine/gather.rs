@@ -11,8 +11,8 @@ use super::contacts::SubContact;
 use super::implicit_damping::DampingMatrix;
 use super::links::Link;
 use super::wall_contacts::WallContact;
-use super::walls::Wall;
 use crate::math::{DVec3, Vec3};
+use crate::model::walls::Wall;
 use rayon::prelude::*;
 
 /// Bodies below this count are reduced on one thread.

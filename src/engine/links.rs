@@ -1,8 +1,8 @@
 //! Cohesive links between vertex spheres of glued sectors, grouped into breakable interfaces.
 
 use super::kinematics::Kinematics;
-use super::link_law::{LinkLaw, LinkStrength};
 use crate::math::DVec3;
+use crate::model::link_law::{LinkLaw, LinkStrength};
 
 /// A glued face pair between two sectors of one cluster: its links break together, irreversibly.
 #[derive(Clone, Debug)]

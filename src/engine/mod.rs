@@ -4,23 +4,19 @@
 //! pairs, as in sphero-polyhedral DEM (Rockable).
 
 pub mod bodies;
-pub mod contact_law;
 pub mod contacts;
 pub mod core;
 pub mod counters;
-pub mod features;
 pub mod gather;
 pub mod implicit_damping;
 pub mod integrator;
 pub mod kinematics;
-pub mod link_law;
 pub mod links;
 pub mod neighbours;
 pub mod params;
 pub mod state;
 pub mod timestep;
 pub mod wall_contacts;
-pub mod walls;
 
 pub use self::core::{Engine, EngineError};
 pub use params::{EngineParams, TimeStep};

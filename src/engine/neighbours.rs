@@ -2,8 +2,8 @@
 
 use super::bodies::BodyStore;
 use super::state::NeighbourState;
-use super::walls::Wall;
 use crate::math::{DQuat, DVec3};
+use crate::model::walls::Wall;
 use rayon::prelude::*;
 use std::collections::HashMap;
 

@@ -1,8 +1,8 @@
 //! Engine parameters, in one documented struct.
 
-use super::contact_law::{ContactLaw, NormalDamping};
-use super::link_law::LinkLaw;
 use crate::math::DVec3;
+use crate::model::contact_law::{ContactLaw, NormalDamping};
+use crate::model::link_law::LinkLaw;
 
 /// Fraction of the critical step used by the automatic time step unless told otherwise. At this value
 /// a collision of two sectors spans about 20 steps and an undamped one keeps its energy to 1e-3.

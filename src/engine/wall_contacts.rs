@@ -1,9 +1,9 @@
 //! Sub-contacts between body vertices and walls.
 
-use super::contact_law::ContactLaw;
 use super::kinematics::Kinematics;
-use super::walls::Wall;
 use crate::math::DVec3;
+use crate::model::contact_law::ContactLaw;
+use crate::model::walls::Wall;
 
 /// One vertex sphere of a body near one wall.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,5 +1,6 @@
 //! Geometry: sphero-polyhedral shapes, their mass properties, and the tube (shell) made of sectors.
 
+pub mod features;
 pub mod mass_properties;
 pub mod sphero_polyhedron;
 pub mod tube;

@@ -240,8 +240,7 @@ impl SpheroPolyhedron {
         }
         let mut best = (f64::INFINITY, p);
         for f in &self.faces {
-            let (d, q) =
-                crate::engine::features::point_polygon(p, &self.vertices, &f.vertices, f.normal);
+            let (d, q) = super::features::point_polygon(p, &self.vertices, &f.vertices, f.normal);
             if d < best.0 {
                 best = (d, q);
             }

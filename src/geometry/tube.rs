@@ -240,6 +240,49 @@ impl TubeGeometry {
         PI * self.inner_radius().powi(2) * self.length
     }
 
+    /// Void enclosed by the model shell (m^3): its cross-section inside the sectors' rounded inner faces
+    /// (each core's inner edge set back by r, and the spheres of radius r around the inner vertices,
+    /// where neighbours touch), times the length H. This is the void an intact model tube takes out of
+    /// the packing's void, on the same basis as the sector volumes of V_s: for the 17 mm shell it is
+    /// 0.8 % below pi R_in^2 H.
+    pub fn model_enclosed_void_volume(&self) -> f64 {
+        let r = self.sphere_radius;
+        let half_angle = self.sector_angle() / 2.0;
+        let rho_in = self.inner_radius() + r;
+        let b_in = self.vertex_half_angle(rho_in);
+        // The reference sector's inner vertex on the +y side, and its inner edge at x = x_v.
+        let (x_v, y_v) = (rho_in * b_in.cos(), rho_in * b_in.sin());
+        // Distance from the axis to the hole's boundary along the ray at angle phi from the sector's
+        // mid-plane (0 <= phi <= half_angle): the nearer of the set-back edge and the vertex sphere.
+        let boundary = |phi: f64| -> f64 {
+            let (s, c) = phi.sin_cos();
+            // Every point of the sphere lies at x >= x_v - r: where the ray meets the set-back edge,
+            // that is the boundary; past the edge's end it meets the sphere (tangent at phi =
+            // half_angle, where rounding may leave the discriminant a hair below zero).
+            let t_edge = (x_v - r) / c;
+            if t_edge * s <= y_v {
+                return t_edge;
+            }
+            let along = c * x_v + s * y_v;
+            along - (along * along - rho_in * rho_in + r * r).max(0.0).sqrt()
+        };
+        // Area in polar coordinates, integral of rho^2/2 over the half sector (composite Simpson).
+        let n = 20_000;
+        let h = half_angle / n as f64;
+        let f = |k: usize| 0.5 * boundary(k as f64 * h).powi(2);
+        let inner: f64 = (1..n)
+            .map(|k| if k % 2 == 1 { 4.0 * f(k) } else { 2.0 * f(k) })
+            .sum();
+        let half_sector = h / 3.0 * (f(0) + inner + f(n));
+        2.0 * self.n_circ as f64 * half_sector * self.length
+    }
+
+    /// Cluster-scale void ratio E0 of the model shell: [`Self::model_enclosed_void_volume`] over the
+    /// sum of its sector volumes, the basis of the simulated e and e*.
+    pub fn model_cluster_void_ratio(&self) -> Result<f64, ShapeError> {
+        Ok(self.model_enclosed_void_volume() / self.model_solid_volume()?)
+    }
+
     /// Solid volume of the real (undivided) tube wall, pi (R_out^2 - R_in^2) H (m^3).
     pub fn nominal_solid_volume(&self) -> f64 {
         PI * (self.outer_radius().powi(2) - self.inner_radius().powi(2)) * self.length

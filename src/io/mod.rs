@@ -61,6 +61,8 @@ impl CsvSeries {
             path: path.to_path_buf(),
             source: e.into(),
         })?;
+        // A checkpoint taken before the first row records the file's length: the header must be in it.
+        writer.flush().map_err(wrap(path))?;
         Ok(Self {
             path: path.to_path_buf(),
             writer,

@@ -11,9 +11,9 @@
 
 use super::{OutputError, write_json_atomic};
 use crate::engine::EngineState;
-use crate::engine::walls::Wall;
 use crate::geometry::TubeGeometry;
 use crate::math::DVec3;
+use crate::model::walls::Wall;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -16,8 +16,8 @@
 
 use super::OutputError;
 use crate::engine::Engine;
-use crate::engine::walls::WallShape;
 use crate::math::DVec3;
+use crate::model::walls::WallShape;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vtkio::model::{

@@ -172,6 +172,14 @@ fn oedometer_figures(dir: &Path, notes: &mut Vec<String>) -> Result<Vec<(String,
             "e* (model)",
             p.points("strain_axial", "modified_void_ratio", 1.0, 1.0)?,
         ));
+        // A run's prediction also holds the paper's b = 2 strain (older ones do not).
+        if let Ok(paper) = p.points("strain_axial", "breakage_ratio_paper", 1.0, 1.0) {
+            b.push(dashed("model, the paper's b = 2 strain", paper));
+            voids.push(dashed(
+                "e* (model, b = 2 strain)",
+                p.points("strain_axial", "modified_void_ratio_paper", 1.0, 1.0)?,
+            ));
+        }
     }
     Ok(vec![
         ("oedometer_stress_strain".into(), stress(true)?),

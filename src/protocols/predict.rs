@@ -1,16 +1,16 @@
 //! `shellcrush predict`: the paper's analytic e*(strain), written as CSV, next to a simulated run or alone.
 
 use super::oedometer::read_series;
-use crate::analysis::prediction::{fit_breakage_slope, predict};
+use crate::analysis::prediction::{BreakageLine, fit_breakage_slope, predict};
 use crate::protocols::deposit::oedometer_shell;
 use std::io::Write;
 use std::path::Path;
 
-/// The paper's slope of b vs strain (Eq. 23).
-pub const PAPER_SLOPE: f64 = 2.0;
-
-/// Writes the prediction. With `run`: e0 and E0 from its summary.json, strains from its oedometer.csv,
-/// the slope fitted on its phase II unless given; output `run/prediction.csv`. Without: `e0` is required.
+/// Writes the prediction. With `run`: e0 and E0 from its summary.json (the model basis of its e*), strains
+/// from its oedometer.csv (the test's, from strain 0); output `run/prediction.csv` with two models side
+/// by side: the run's own phase-II line of b (slope and onset fitted, or `slope` through the origin if
+/// given) and the paper's b = 2 strain (Eq. 18). Without: `e0` is required, and the paper's line is used
+/// unless `slope` is given.
 pub fn run(
     run: Option<&Path>,
     e0: Option<f64>,
@@ -38,13 +38,20 @@ pub fn run(
             })
         };
         let (e0, big_e0) = (get("initial_void_ratio")?, get("tube_void_ratio")?);
-        let rows = read_series(&dir.join("oedometer.csv")).map_err(|e| e.to_string())?;
+        let rows: Vec<_> = read_series(&dir.join("oedometer.csv"))
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .filter(|r| r.0 >= 0.0)
+            .collect();
         let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
         let bs: Vec<f64> = rows.iter().map(|r| r.2).collect();
-        let fitted = fit_breakage_slope(&strains, &bs, 0.05, 0.8).map(|f| f.0);
-        let slope = match (slope, fitted) {
-            (Some(s), _) => s,
-            (None, Some(f)) => f,
+        let fitted = fit_breakage_slope(&strains, &bs, 0.05, 0.8);
+        let line = match (slope, fitted) {
+            (Some(slope), _) => BreakageLine { slope, onset: 0.0 },
+            (None, Some((slope, intercept))) => BreakageLine {
+                slope,
+                onset: -intercept / slope,
+            },
             (None, None) => {
                 return Err(format!(
                     "predict: {} has too few points with 0.05 <= b <= 0.8 to fit the slope; give --slope",
@@ -53,18 +60,29 @@ pub fn run(
             }
         };
         let path = dir.join("prediction.csv");
-        let mut text = format!("{header},simulated_modified_void_ratio\n");
+        let mut text = format!(
+            "{header},breakage_ratio_paper,modified_void_ratio_paper,simulated_modified_void_ratio\n"
+        );
         for r in &rows {
-            let p = predict(r.0, e0, slope, big_e0);
+            let p = predict(r.0, e0, line, big_e0);
+            let paper = predict(r.0, e0, BreakageLine::PAPER, big_e0);
             text += &format!(
-                "{:e},{:e},{:e},{:e},{:e}\n",
-                p.strain_axial, p.breakage_ratio, p.void_ratio, p.modified_void_ratio, r.3
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                p.strain_axial,
+                p.breakage_ratio,
+                p.void_ratio,
+                p.modified_void_ratio,
+                paper.breakage_ratio,
+                paper.modified_void_ratio,
+                r.3
             );
         }
         std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         println!(
-            "prediction: e0 = {e0:.4}, E0 = {big_e0:.4}, slope of b = {slope:.3}{} -> {}",
-            if fitted.is_some() {
+            "prediction: e0 = {e0:.4}, E0 = {big_e0:.4}, b = {:.3} (strain {:+.4}){}, and the paper's b = 2 strain -> {}",
+            line.slope,
+            -line.onset,
+            if slope.is_none() {
                 " (phase II fit of the run)"
             } else {
                 ""
@@ -75,8 +93,11 @@ pub fn run(
     }
     let e0 = e0.ok_or("predict: give --run DIR or --e0 (initial void ratio)")?;
     let big_e0 = tube_void_ratio.unwrap_or_else(|| oedometer_shell().cluster_void_ratio());
-    let slope = slope.unwrap_or(PAPER_SLOPE);
-    if !(e0 > 0.0 && big_e0 > 0.0 && slope > 0.0 && max_strain > 0.0) {
+    let line = slope.map_or(BreakageLine::PAPER, |slope| BreakageLine {
+        slope,
+        onset: 0.0,
+    });
+    if !(e0 > 0.0 && big_e0 > 0.0 && line.slope > 0.0 && max_strain > 0.0) {
         return Err(
             "predict: --e0, --tube-void-ratio, --slope and --max-strain must be positive".into(),
         );
@@ -84,7 +105,7 @@ pub fn run(
     let mut text = format!("{header}\n");
     let n = 140;
     for k in 0..=n {
-        let p = predict(max_strain * k as f64 / n as f64, e0, slope, big_e0);
+        let p = predict(max_strain * k as f64 / n as f64, e0, line, big_e0);
         text += &format!(
             "{:e},{:e},{:e},{:e}\n",
             p.strain_axial, p.breakage_ratio, p.void_ratio, p.modified_void_ratio

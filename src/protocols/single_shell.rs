@@ -3,12 +3,12 @@
 
 use crate::config::Model;
 use crate::engine::EngineParams;
-use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineError, EngineState};
 use crate::geometry::ShapeError;
 use crate::io::vtk::VtkSeries;
 use crate::io::{CsvSeries, OutputError, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
+use crate::model::walls::Wall;
 use crate::scene::{GlueError, InterfaceKind, Scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -54,13 +54,6 @@ pub trait LoadFrame {
     fn displacement(&self, engine: &Engine) -> f64;
     /// Force on the driven side and on the fixed side, N, positive when the shell resists the loading.
     fn forces(&self, engine: &Engine) -> (f64, f64);
-    /// Angle (deg) used to report where an interface lies in the test's frame.
-    fn interface_angle_deg(&self, kind: InterfaceKind) -> f64 {
-        match kind {
-            InterfaceKind::Circumferential { angle, .. } => angle.to_degrees(),
-            InterfaceKind::Axial { .. } => f64::NAN,
-        }
-    }
 }
 
 /// Stopping and output settings of a single-shell test.
@@ -91,7 +84,7 @@ pub struct BrokenInterface {
     pub displacement_m: f64,
     /// "circumferential" (axial crack, in a radial plane) or "axial" (between axial slices).
     pub kind: &'static str,
-    /// Angular position of a circumferential interface in the test frame, degrees (see README).
+    /// Angular position of a circumferential interface in the test frame, degrees (see docs/outputs.md).
     pub angle_deg: Option<f64>,
     /// Height of an axial interface along the tube axis, m.
     pub z_m: Option<f64>,
@@ -272,11 +265,9 @@ pub fn run_test(
         for &i in engine.broken_last_step() {
             let kind = kinds[i as usize];
             let (k, angle, z) = match kind {
-                InterfaceKind::Circumferential { .. } => (
-                    "circumferential",
-                    Some(frame.interface_angle_deg(kind)),
-                    None,
-                ),
+                InterfaceKind::Circumferential { angle, .. } => {
+                    ("circumferential", Some(angle.to_degrees()), None)
+                }
                 InterfaceKind::Axial { z, .. } => ("axial", None, Some(z)),
             };
             broken.push(BrokenInterface {

@@ -8,11 +8,11 @@ use super::single_shell::{
     single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
-use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams, EngineState};
 use crate::geometry::TubeGeometry;
 use crate::io::Sample;
 use crate::math::DVec3;
+use crate::model::walls::Wall;
 use crate::scene::{InterfaceKind, Scene};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;

@@ -228,9 +228,9 @@ pub fn export_oedometer(
                     "oedometer.phases[{k}].until_stress: the native run stops at a time, not at a stress; give until_strain only"
                 ));
             }
-            Phase::Unload { .. } | Phase::Hold { .. } => {
+            Phase::Unload { .. } | Phase::Hold { .. } | Phase::Seat { .. } => {
                 return refuse(format!(
-                    "oedometer.phases[{k}]: the native driving system drives one constant-velocity load; unloads and holds cannot be exported"
+                    "oedometer.phases[{k}]: the native driving system drives one constant-velocity load; seats, unloads and holds cannot be exported"
                 ));
             }
         }

@@ -21,13 +21,13 @@ use crate::config::{
     ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
     positive,
 };
-use crate::engine::link_law::LinkStrength;
-use crate::engine::walls::Wall;
 use crate::engine::{Engine, EngineParams};
 use crate::geometry::TubeGeometry;
 use crate::io::vtk::VtkSeries;
 use crate::io::{CellGeometry, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
+use crate::model::link_law::LinkStrength;
+use crate::model::walls::Wall;
 use crate::scene::StrengthModel;
 use rand::SeedableRng;
 use rand::rngs::StdRng;

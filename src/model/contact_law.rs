@@ -73,12 +73,9 @@ impl ContactLaw {
         let ft = rotate_into_plane(previous, normal) - vt * (self.kt * dt);
         let cap = self.mu * fn_;
         let mag2 = ft.length_squared();
+        // mag2 > cap^2 >= 0 here, so the square root is positive.
         if mag2 > cap * cap {
-            if mag2 > 0.0 {
-                ft * (cap / mag2.sqrt())
-            } else {
-                ft
-            }
+            ft * (cap / mag2.sqrt())
         } else {
             ft
         }

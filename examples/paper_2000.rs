@@ -1,0 +1,382 @@
+//! An oedometer run set beside the paper (Stasiak et al.): for each quantity the paper states, the
+//! paper's value and where it says it, ours from the run's files, and the verdict.
+//!
+//!     cargo run --release --example paper_2000 -- RUN_DIR OUT.md
+//!
+//! RUN_DIR holds what `shellcrush oedometer` wrote: summary.json, oedometer.csv, prediction.csv and the
+//! gsd_<stress>MPa.csv files. A run still in progress gives the rows it has reached ("not reached" for
+//! the rest). Every number of the table is read or computed from those files here.
+
+use shellcrush::plot::Table;
+use std::fmt::Write;
+use std::path::Path;
+
+/// The virgin loading branch of the test (strain >= 0, each row a new maximum of strain).
+struct Branch {
+    strain: Vec<f64>,
+    stress: Vec<f64>,
+    breakage: Vec<f64>,
+    void_ratio: Vec<f64>,
+    modified_void_ratio: Vec<f64>,
+    inertial: Vec<f64>,
+    inertial_paper: Vec<f64>,
+}
+
+impl Branch {
+    fn of(t: &Table) -> Result<Self, String> {
+        let col = |n: &str| t.column(n);
+        let (strain, stress, b) = (
+            col("strain_axial")?,
+            col("stress_top_pa")?,
+            col("breakage_ratio")?,
+        );
+        let (e, es) = (col("void_ratio")?, col("modified_void_ratio")?);
+        let (i, ip) = (col("inertial_number")?, col("inertial_number_paper")?);
+        let mut out = Branch {
+            strain: vec![],
+            stress: vec![],
+            breakage: vec![],
+            void_ratio: vec![],
+            modified_void_ratio: vec![],
+            inertial: vec![],
+            inertial_paper: vec![],
+        };
+        let mut reached = -f64::MIN_POSITIVE;
+        for k in 0..strain.len() {
+            if strain[k] >= 0.0 && strain[k] > reached {
+                reached = strain[k];
+                out.strain.push(strain[k]);
+                out.stress.push(stress[k]);
+                out.breakage.push(b[k]);
+                out.void_ratio.push(e[k]);
+                out.modified_void_ratio.push(es[k]);
+                out.inertial.push(i[k]);
+                out.inertial_paper.push(ip[k]);
+            }
+        }
+        if out.strain.is_empty() {
+            return Err("no row at strain >= 0 yet (still seating?)".into());
+        }
+        Ok(out)
+    }
+
+    /// Strain of the first row where `y` reaches `level`.
+    fn first_reaching(&self, y: &[f64], level: f64) -> Option<f64> {
+        (0..self.strain.len())
+            .find(|&k| y[k] >= level)
+            .map(|k| self.strain[k])
+    }
+
+    /// Mean of `y` over the rows with strain in [x - w, x + w]; None beyond the last row.
+    fn around(&self, y: &[f64], x: f64, w: f64) -> Option<f64> {
+        if *self.strain.last()? < x + w {
+            return None;
+        }
+        let v: Vec<f64> = (0..self.strain.len())
+            .filter(|&k| (self.strain[k] - x).abs() <= w)
+            .map(|k| y[k])
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// The inflexion of log10(stress) vs strain, where its slope is smallest (the plateau of phase II
+    /// turning into the stiffening of phase III): slopes of the means over 0.02-wide bins, from strain
+    /// 0.1 (past the first contacts), smoothed over three bins. None unless the slope has risen again
+    /// by a factor 2 after its minimum (the stiffening is under way).
+    fn inflexion(&self) -> Option<f64> {
+        let w = 0.02;
+        let last = *self.strain.last()?;
+        let bins: Vec<(f64, f64)> = (0..)
+            .map(|k| 0.1 + k as f64 * w)
+            .take_while(|x| x + w <= last)
+            .filter_map(|x| {
+                let v: Vec<f64> = (0..self.strain.len())
+                    .filter(|&k| self.strain[k] >= x && self.strain[k] < x + w)
+                    .map(|k| self.stress[k].max(1.0).log10())
+                    .collect();
+                (!v.is_empty()).then(|| (x + w / 2.0, v.iter().sum::<f64>() / v.len() as f64))
+            })
+            .collect();
+        let slopes: Vec<(f64, f64)> = bins
+            .windows(2)
+            .map(|p| {
+                (
+                    (p[0].0 + p[1].0) / 2.0,
+                    (p[1].1 - p[0].1) / (p[1].0 - p[0].0),
+                )
+            })
+            .collect();
+        let smooth: Vec<(f64, f64)> = slopes
+            .windows(3)
+            .map(|p| (p[1].0, (p[0].1 + p[1].1 + p[2].1) / 3.0))
+            .collect();
+        let (k, min) = smooth
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.1.total_cmp(&b.1.1))?;
+        let risen = smooth[k..].iter().any(|s| s.1 > 2.0 * min.1.max(0.1));
+        risen.then_some(min.0)
+    }
+}
+
+/// A number of the run, or "–" where the run has not reached it (or its summary does not hold it).
+fn f(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".into(), |v| format!("{v:.digits$}"))
+}
+
+/// Verdict of a stated value against ours: within `tol` (absolute) or the difference.
+fn verdict(paper: f64, ours: Option<f64>, tol: f64, unit: &str) -> String {
+    match ours {
+        None => "– (not reached, or not in this summary)".into(),
+        Some(o) if (o - paper).abs() <= tol => format!("agrees (within {tol}{unit})"),
+        Some(o) => format!(
+            "differs by {:+.3}{unit} ({:+.0} %)",
+            o - paper,
+            100.0 * (o / paper - 1.0)
+        ),
+    }
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [dir, out] = args.as_slice() else {
+        return Err("usage: paper_2000 RUN_DIR OUT.md".into());
+    };
+    let dir = Path::new(dir);
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .map_err(|e| format!("{}/summary.json: {e}", dir.display()))?;
+    let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+    let num = |k: &str| s[k].as_f64();
+    let t = Table::read(&dir.join("oedometer.csv"))?;
+    let br = Branch::of(&t)?;
+    let last = *br.strain.last().unwrap();
+    let mut md = String::new();
+    let w = &mut md;
+    let _ = writeln!(
+        w,
+        "Run: {} tubes, {} steps, reached strain {last:.4} (b = {:.3}){}.\n",
+        s["n_tubes"],
+        s["steps"],
+        br.breakage.last().unwrap(),
+        if s["interrupted"].as_bool() == Some(true) {
+            ", in progress"
+        } else {
+            ""
+        }
+    );
+    let _ = writeln!(
+        w,
+        "| quantity | paper (where) | ours | verdict |\n|---|---|---|---|"
+    );
+    let mut row = |q: &str, p: &str, o: String, v: String| {
+        let _ = writeln!(w, "| {q} | {p} | {o} | {v} |");
+    };
+    let n = num("number_density_per_m3");
+    row(
+        "number density n, 1/m^3",
+        "140,388, loose (Table 2)",
+        f(n, 0),
+        verdict(140_388.0, n, 0.03 * 140_388.0, " /m^3"),
+    );
+    row(
+        "H0, m (deposit top)",
+        "not stated for the DEM sample (Fig. 17: D = 35 cm, H0 ≈ 13 cm)",
+        format!(
+            "{} ({})",
+            f(num("initial_height_m"), 4),
+            f(num("deposit_height_m"), 4)
+        ),
+        "–".into(),
+    );
+    row(
+        "initial e (deposit top)",
+        "not stated (Fig. 20)",
+        format!(
+            "{} ({})",
+            f(num("initial_void_ratio"), 3),
+            f(num("deposit_void_ratio"), 3)
+        ),
+        "–".into(),
+    );
+    row(
+        "initial e*",
+        "not stated (Fig. 20)",
+        f(br.modified_void_ratio.first().copied(), 3),
+        "–".into(),
+    );
+    let e0 = num("tube_void_ratio");
+    row(
+        "E0 (nominal annulus; model shell)",
+        "1.062 (section 6.3)",
+        format!("{}; {}", f(num("tube_void_ratio_nominal"), 4), f(e0, 4)),
+        verdict(1.062, num("tube_void_ratio_nominal"), 0.002, ""),
+    );
+    let onset2 = br.first_reaching(&br.breakage, 0.05);
+    let onset3 = br.first_reaching(&br.breakage, 0.8);
+    row(
+        "phase I (rearrangement, b < 0.05)",
+        "b < 0.05; strains not stated (Fig. 18)",
+        format!("strain 0 to {}", f(onset2, 3)),
+        "–".into(),
+    );
+    row(
+        "phase II (breakage, b linear)",
+        "slope 2.093; strains not stated (Fig. 18)",
+        format!("strain {} to {}", f(onset2, 3), f(onset3, 3)),
+        "–".into(),
+    );
+    row(
+        "phase III (stress rise)",
+        "b >= 0.8 (section 6.1)",
+        format!("from strain {}", f(onset3, 3)),
+        "–".into(),
+    );
+    let slope = s["breakage_slope"][0].as_f64();
+    let intercept = s["breakage_slope"][1].as_f64();
+    row(
+        "slope of b in phase II (least squares, with intercept)",
+        "2.093 (Fig. 18)",
+        format!("{} (intercept {})", f(slope, 3), f(intercept, 3)),
+        verdict(2.093, slope, 0.1, ""),
+    );
+    let origin = num("breakage_slope_through_origin");
+    row(
+        "slope of b through the origin (the model's form)",
+        "2 (Eq. 18)",
+        f(origin, 3),
+        verdict(2.0, origin, 0.1, ""),
+    );
+    let peak = (
+        s["max_modified_void_ratio"][0].as_f64(),
+        s["max_modified_void_ratio"][1].as_f64(),
+    );
+    row(
+        "strain of the maximum of e*",
+        "≈ 0.42 (section 6.2)",
+        f(peak.0, 3),
+        verdict(0.42, peak.0, 0.03, ""),
+    );
+    row(
+        "maximum of e*",
+        "not stated (Fig. 20)",
+        f(peak.1, 3),
+        "–".into(),
+    );
+    let infl = br.inflexion();
+    row(
+        "inflexion of the stress-strain curve (semi-log)",
+        "≈ 0.45 DEM, ≈ 0.6 experiment (section 5.4)",
+        f(infl, 2),
+        verdict(0.45, infl, 0.03, ""),
+    );
+    let at07 = br.around(&br.stress, 0.685, 0.01);
+    row(
+        "limit strain",
+        "≈ 0.7 (section 5.4: the model 'limits' the strain)",
+        format!(
+            "stress {} MPa at strain 0.675-0.695",
+            f(at07.map(|v| v / 1e6), 2)
+        ),
+        "–".into(),
+    );
+    for (level, name) in [
+        (0.14e6, "0.14"),
+        (0.42e6, "0.42"),
+        (2.8e6, "2.8"),
+        (6.8e6, "6.8"),
+    ] {
+        let strain = br.first_reaching(&br.stress, level);
+        let gsd = Table::read(&dir.join(format!("gsd_{name}MPa.csv"))).ok();
+        let passing = gsd.and_then(|g| {
+            let (sieve, lo, hi, exp) = (
+                g.column("sieve_m").ok()?,
+                g.column("passing_min").ok()?,
+                g.column("passing_max").ok()?,
+                g.column("experimental_sieve").ok()?,
+            );
+            Some(
+                (0..sieve.len())
+                    .filter(|&k| exp[k] != 0.0)
+                    .map(|k| {
+                        format!(
+                            "{:.2} mm: {:.0}-{:.0} %",
+                            sieve[k] * 1e3,
+                            100.0 * lo[k],
+                            100.0 * hi[k]
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            )
+        });
+        row(
+            &format!("grading stop at {name} MPa"),
+            "experimental stops; passing in Fig. 16 only, 'good agreement'",
+            format!(
+                "strain {}; passing {}",
+                f(strain, 3),
+                passing.unwrap_or_else(|| "–".into())
+            ),
+            "–".into(),
+        );
+    }
+    if let Some(unloads) = s["unloads"].as_array() {
+        for (k, u) in unloads.iter().enumerate() {
+            let g = |key: &str| u[key].as_f64();
+            let secant = match (
+                g("stress_start"),
+                g("stress_end"),
+                g("strain_start"),
+                g("strain_end"),
+            ) {
+                (Some(a), Some(b), Some(x), Some(y)) if x > y => Some((a - b) / (x - y)),
+                _ => None,
+            };
+            row(
+                &format!(
+                    "unload-reload cycle {} (from strain {})",
+                    k + 1,
+                    f(g("strain_start"), 3)
+                ),
+                "UR moduli 'equivalent' to the experiment's; no number (section 5.4)",
+                format!(
+                    "unload secant {} MPa; virgin tangent before it {} MPa",
+                    f(secant.map(|v| v / 1e6), 2),
+                    f(g("virgin_modulus_pa").map(|v| v / 1e6), 2)
+                ),
+                "–".into(),
+            );
+        }
+    }
+    let below = (0..br.strain.len())
+        .find(|&k| br.strain[k] > 0.005 && br.inertial[k] < 1e-3)
+        .map(|k| br.strain[k]);
+    let paper_max = (0..br.strain.len())
+        .filter(|&k| br.stress[k] >= 1e4 && br.inertial_paper[k].is_finite())
+        .map(|k| br.inertial_paper[k])
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+    row(
+        "inertial number",
+        "I = rate sqrt(m/sigma) < 1e-3 (section 5)",
+        format!(
+            "I_paper at most {} above 10 kPa; dimensionless I below 1e-3 from strain {}",
+            paper_max.map_or("–".into(), |v| format!("{v:.1e}")),
+            f(below, 3)
+        ),
+        match paper_max {
+            Some(v) if v < 1e-3 => "agrees, in the paper's units".into(),
+            Some(_) => "differs".into(),
+            None => "not reached yet".into(),
+        },
+    );
+    std::fs::write(out, md).map_err(|e| format!("{out}: {e}"))?;
+    println!("{out}");
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("paper_2000: {e}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,169 @@
+//! Checkpoints: the config, the protocol state and the engine state, written atomically, read back and
+//! checked against the run that resumes them.
+
+use super::config::OedometerConfig;
+use super::programme::Control;
+use super::summary::UnloadRecord;
+use crate::engine::state::EngineState;
+use crate::io::Sample;
+use crate::io::write_json_atomic;
+use crate::protocols::single_shell::RunError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Protocol state carried by checkpoints: the programme's control state and what the outputs have
+/// reached. Its JSON keeps the flat layout of version 2 (the control's fields first).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub(super) struct Progress {
+    #[serde(flatten)]
+    pub control: Control,
+    /// Which `stress_levels` have had their distributions written.
+    pub levels_done: Vec<bool>,
+    /// Length of oedometer.csv when the checkpoint was taken.
+    pub csv_bytes: u64,
+    /// Largest top stress so far, Pa.
+    pub max_stress: f64,
+    pub unload_records: Vec<UnloadRecord>,
+    /// Whether the outputs of the checkpoint's step (row, distributions, snapshot) are written: true for
+    /// a checkpoint taken after them, false for the final one, taken when the last phase ended before
+    /// them (a run extended by appended phases writes them then, as the longer run does).
+    pub observed: bool,
+    /// The initial height H0, m: the deposit's height, or the seated height once a `seat` phase has
+    /// ended (None while it lasts).
+    #[serde(default)]
+    pub initial_height: Option<f64>,
+    /// Rows of a `seat` phase while it lasts, with the plate gap H in place of the strain, as the bits
+    /// of their numbers (JSON has no infinity, and the inertial number at zero stress is one).
+    #[serde(default)]
+    pub seat_rows: Vec<Vec<u64>>,
+}
+
+/// Whether a run of `cfg` may continue one written with `old`: the same config, or the same with phases
+/// appended to `[oedometer] phases` (to take a finished run further without redoing it).
+fn extends(cfg: &OedometerConfig, old: &OedometerConfig) -> bool {
+    let n = old.oedometer.phases.len();
+    if cfg.oedometer.phases.len() < n || cfg.oedometer.phases[..n] != old.oedometer.phases[..] {
+        return false;
+    }
+    let mut prefix = cfg.clone();
+    prefix.oedometer.phases.truncate(n);
+    prefix == *old
+}
+
+/// Checkpoint file: config, protocol state and engine state.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub(super) struct Checkpoint {
+    format: String,
+    version: u32,
+    pub config: OedometerConfig,
+    n_tubes: usize,
+    /// [`Sample::fingerprint`] of the sample the run started from.
+    sample_fingerprint: String,
+    pub progress: Progress,
+    pub state: EngineState,
+}
+
+impl Checkpoint {
+    /// Checks the checkpoint against the run that resumes it (its config, sample and CSV); the error
+    /// names the first bad record.
+    pub fn check(&self, cfg: &OedometerConfig, sample: &Sample, csv: &Path) -> Result<(), String> {
+        if !extends(cfg, &self.config) {
+            return Err("the config differs from the one the checkpoint was written with; resume with the same config (or the same with phases appended)".into());
+        }
+        if self.n_tubes != sample.n_tubes {
+            return Err(format!(
+                "written for {} tubes, the sample has {}",
+                self.n_tubes, sample.n_tubes
+            ));
+        }
+        if self.sample_fingerprint != sample.fingerprint() {
+            return Err("written for another sample (its fingerprint differs): resume with the --sample the run started from".into());
+        }
+        let p = &self.progress;
+        let o = &self.config.oedometer;
+        if p.control.phase > o.phases.len() {
+            return Err(format!(
+                "progress.phase = {} is beyond the {} phases of its programme",
+                p.control.phase,
+                o.phases.len()
+            ));
+        }
+        if p.levels_done.len() != o.stress_levels.len() {
+            return Err(format!(
+                "progress.levels_done has {} entries for {} stress_levels",
+                p.levels_done.len(),
+                o.stress_levels.len()
+            ));
+        }
+        let csv_len = std::fs::metadata(csv)
+            .map_err(|e| format!("cannot read {}: {e}", csv.display()))?
+            .len();
+        if p.csv_bytes > csv_len {
+            return Err(format!(
+                "progress.csv_bytes = {} but {} holds {csv_len} bytes: the CSV was cut or replaced",
+                p.csv_bytes,
+                csv.display()
+            ));
+        }
+        let c = &p.control;
+        let numbers = [
+            c.phase_start_stress,
+            c.phase_start_time,
+            c.speed,
+            c.smoothed_stress,
+            c.servo_stress,
+            p.max_stress,
+        ];
+        if numbers.iter().any(|x| !x.is_finite()) || !(c.speed > 0.0) {
+            return Err(
+                "progress: a stress, time or speed is not finite (or the speed not > 0)".into(),
+            );
+        }
+        self.state.check().map_err(|e| format!("state: {e}"))
+    }
+}
+
+const CHECKPOINT_FORMAT: &str = "shellcrush-oedometer-checkpoint";
+/// Version 2: the engine state carries its neighbour list, the progress `observed`.
+const CHECKPOINT_VERSION: u32 = 2;
+
+/// Reads and checks the format of a checkpoint file.
+pub(super) fn read_checkpoint(path: &Path) -> Result<Checkpoint, RunError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RunError::Config(format!("cannot read checkpoint {}: {e}", path.display())))?;
+    let cp: Checkpoint = serde_json::from_str(&text)
+        .map_err(|e| RunError::Config(format!("checkpoint {}: {e}", path.display())))?;
+    if cp.format != CHECKPOINT_FORMAT || cp.version != CHECKPOINT_VERSION {
+        return Err(RunError::Config(format!(
+            "checkpoint {}: format {} version {} is not this program's ({CHECKPOINT_FORMAT} {CHECKPOINT_VERSION})",
+            path.display(),
+            cp.format,
+            cp.version
+        )));
+    }
+    Ok(cp)
+}
+
+/// Writes a checkpoint of the run atomically: a checkpoint is an observation, the engine goes on as if
+/// none had been written.
+pub(super) fn write_checkpoint(
+    path: &Path,
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    fingerprint: &str,
+    progress: &Progress,
+    state: EngineState,
+) -> Result<(), RunError> {
+    let cp = Checkpoint {
+        format: CHECKPOINT_FORMAT.into(),
+        version: CHECKPOINT_VERSION,
+        config: cfg.clone(),
+        n_tubes: sample.n_tubes,
+        sample_fingerprint: fingerprint.to_string(),
+        progress: progress.clone(),
+        state,
+    };
+    write_json_atomic(path, &cp)?;
+    Ok(())
+}

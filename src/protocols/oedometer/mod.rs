@@ -1,0 +1,509 @@
+//! Oedometric compression of a sample: the cell's analytic cylindrical wall (friction `contact.wall.mu`),
+//! a fixed bottom plate and a top plate driven down at a controlled velocity, in phases (seat, load,
+//! unload, hold at a stress by a servo), with the paper's state variables written at every output step and
+//! the grading and orientation distributions at given stress levels. Checkpoints allow an exact resume.
+//!
+//! Rate control (`oedometer.control`): `constant` moves the plate at `plate_velocity` (the paper's way:
+//! 0.05 m/s in its driving-system file, with its inertial number I = strain rate x sqrt(m/sigma) below
+//! 1e-3). `inertial` sets the plate speed at every output step to what keeps I at
+//! `inertial_target` for the current top stress (smoothed), within [min, max]_plate_velocity; which I is
+//! `inertial_number` (the paper's, or the dimensionless strain rate x d x sqrt(rho/sigma)). The allowed
+//! speed grows like sqrt(sigma), so a run spends its steps where the stress is low and races where it is
+//! high, which saves most of the steps of a constant-rate run at the same quasi-static bound.
+//!
+//! Servo (`hold` phases): the plate velocity is v_z = -servo_gain (sigma_target - sigma_top), clamped to
+//! the velocity bounds; the gain is in (m/s)/Pa. A packing of oedometric modulus E and height H follows
+//! with time constant H / (E gain): the default 5e-7 (m/s)/Pa gives ~10 ms for E = 10 MPa, H = 0.07 m,
+//! thousands of steps, hence stable.
+//!
+//! The parts: [`config`] (the keys, defaults and validation), [`cell`] (the sample in the cell),
+//! [`programme`] (phase -> plate velocity, a pure function of what the plate observes), [`outputs`] (the
+//! CSV files), [`checkpoint`] and [`summary`]. [`run`] is the loop that drives them.
+
+mod cell;
+mod checkpoint;
+mod config;
+mod outputs;
+pub mod programme;
+mod summary;
+
+pub use cell::{BOTTOM, CellSetup, TOP, build_cell};
+pub use config::{OedometerConfig, OedometerParams, Phase, RateControl};
+pub use outputs::{COLUMNS, read_series};
+pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
+
+use crate::analysis::inertial_number::{InertialNumber, TubeScale};
+use crate::analysis::packing::{TubeLayout, measure};
+use crate::analysis::prediction::{fit_breakage_slope, fit_breakage_slope_through_origin};
+use crate::analysis::void_ratio::modified_void_ratio_extremes;
+use crate::engine::Engine;
+use crate::io::sample::CellGeometry;
+use crate::io::vtk::VtkSeries;
+use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
+use crate::math::DVec3;
+use crate::model::walls::AxisDrive;
+use crate::protocols::single_shell::RunError;
+use checkpoint::{Progress, read_checkpoint, write_checkpoint};
+use programme::{Control, Decision, Ended, Observation};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of one invocation.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Continue from DIR/checkpoint.json.
+    pub resume: bool,
+    /// Stop (after writing a checkpoint) once this many steps have been taken in total, as if killed.
+    pub stop_after_steps: Option<u64>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// Runs an oedometer test on `sample`, writing into `out`.
+pub fn run(
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<OedometerSummary, RunError> {
+    let mut test = Test::open(cfg, sample, out, opts)?;
+    let phases = cfg.oedometer.phases.len();
+    let mut interrupted = false;
+    while test.progress.control.phase < phases {
+        let obs = test.observe();
+        let h0 = test.progress.initial_height;
+        let decision = programme::decide(
+            &mut test.progress.control,
+            &cfg.oedometer,
+            h0,
+            test.deposit_height,
+            &obs,
+        )
+        .map_err(|e| RunError::Runtime(format!("{e}; outputs so far are in {}", out.display())))?;
+        let vz = match decision {
+            Decision::Ended(ended) => {
+                test.phase_ended(ended, &obs)?;
+                continue;
+            }
+            Decision::Drive(vz) => vz,
+        };
+        test.engine.wall_mut(TOP).drive = [
+            AxisDrive::Velocity(0.0),
+            AxisDrive::Velocity(0.0),
+            AxisDrive::Velocity(vz),
+        ];
+        let step = test.engine.counters().steps;
+        // A resumed run has already written the outputs of its first step.
+        if test.resumed_at != Some(step) {
+            if step % cfg.oedometer.output_every == 0 {
+                test.record_row(&obs, vz)?;
+            }
+            test.snapshot()?;
+            if test.checkpoint_or_stop(opts.stop_after_steps)? {
+                interrupted = true;
+                break;
+            }
+        }
+        test.engine.step();
+    }
+    test.finish(interrupted)
+}
+
+/// An oedometer test in progress: the engine in its cell, the protocol state and the open outputs.
+struct Test<'a> {
+    cfg: &'a OedometerConfig,
+    sample: &'a Sample,
+    out: &'a Path,
+    engine: Engine,
+    layout: TubeLayout,
+    cell: CellGeometry,
+    area: f64,
+    /// The deposit's height (H0 without a seat), m.
+    deposit_height: f64,
+    tube_scale: TubeScale,
+    progress: Progress,
+    csv: CsvSeries,
+    /// (strain, stress, b, e*) of the rows written, for the virgin modulus before an unload.
+    history: Vec<(f64, f64, f64, f64)>,
+    vtk: Option<VtkSeries>,
+    status: StatusLine,
+    checkpoint_path: PathBuf,
+    fingerprint: String,
+    resumed_at: Option<u64>,
+    started: Instant,
+    first_step: u64,
+    target_strain: f64,
+}
+
+impl<'a> Test<'a> {
+    /// The test of `cfg` on `sample` in `out`: from its checkpoint with `opts.resume`, else from the
+    /// sample at time 0.
+    fn open(
+        cfg: &'a OedometerConfig,
+        sample: &'a Sample,
+        out: &'a Path,
+        opts: &RunOptions,
+    ) -> Result<Self, RunError> {
+        let CellSetup {
+            mut engine,
+            layout,
+            area,
+            h0,
+            tube_scale,
+            ..
+        } = build_cell(cfg, sample)?;
+        let cell = sample.cell().map_err(RunError::Config)?;
+        let o = &cfg.oedometer;
+        ensure_dir(out)?;
+        let checkpoint_path = out.join("checkpoint.json");
+        let csv_path = out.join("oedometer.csv");
+        let (progress, csv, history) = if opts.resume {
+            let cp = read_checkpoint(&checkpoint_path)?;
+            let bad = |e: String| RunError::Config(format!("{}: {e}", checkpoint_path.display()));
+            cp.check(cfg, sample, &csv_path).map_err(bad)?;
+            // A finished run (phase past the last one) resumes to nothing: its summary and figures are
+            // written again from the final checkpoint, so that a run killed between that checkpoint
+            // and its summary is completed. Appended phases continue it.
+            let phase = cp.progress.control.phase;
+            if phase < o.phases.len()
+                && phase == cp.config.oedometer.phases.len()
+                && matches!(o.phases[phase], Phase::Unload { .. })
+            {
+                return Err(RunError::Config(format!(
+                    "oedometer.phases[{phase}]: a finished run cannot be extended by an unload (its reversal was not recorded); append a load or hold phase first"
+                )));
+            }
+            engine.restore(&cp.state).map_err(|e| bad(e.to_string()))?;
+            let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes, &COLUMNS)?;
+            (cp.progress, csv, read_series(&csv_path)?)
+        } else {
+            let progress = Progress {
+                control: Control::start(o),
+                levels_done: vec![false; o.stress_levels.len()],
+                csv_bytes: 0,
+                max_stress: 0.0,
+                unload_records: Vec::new(),
+                observed: false,
+                initial_height: (!matches!(o.phases[0], Phase::Seat { .. })).then_some(h0),
+                seat_rows: Vec::new(),
+            };
+            outputs::write_strengths(&engine, &layout, out)?;
+            (
+                progress,
+                CsvSeries::create(&csv_path, &COLUMNS)?,
+                Vec::new(),
+            )
+        };
+        let resumed_at = (opts.resume && progress.observed).then(|| engine.counters().steps);
+        let vtk = if o.vtk_every > 0 {
+            let mut v = VtkSeries::new(out, "oedometer", opts.resume)?;
+            // Snapshots written after the checkpoint are written again by the resumed run.
+            v.truncate_after(engine.time());
+            Some(v)
+        } else {
+            None
+        };
+        let target_strain = o
+            .phases
+            .iter()
+            .filter_map(|p| match p {
+                Phase::Load { until_strain, .. } => *until_strain,
+                _ => None,
+            })
+            .fold(0.0, f64::max)
+            .max(1e-9);
+        Ok(Test {
+            cfg,
+            sample,
+            out,
+            first_step: engine.counters().steps,
+            engine,
+            layout,
+            cell,
+            area,
+            deposit_height: h0,
+            tube_scale,
+            progress,
+            csv,
+            history,
+            vtk,
+            status: StatusLine::new(
+                opts.progress,
+                Some(1000),
+                "oedometer [{bar:40}] {msg} eta {eta}",
+                "oedometer: ",
+            ),
+            checkpoint_path,
+            fingerprint: sample.fingerprint(),
+            resumed_at,
+            started: Instant::now(),
+            target_strain,
+        })
+    }
+
+    /// What the plate observes at the start of the step; the largest stress is kept.
+    fn observe(&mut self) -> Observation {
+        let stress_top = self.engine.walls()[TOP].force.z / self.area;
+        self.progress.max_stress = self.progress.max_stress.max(stress_top);
+        Observation {
+            height: self.engine.walls()[TOP].position.z - self.cell.bottom,
+            stress_top,
+            time: self.engine.time(),
+            dt: self.engine.dt(),
+        }
+    }
+
+    /// Strain ln(H0/H) at `height` (from the deposit's height while the plate is seated).
+    fn strain(&self, height: f64) -> f64 {
+        (self.progress.initial_height.unwrap_or(self.deposit_height) / height).ln()
+    }
+
+    /// The bookkeeping of a phase that ended: a seat's H0 and its rows, an unload's end, the record of
+    /// an unload that starts.
+    fn phase_ended(&mut self, ended: Ended, obs: &Observation) -> Result<(), RunError> {
+        match ended {
+            Ended::Seat { height } => {
+                self.progress.initial_height = Some(height);
+                for bits in std::mem::take(&mut self.progress.seat_rows) {
+                    let mut row: Vec<f64> = bits.into_iter().map(f64::from_bits).collect();
+                    row[1] = (height / row[1]).ln();
+                    self.csv.row(&row)?;
+                    self.history.push((row[1], row[2], row[4], row[6]));
+                }
+            }
+            Ended::Unload => {
+                let strain = self.strain(obs.height);
+                if let Some(r) = self.progress.unload_records.last_mut() {
+                    r.strain_end = Some(strain);
+                    r.stress_end = Some(obs.stress_top);
+                }
+            }
+            Ended::Load | Ended::Hold => {}
+        }
+        let next = self.cfg.oedometer.phases.get(self.progress.control.phase);
+        if let Some(Phase::Unload { .. }) = next {
+            let strain = self.strain(obs.height);
+            self.progress.unload_records.push(UnloadRecord::at_reversal(
+                strain,
+                obs.stress_top,
+                &self.history,
+            ));
+        }
+        Ok(())
+    }
+
+    /// The row of this step (buffered while seating), the plate speed of `inertial` control, the
+    /// distributions at the stress levels reached, and the status line.
+    fn record_row(&mut self, obs: &Observation, vz: f64) -> Result<(), RunError> {
+        let o = &self.cfg.oedometer;
+        let step = self.engine.counters().steps;
+        check_stable(&self.engine, &self.cell, self.sample.tube.outer_diameter).map_err(|e| {
+            RunError::Runtime(format!(
+                "step {step}: {e}: the run is unstable (is engine.dt too large?); its rows so far and its last checkpoint are kept in {}",
+                self.out.display()
+            ))
+        })?;
+        let volume = self.cell.volume_to(self.engine.walls()[TOP].position.z);
+        let state = measure(&self.engine, &self.layout, volume);
+        let (height, stress_top) = (obs.height, obs.stress_top);
+        let strain = self.strain(height);
+        let sigma = stress_top.max(0.0);
+        let strain_rate = vz / height;
+        let control = &mut self.progress.control;
+        control.smoothed_stress = if step == 0 {
+            sigma
+        } else {
+            0.8 * control.smoothed_stress + 0.2 * sigma
+        };
+        let row = [
+            self.engine.time(),
+            strain,
+            stress_top,
+            -self.engine.walls()[BOTTOM].force.z / self.area,
+            state.breakage_ratio,
+            state.void_ratio,
+            state.modified_void_ratio,
+            state.broken_interfaces as f64,
+            state.bonded_fraction,
+            state.coordination,
+            InertialNumber::Dimensionless.value(strain_rate, sigma, &self.tube_scale),
+            InertialNumber::Paper.value(strain_rate, sigma, &self.tube_scale),
+            self.engine.kinetic_energy(),
+            vz,
+            control.phase as f64,
+            step as f64,
+        ];
+        if o.control == RateControl::Inertial {
+            // Speed that gives I = target at the smoothed stress; at most 5 % change per output step.
+            let want = o.inertial_number.plate_speed(
+                o.inertial_target,
+                control.smoothed_stress,
+                height,
+                &self.tube_scale,
+            );
+            let limited = want.clamp(control.speed * 0.95, control.speed * 1.05);
+            control.speed = limited.clamp(o.min_plate_velocity, o.max_plate_velocity);
+        }
+        let seating = self.progress.initial_height.is_none();
+        if seating {
+            // The strain is known once H0 is.
+            let mut row = row.map(f64::to_bits).to_vec();
+            row[1] = height.to_bits();
+            self.progress.seat_rows.push(row);
+        } else {
+            self.csv.row(&row)?;
+            self.history.push((
+                strain,
+                stress_top,
+                state.breakage_ratio,
+                state.modified_void_ratio,
+            ));
+            for (k, &level) in o.stress_levels.iter().enumerate() {
+                if !self.progress.levels_done[k] && stress_top >= level {
+                    self.progress.levels_done[k] = true;
+                    outputs::write_distributions(&self.engine, &self.layout, self.out, level)?;
+                }
+            }
+        }
+        let line = format!(
+            "{}strain {strain:.4}/{}, stress {stress_top:.3e} Pa, b {:.3}, step {step}, {:.0} steps/s",
+            if seating { "seating, " } else { "" },
+            self.target_strain,
+            state.breakage_ratio,
+            (step - self.first_step) as f64 / self.started.elapsed().as_secs_f64().max(1e-9)
+        );
+        let fraction = (strain / self.target_strain).clamp(0.0, 1.0);
+        self.status.update(line, Some((fraction * 1000.0) as u64));
+        Ok(())
+    }
+
+    /// The ParaView snapshot of this step, if one is due.
+    fn snapshot(&mut self) -> Result<(), RunError> {
+        let every = self.cfg.oedometer.vtk_every;
+        if let Some(v) = &mut self.vtk
+            && self.engine.counters().steps % every == 0
+        {
+            v.snapshot(&self.engine)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the checkpoint of this step (`observed`: its outputs are written).
+    fn checkpoint(&mut self, observed: bool) -> Result<(), RunError> {
+        self.progress.csv_bytes = self.csv.bytes()?;
+        self.progress.observed = observed;
+        write_checkpoint(
+            &self.checkpoint_path,
+            self.cfg,
+            self.sample,
+            &self.fingerprint,
+            &self.progress,
+            self.engine.state(),
+        )
+    }
+
+    /// The regular checkpoint, and the stop asked for by `--stop-after-steps` (true: stop here).
+    fn checkpoint_or_stop(&mut self, stop_after: Option<u64>) -> Result<bool, RunError> {
+        let step = self.engine.counters().steps;
+        let every = self.cfg.oedometer.checkpoint_every;
+        let regular = every > 0 && step > 0 && step % every == 0;
+        if regular {
+            self.checkpoint(true)?;
+        }
+        let stop = stop_after.is_some_and(|n| step >= n);
+        if stop && !regular {
+            self.checkpoint(true)?;
+        }
+        Ok(stop)
+    }
+
+    /// The final checkpoint (unless stopped, which wrote its own) and summary.json.
+    fn finish(mut self, interrupted: bool) -> Result<OedometerSummary, RunError> {
+        self.status.finish();
+        if !interrupted {
+            self.checkpoint(false)?;
+        }
+        let rows = read_series(&self.out.join("oedometer.csv"))?;
+        let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
+        let bs: Vec<f64> = rows.iter().map(|r| r.2).collect();
+        // The seating rows (negative strains) are not part of the test.
+        let curve: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.0 >= 0.0)
+            .map(|r| (r.0, r.3))
+            .collect();
+        let (min_estar, max_estar) = modified_void_ratio_extremes(&curve);
+        let top = self.engine.walls()[TOP].position.z;
+        let final_state = measure(&self.engine, &self.layout, self.cell.volume_to(top));
+        let initial_height = self.progress.initial_height.unwrap_or(self.deposit_height);
+        let solid = self.layout.solid_per_tube * self.layout.n_tubes as f64;
+        let o = &self.cfg.oedometer;
+        let levels = |reached: bool| -> Vec<f64> {
+            o.stress_levels
+                .iter()
+                .zip(&self.progress.levels_done)
+                .filter(|x| *x.1 == reached)
+                .map(|x| *x.0)
+                .collect()
+        };
+        let counters = self.engine.counters();
+        let summary = OedometerSummary {
+            config: self.cfg.clone(),
+            n_tubes: self.sample.n_tubes,
+            initial_height_m: initial_height,
+            initial_void_ratio: self.cell.volume_to(self.cell.bottom + initial_height) / solid
+                - 1.0,
+            number_density_per_m3: self.sample.n_tubes as f64 / (self.area * initial_height),
+            deposit_height_m: self.deposit_height,
+            deposit_void_ratio: self.cell.volume_to(self.cell.top) / solid - 1.0,
+            tube_void_ratio: self.layout.tube_void_ratio(),
+            tube_void_ratio_nominal: self.layout.geom.cluster_void_ratio(),
+            final_strain: (initial_height / (top - self.cell.bottom)).ln(),
+            max_stress_pa: self.progress.max_stress,
+            final_breakage_ratio: final_state.breakage_ratio,
+            breakage_slope: fit_breakage_slope(&strains, &bs, 0.05, 0.8),
+            breakage_slope_through_origin: fit_breakage_slope_through_origin(
+                &strains, &bs, 0.05, 0.8,
+            ),
+            min_modified_void_ratio: min_estar,
+            max_modified_void_ratio: max_estar,
+            unloads: self.progress.unload_records.clone(),
+            stress_levels_reached: levels(true),
+            stress_levels_not_reached: levels(false),
+            dt_s: self.engine.dt(),
+            steps: counters.steps,
+            time_s: self.engine.time(),
+            wall_time_s: self.started.elapsed().as_secs_f64(),
+            stage_ms: counters.stage_ms(),
+            neighbour_rebuilds: counters.rebuilds,
+            neighbour_refreshes: counters.partial_rebuilds,
+            interrupted,
+        };
+        write_json_atomic(&self.out.join("summary.json"), &summary)?;
+        Ok(summary)
+    }
+}
+
+/// The guard of every output row: the state is finite and every sector within a tube's size of the
+/// cell (walls and plates), which a blow-up breaks first.
+fn check_stable(engine: &Engine, cell: &CellGeometry, margin: f64) -> Result<(), String> {
+    let ke = engine.kinetic_energy();
+    if !ke.is_finite() {
+        return Err(format!("kinetic energy {ke} J"));
+    }
+    let top = engine.walls()[TOP].position.z;
+    let b = engine.bodies();
+    let outside = |p: DVec3| {
+        !(p.is_finite()
+            && p.truncate().length() < cell.radius + margin
+            && p.z > cell.bottom - margin
+            && p.z < top + margin)
+    };
+    match (0..b.len()).find(|&i| outside(b.position[i])) {
+        Some(i) => Err(format!(
+            "sector {i} at {:?} m is outside the cell",
+            b.position[i].to_array()
+        )),
+        None => Ok(()),
+    }
+}
