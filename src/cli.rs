@@ -349,9 +349,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
             };
             let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {
                 // The time step (the config's) against the sample's sectors.
-                crate::protocols::single_shell::RunError::Engine(_) => {
-                    in_config(&config, e.to_string())
-                }
+                crate::protocols::RunError::Engine(_) => in_config(&config, e.to_string()),
                 other => other.to_string(),
             });
             let steps = r.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
@@ -741,11 +739,8 @@ fn in_config(config: &Option<std::path::PathBuf>, e: String) -> String {
 }
 
 /// A run's error; one the engine or a config value caused is prefixed with the config file.
-fn run_error(
-    config: &Option<std::path::PathBuf>,
-    e: crate::protocols::single_shell::RunError,
-) -> String {
-    use crate::protocols::single_shell::RunError;
+fn run_error(config: &Option<std::path::PathBuf>, e: crate::protocols::RunError) -> String {
+    use crate::protocols::RunError;
     match e {
         RunError::Engine(_) | RunError::Config(_) => in_config(config, e.to_string()),
         other => other.to_string(),

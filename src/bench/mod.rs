@@ -10,7 +10,7 @@ pub mod scenes;
 pub use scenes::{Bonds, PreparedScene, SceneKind};
 
 use crate::engine::Engine;
-use crate::protocols::single_shell::RunError;
+use crate::protocols::RunError;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -4,9 +4,12 @@
 //! its internals.
 
 pub mod deposit;
+pub mod error;
 pub mod oedometer;
 pub mod packing;
 pub mod predict;
 pub mod shear;
 pub mod single_shell;
 pub mod urc;
+
+pub use error::RunError;

@@ -1,6 +1,6 @@
 //! Scenes of many tubes, shared by the deposit and the oedometer.
 
-use super::single_shell::RunError;
+use super::RunError;
 use crate::analysis::packing::TubeLayout;
 use crate::engine::state::EngineState;
 use crate::geometry::TubeGeometry;

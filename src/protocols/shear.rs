@@ -10,9 +10,9 @@
 //! the ring ovalises in diametral compression and fails in mode I (or, with a high f_I*, keeps
 //! deforming past 1200 N without shearing); a cage that fits the shell has to hold it.
 
+use super::RunError;
 use super::single_shell::{
-    LoadFrame, RunError, TestControl, TestSummary, require_even_sectors, run_test,
-    single_tube_scene,
+    LoadFrame, TestControl, TestSummary, require_even_sectors, run_test, single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;

@@ -3,13 +3,13 @@
 
 use crate::config::Model;
 use crate::engine::EngineParams;
-use crate::engine::{Engine, EngineError, EngineState};
-use crate::geometry::ShapeError;
+use crate::engine::{Engine, EngineState};
 use crate::io::vtk::VtkSeries;
-use crate::io::{CsvSeries, OutputError, ensure_dir, write_json_atomic};
+use crate::io::{CsvSeries, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
-use crate::scene::{GlueError, InterfaceKind, Scene};
+use crate::protocols::RunError;
+use crate::scene::{InterfaceKind, Scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::path::Path;
@@ -24,29 +24,6 @@ pub const SERIES_COLUMNS: [&str; 6] = [
     "broken_interfaces",
     "kinetic_energy_j",
 ];
-
-/// Any failure of a protocol run, as one line.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// Bad configuration value.
-    #[error("{0}")]
-    Config(String),
-    /// Invalid sector shape.
-    #[error("sector shape: {0}")]
-    Shape(#[from] ShapeError),
-    /// Tube assembly failed.
-    #[error("{0}")]
-    Glue(#[from] GlueError),
-    /// Engine refused the setup.
-    #[error("{0}")]
-    Engine(#[from] EngineError),
-    /// Output could not be written.
-    #[error("{0}")]
-    Output(#[from] OutputError),
-    /// The run went wrong while running (non-finite state, a sector thrown out of its cell).
-    #[error("{0}")]
-    Runtime(String),
-}
 
 /// How a test measures its load: the displacement of the driven side and the forces on both sides.
 pub trait LoadFrame {

@@ -2,10 +2,10 @@
 //!
 //! Tube axis z, plate normal y; the bottom plate is fixed, the top plate moves down at constant velocity.
 
+use super::RunError;
 use super::packing::sample_scene;
 use super::single_shell::{
-    LoadFrame, RunError, TestControl, TestSummary, require_even_sectors, run_test,
-    single_tube_scene,
+    LoadFrame, TestControl, TestSummary, require_even_sectors, run_test, single_tube_scene,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::{Engine, EngineParams, EngineState};

@@ -13,8 +13,8 @@ pub mod rapier_settle;
 
 use self::placement::{OrientationMode, cylindrical_grid, draw_orientation};
 use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
+use super::RunError;
 use super::packing::{PackingScene, tube_scene};
-use super::single_shell::RunError;
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
 use crate::config::{
@@ -568,7 +568,7 @@ pub fn settle_poses(
         }
         if engine.time() >= d.max_time {
             status.finish();
-            return Err(RunError::Config(format!(
+            return Err(RunError::Runtime(format!(
                 "the packing did not reach equilibrium within {}.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise {0}.max_time or engine.cundall_damping",
                 input.section, d.max_time
             )));

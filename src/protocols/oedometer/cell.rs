@@ -8,8 +8,8 @@ use crate::engine::state::EngineState;
 use crate::io::Sample;
 use crate::math::DVec3;
 use crate::model::walls::Wall;
+use crate::protocols::RunError;
 use crate::protocols::packing::scene_from_state;
-use crate::protocols::single_shell::RunError;
 
 /// Index of the bottom plate among the engine's walls in [`build_cell`] (the cylindrical cell wall is
 /// the next one).

@@ -7,7 +7,7 @@ use super::summary::UnloadRecord;
 use crate::engine::state::EngineState;
 use crate::io::Sample;
 use crate::io::write_json_atomic;
-use crate::protocols::single_shell::RunError;
+use crate::protocols::RunError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -131,16 +131,17 @@ const CHECKPOINT_VERSION: u32 = 2;
 /// Reads and checks the format of a checkpoint file.
 pub(super) fn read_checkpoint(path: &Path) -> Result<Checkpoint, RunError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| RunError::Config(format!("cannot read checkpoint {}: {e}", path.display())))?;
+        .map_err(|e| RunError::input(path, format!("cannot read the checkpoint: {e}")))?;
     let cp: Checkpoint = serde_json::from_str(&text)
-        .map_err(|e| RunError::Config(format!("checkpoint {}: {e}", path.display())))?;
+        .map_err(|e| RunError::input(path, format!("checkpoint: {e}")))?;
     if cp.format != CHECKPOINT_FORMAT || cp.version != CHECKPOINT_VERSION {
-        return Err(RunError::Config(format!(
-            "checkpoint {}: format {} version {} is not this program's ({CHECKPOINT_FORMAT} {CHECKPOINT_VERSION})",
-            path.display(),
-            cp.format,
-            cp.version
-        )));
+        return Err(RunError::input(
+            path,
+            format!(
+                "checkpoint format {} version {} is not this program's ({CHECKPOINT_FORMAT} {CHECKPOINT_VERSION})",
+                cp.format, cp.version
+            ),
+        ));
     }
     Ok(cp)
 }

@@ -42,7 +42,7 @@ use crate::io::vtk::VtkSeries;
 use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::model::walls::AxisDrive;
-use crate::protocols::single_shell::RunError;
+use crate::protocols::RunError;
 use checkpoint::{Progress, read_checkpoint, write_checkpoint};
 use programme::{Control, Decision, Ended, Observation};
 use std::path::{Path, PathBuf};
@@ -159,7 +159,7 @@ impl<'a> Test<'a> {
         let csv_path = out.join("oedometer.csv");
         let (progress, csv, history) = if opts.resume {
             let cp = read_checkpoint(&checkpoint_path)?;
-            let bad = |e: String| RunError::Config(format!("{}: {e}", checkpoint_path.display()));
+            let bad = |e: String| RunError::input(&checkpoint_path, e);
             cp.check(cfg, sample, &csv_path).map_err(bad)?;
             // A finished run (phase past the last one) resumes to nothing: its summary and figures are
             // written again from the final checkpoint, so that a run killed between that checkpoint

@@ -7,7 +7,7 @@ use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
 use crate::engine::Engine;
 use crate::io::CsvSeries;
 use crate::math::DVec3;
-use crate::protocols::single_shell::RunError;
+use crate::protocols::RunError;
 use std::path::Path;
 
 /// Columns of oedometer.csv.
@@ -36,7 +36,7 @@ fn level_name(stress: f64) -> String {
 
 /// (strain, stress_top, b, e*) of every row of an oedometer.csv.
 pub fn read_series(path: &Path) -> Result<Vec<(f64, f64, f64, f64)>, RunError> {
-    let bad = |e: String| RunError::Config(format!("{}: {e}", path.display()));
+    let bad = |e: String| RunError::input(path, e);
     let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
     let headers = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
     let col = |name: &str| {
