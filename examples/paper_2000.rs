@@ -348,9 +348,12 @@ fn run() -> Result<(), String> {
             );
         }
     }
-    let below = (0..br.strain.len())
-        .find(|&k| br.strain[k] > 0.005 && br.inertial[k] < 1e-3)
-        .map(|k| br.strain[k]);
+    // The dimensionless I goes up and down with the stress: the share of rows above 1e-3 and the last.
+    let above: Vec<f64> = (0..br.strain.len())
+        .filter(|&k| br.strain[k] > 0.005 && br.inertial[k] > 1e-3)
+        .map(|k| br.strain[k])
+        .collect();
+    let rows_after_start = br.strain.iter().filter(|&&x| x > 0.005).count().max(1);
     let paper_max = (0..br.strain.len())
         .filter(|&k| br.stress[k] >= 1e4 && br.inertial_paper[k].is_finite())
         .map(|k| br.inertial_paper[k])
@@ -359,14 +362,15 @@ fn run() -> Result<(), String> {
         "inertial number",
         "I = rate sqrt(m/sigma) < 1e-3 (section 5)",
         format!(
-            "I_paper at most {} above 10 kPa; dimensionless I below 1e-3 from strain {}",
+            "I_paper at most {} above 10 kPa; dimensionless I above 1e-3 on {:.0} % of the rows past strain 0.005, the last at strain {}",
             paper_max.map_or("–".into(), |v| format!("{v:.1e}")),
-            f(below, 3)
+            100.0 * above.len() as f64 / rows_after_start as f64,
+            f(above.last().copied(), 3)
         ),
         match paper_max {
             Some(v) if v < 1e-3 => "agrees, in the paper's units".into(),
             Some(_) => "differs".into(),
-            None => "not reached yet".into(),
+            None => "– (not reached)".into(),
         },
     );
     std::fs::write(out, md).map_err(|e| format!("{out}: {e}"))?;

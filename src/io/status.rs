@@ -42,13 +42,13 @@ pub struct StatusLine {
     terminal: bool,
     every: Option<u64>,
     last_log: Instant,
-    prefix: &'static str,
+    prefix: String,
 }
 
 impl StatusLine {
     /// A bar of `length` positions on a terminal (`terminal` true), log records prefixed by `prefix`
     /// otherwise. `template` is indicatif's.
-    pub fn new(terminal: bool, length: Option<u64>, template: &str, prefix: &'static str) -> Self {
+    pub fn new(terminal: bool, length: Option<u64>, template: &str, prefix: &str) -> Self {
         let (terminal, every) = match progress_mode() {
             ProgressMode::Auto => (terminal, Some(LOG_EVERY_S)),
             ProgressMode::Quiet => (false, None),
@@ -65,7 +65,7 @@ impl StatusLine {
             terminal,
             every,
             last_log: Instant::now(),
-            prefix,
+            prefix: prefix.to_string(),
         }
     }
 

@@ -5,12 +5,11 @@ use crate::config::Model;
 use crate::engine::EngineParams;
 use crate::engine::{Engine, EngineState};
 use crate::io::vtk::VtkSeries;
-use crate::io::{CsvSeries, ensure_dir, write_json_atomic};
+use crate::io::{CsvSeries, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use crate::protocols::RunError;
 use crate::scene::{InterfaceKind, Scene};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -175,15 +174,7 @@ pub fn run_test(
     control.validate(name)?;
     let link_k = params.link_law.k_normal;
     let kinds: Vec<InterfaceKind> = scene.interfaces.iter().map(|i| i.kind).collect();
-    let mut scene = scene;
-    scene.walls = walls;
-    let mut engine = Engine::new(scene, params)?;
-    if let Some(s) = initial {
-        engine.restore(s)?;
-    }
-    for &(i, v) in grips {
-        engine.drive_body(i, v);
-    }
+    let mut engine = test_engine(params, scene, walls, grips, initial)?;
     let mut series = match out {
         Some(dir) => {
             ensure_dir(dir)?;
@@ -195,15 +186,12 @@ pub fn run_test(
         None => None,
     };
     let total_steps = (control.max_displacement / (control.velocity * engine.dt())).ceil() as u64;
-    let bar = if progress {
-        ProgressBar::new(total_steps)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}").expect("template"),
+    let mut status = StatusLine::new(
+        progress,
+        Some(total_steps),
+        &format!("{name} [{{bar:40}}] {{percent}}% {{msg}} eta {{eta}}"),
+        &format!("{name}: "),
     );
-    bar.set_message(name.to_string());
 
     let mut history: Vec<(f64, f64)> = Vec::new();
     let (mut peak, mut d_peak) = (0.0f64, 0.0f64);
@@ -239,22 +227,12 @@ pub fn run_test(
                 d_peak = d;
             }
         }
-        for &i in engine.broken_last_step() {
-            let kind = kinds[i as usize];
-            let (k, angle, z) = match kind {
-                InterfaceKind::Circumferential { angle, .. } => {
-                    ("circumferential", Some(angle.to_degrees()), None)
-                }
-                InterfaceKind::Axial { z, .. } => ("axial", None, Some(z)),
-            };
-            broken.push(BrokenInterface {
-                time_s: engine.time(),
-                displacement_m: d,
-                kind: k,
-                angle_deg: angle,
-                z_m: z,
-            });
-        }
+        broken.extend(
+            engine
+                .broken_last_step()
+                .iter()
+                .map(|&i| BrokenInterface::of(kinds[i as usize], engine.time(), d)),
+        );
         let step = engine.counters().steps;
         if !engine.broken_last_step().is_empty() {
             fragments = engine.fragments();
@@ -269,26 +247,17 @@ pub fn run_test(
             v.snapshot(&engine)?;
         }
         if step % 1000 == 0 {
-            bar.set_position(step);
+            status.update(
+                format!("displacement {d:.4e} m, {} broken", broken.len()),
+                Some(step),
+            );
         }
-        if d >= control.max_displacement {
-            break "max_displacement".to_string();
-        }
-        if control.stop_fragments > 0 && fragments >= control.stop_fragments {
-            break format!("fragments >= {}", control.stop_fragments);
-        }
-        if !broken.is_empty() {
-            if f_drive < control.collapse_force_fraction * peak {
-                let since = *low_since.get_or_insert(d);
-                if d - since >= control.collapse_window {
-                    break "collapsed (force ~ 0)".to_string();
-                }
-            } else {
-                low_since = None;
-            }
+        let collapse = (!broken.is_empty()).then_some((f_drive, peak));
+        if let Some(reason) = control.stop_reason(d, fragments, collapse, &mut low_since) {
+            break reason;
         }
     };
-    bar.finish_and_clear();
+    status.finish();
     let wall_time = started.elapsed().as_secs_f64();
     let d_final = frame.displacement(&engine);
     if last_row_step != engine.counters().steps {
@@ -321,7 +290,75 @@ pub fn run_test(
     Ok(summary)
 }
 
+/// The engine of a single-shell test: the scene between `walls`, from `initial` if given, with the
+/// grips' bodies driven at their velocities.
+fn test_engine(
+    params: EngineParams,
+    mut scene: Scene,
+    walls: Vec<Wall>,
+    grips: &[(usize, DVec3)],
+    initial: Option<&EngineState>,
+) -> Result<Engine, RunError> {
+    scene.walls = walls;
+    let mut engine = Engine::new(scene, params)?;
+    if let Some(s) = initial {
+        engine.restore(s)?;
+    }
+    for &(i, v) in grips {
+        engine.drive_body(i, v);
+    }
+    Ok(engine)
+}
+
+impl BrokenInterface {
+    /// The record of an interface of `kind` broken at `time` (s) and displacement `d` (m).
+    fn of(kind: InterfaceKind, time: f64, d: f64) -> Self {
+        let (kind, angle_deg, z_m) = match kind {
+            InterfaceKind::Circumferential { angle, .. } => {
+                ("circumferential", Some(angle.to_degrees()), None)
+            }
+            InterfaceKind::Axial { z, .. } => ("axial", None, Some(z)),
+        };
+        BrokenInterface {
+            time_s: time,
+            displacement_m: d,
+            kind,
+            angle_deg,
+            z_m,
+        }
+    }
+}
+
 impl TestControl {
+    /// Why the test stops at displacement `d` with `fragments`, if it does: the largest displacement,
+    /// the fragment count, or (after primary breakage, `collapse` = (force, peak)) the force staying
+    /// below `collapse_force_fraction` of the peak over `collapse_window`, tracked in `low_since`.
+    fn stop_reason(
+        &self,
+        d: f64,
+        fragments: usize,
+        collapse: Option<(f64, f64)>,
+        low_since: &mut Option<f64>,
+    ) -> Option<String> {
+        if d >= self.max_displacement {
+            return Some("max_displacement".to_string());
+        }
+        if self.stop_fragments > 0 && fragments >= self.stop_fragments {
+            return Some(format!("fragments >= {}", self.stop_fragments));
+        }
+        if let Some((force, peak)) = collapse {
+            if force < self.collapse_force_fraction * peak {
+                let since = *low_since.get_or_insert(d);
+                if d - since >= self.collapse_window {
+                    return Some("collapsed (force ~ 0)".to_string());
+                }
+            } else {
+                *low_since = None;
+            }
+        }
+        None
+    }
+
     /// Checks the stopping and output settings of section `[section]`.
     pub fn validate(&self, section: &str) -> Result<(), RunError> {
         use crate::config::positive;

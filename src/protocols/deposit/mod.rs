@@ -445,7 +445,6 @@ pub fn settle_poses(
     let SettleInput {
         tube,
         params,
-        contact,
         settle: d,
         cell,
         ..
@@ -453,60 +452,14 @@ pub fn settle_poses(
     let radius = cell.radius;
     let bottom = cell.bottom;
     let lid = cell.lid;
-    let mut poses = input.poses.clone();
     let gravity = params.gravity.length();
     let g_scale = if gravity > 0.0 { gravity } else { 9.81 };
     let mut status = StatusLine::new(progress, None, "{spinner} {msg}", "");
-    let mut rapier = None;
-    let mut initial_velocity = input.velocities.clone();
-    if d.engine == DepositEngine::Rapier {
-        let model = RigidTubeModel::new(tube, 0.0).map_err(RunError::Config)?;
-        let initial: Vec<TubePose> = poses
-            .iter()
-            .zip(&input.velocities)
-            .map(|(&(q, x), &v)| TubePose {
-                position: x,
-                orientation: q,
-                velocity: v,
-                angular_velocity: DVec3::ZERO,
-            })
-            .collect();
-        let rp = RapierSettleParams {
-            friction: contact.sector.mu,
-            wall_friction: contact.wall.mu,
-            dt: d.rapier_dt,
-            gravity: params.gravity,
-            max_time: d.rapier_max_time,
-            rest_speed: d.rapier_rest_speed,
-            rest_time: d.rapier_rest_time,
-            damping: d.rapier_damping,
-            ..RapierSettleParams::default()
-        };
-        let tol = input.wall_tolerance;
-        let widened = Cell {
-            radius: radius + tol,
-            bottom: bottom - tol,
-            lid: lid.map(|z| z + tol),
-        };
-        let report = rapier_settle::settle(&model, &widened, &initial, &rp, &mut |t, ke| {
-            status.update(
-                format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
-                None,
-            );
-        })
-        .map_err(RunError::Config)?;
-        poses = report
-            .poses
-            .iter()
-            .map(|p| (p.orientation, p.position))
-            .collect();
-        initial_velocity = vec![DVec3::ZERO; poses.len()];
-        rapier = Some(RapierSummary {
-            time_s: report.time,
-            steps: report.steps,
-            settled: report.settled,
-        });
-    }
+    let (poses, initial_velocity, rapier) = if d.engine == DepositEngine::Rapier {
+        rapier_fall(input, &mut status)?
+    } else {
+        (input.poses.clone(), input.velocities.clone(), None)
+    };
     // Links hold during the deposit.
     let mut unbreakable = StrengthModel::Uniform(LinkStrength {
         normal: f64::INFINITY,
@@ -532,7 +485,6 @@ pub fn settle_poses(
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
     let energy_scale = layout.n_tubes as f64 * tube_mass * g_scale * tube.outer_diameter;
     let sector_weight = tube_mass / n as f64 * g_scale;
-    let check_steps = ((d.check_every / engine.dt()).ceil() as u64).max(1);
     let vtk_every = d.vtk_every;
     let mut vtk = match out {
         Some(dir) if vtk_every > 0 => Some(VtkSeries::new(dir, input.section, false)?),
@@ -541,39 +493,14 @@ pub fn settle_poses(
     if let Some(v) = &mut vtk {
         v.snapshot(&engine)?;
     }
-    let (ke_ratio, ufr) = loop {
-        for _ in 0..check_steps {
-            engine.step();
-            if let Some(v) = &mut vtk
-                && engine.counters().steps % vtk_every == 0
-            {
-                v.snapshot(&engine)?;
-            }
-        }
-        let ke = engine.kinetic_energy() / energy_scale;
-        let ufr = if gravity > 0.0 {
-            engine.unbalanced_force_ratio()
-        } else {
-            engine.mean_unbalanced_force() / sector_weight
-        };
-        status.update(
-            format!(
-                "DEM settle: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
-                engine.time()
-            ),
-            None,
-        );
-        if ke < d.kinetic_energy_ratio && ufr < d.unbalanced_force_ratio {
-            break (ke, ufr);
-        }
-        if engine.time() >= d.max_time {
-            status.finish();
-            return Err(RunError::Runtime(format!(
-                "the packing did not reach equilibrium within {}.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise {0}.max_time or engine.cundall_damping",
-                input.section, d.max_time
-            )));
-        }
-    };
+    let (ke_ratio, ufr) = relax(
+        &mut engine,
+        input,
+        &mut vtk,
+        &mut status,
+        energy_scale,
+        sector_weight,
+    )?;
     status.finish();
     if let Some(v) = &mut vtk
         && engine.counters().steps % vtk_every != 0
@@ -626,4 +553,111 @@ pub fn settle_poses(
         wall_time_s: started.elapsed().as_secs_f64(),
     };
     Ok(Settled { sample, summary })
+}
+
+/// The Rapier fall of the rigid tubes from their grid poses (the cell widened by the wall tolerance):
+/// the poses it ends in, zero velocities, and its summary.
+fn rapier_fall(
+    input: &SettleInput,
+    status: &mut StatusLine,
+) -> Result<(Vec<(DQuat, DVec3)>, Vec<DVec3>, Option<RapierSummary>), RunError> {
+    let (d, cell) = (input.settle, input.cell);
+    let model = RigidTubeModel::new(input.tube, 0.0).map_err(RunError::Config)?;
+    let initial: Vec<TubePose> = input
+        .poses
+        .iter()
+        .zip(&input.velocities)
+        .map(|(&(q, x), &v)| TubePose {
+            position: x,
+            orientation: q,
+            velocity: v,
+            angular_velocity: DVec3::ZERO,
+        })
+        .collect();
+    let rp = RapierSettleParams {
+        friction: input.contact.sector.mu,
+        wall_friction: input.contact.wall.mu,
+        dt: d.rapier_dt,
+        gravity: input.params.gravity,
+        max_time: d.rapier_max_time,
+        rest_speed: d.rapier_rest_speed,
+        rest_time: d.rapier_rest_time,
+        damping: d.rapier_damping,
+        ..RapierSettleParams::default()
+    };
+    let tol = input.wall_tolerance;
+    let widened = Cell {
+        radius: cell.radius + tol,
+        bottom: cell.bottom - tol,
+        lid: cell.lid.map(|z| z + tol),
+    };
+    let report = rapier_settle::settle(&model, &widened, &initial, &rp, &mut |t, ke| {
+        status.update(
+            format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
+            None,
+        );
+    })
+    .map_err(RunError::Config)?;
+    let poses: Vec<(DQuat, DVec3)> = report
+        .poses
+        .iter()
+        .map(|p| (p.orientation, p.position))
+        .collect();
+    let velocities = vec![DVec3::ZERO; poses.len()];
+    let summary = RapierSummary {
+        time_s: report.time,
+        steps: report.steps,
+        settled: report.settled,
+    };
+    Ok((poses, velocities, Some(summary)))
+}
+
+/// The DEM relaxation: steps in blocks of `check_every` until the kinetic energy (over
+/// `energy_scale`) and the unbalanced force ratio (without gravity: the mean unbalanced force over
+/// `sector_weight`) are below their bounds; (KE ratio, unbalanced force ratio) at the end.
+fn relax(
+    engine: &mut Engine,
+    input: &SettleInput,
+    vtk: &mut Option<VtkSeries>,
+    status: &mut StatusLine,
+    energy_scale: f64,
+    sector_weight: f64,
+) -> Result<(f64, f64), RunError> {
+    let d = input.settle;
+    let gravity = input.params.gravity.length();
+    let vtk_every = d.vtk_every;
+    let check_steps = ((d.check_every / engine.dt()).ceil() as u64).max(1);
+    loop {
+        for _ in 0..check_steps {
+            engine.step();
+            if let Some(v) = vtk.as_mut()
+                && engine.counters().steps % vtk_every == 0
+            {
+                v.snapshot(engine)?;
+            }
+        }
+        let ke = engine.kinetic_energy() / energy_scale;
+        let ufr = if gravity > 0.0 {
+            engine.unbalanced_force_ratio()
+        } else {
+            engine.mean_unbalanced_force() / sector_weight
+        };
+        status.update(
+            format!(
+                "DEM settle: t = {:.4} s, KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}",
+                engine.time()
+            ),
+            None,
+        );
+        if ke < d.kinetic_energy_ratio && ufr < d.unbalanced_force_ratio {
+            return Ok((ke, ufr));
+        }
+        if engine.time() >= d.max_time {
+            status.finish();
+            return Err(RunError::Runtime(format!(
+                "the packing did not reach equilibrium within {}.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise {0}.max_time or engine.cundall_damping",
+                input.section, d.max_time
+            )));
+        }
+    }
 }

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Copies what the main job wrote (RUN, default /tmp/s/main3) into docs/paper-2000/run, without the
+# checkpoint and the 5 MB link_strengths.csv, draws its figures and writes table.md from those files.
+#   docs/paper-2000/update.sh [RUN]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+run=${1:-/tmp/s/main3}
+dest=docs/paper-2000/run
+rm -rf "$dest"; mkdir -p "$dest"
+for f in oedometer.csv summary.json run.json prediction.csv gsd_*MPa.csv orientation_*MPa.csv; do
+  for p in "$run"/$f; do [ -e "$p" ] && cp "$p" "$dest/"; done
+done
+cargo run --quiet --release -- plot "$dest"
+cargo run --quiet --release --example paper_2000 -- "$dest" docs/paper-2000/table.md
