@@ -7,6 +7,7 @@
 //! gsd_<stress>MPa.csv files. A run still in progress gives the rows it has reached ("not reached" for
 //! the rest). Every number of the table is read or computed from those files here.
 
+use shellcrush::analysis::prediction::virgin_loading;
 use shellcrush::plot::Table;
 use std::fmt::Write;
 use std::path::Path;
@@ -16,7 +17,6 @@ struct Branch {
     strain: Vec<f64>,
     stress: Vec<f64>,
     breakage: Vec<f64>,
-    void_ratio: Vec<f64>,
     modified_void_ratio: Vec<f64>,
     inertial: Vec<f64>,
     inertial_paper: Vec<f64>,
@@ -30,30 +30,22 @@ impl Branch {
             col("stress_top_pa")?,
             col("breakage_ratio")?,
         );
-        let (e, es) = (col("void_ratio")?, col("modified_void_ratio")?);
+        let es = col("modified_void_ratio")?;
         let (i, ip) = (col("inertial_number")?, col("inertial_number_paper")?);
-        let mut out = Branch {
-            strain: vec![],
-            stress: vec![],
-            breakage: vec![],
-            void_ratio: vec![],
-            modified_void_ratio: vec![],
-            inertial: vec![],
-            inertial_paper: vec![],
+        // The test's rows: from strain 0 (the seat's rows come before, with negative strains).
+        let rows: Vec<usize> = virgin_loading(&strain)
+            .into_iter()
+            .filter(|&k| strain[k] >= 0.0)
+            .collect();
+        let pick = |c: &[f64]| -> Vec<f64> { rows.iter().map(|&k| c[k]).collect() };
+        let out = Branch {
+            strain: pick(&strain),
+            stress: pick(&stress),
+            breakage: pick(&b),
+            modified_void_ratio: pick(&es),
+            inertial: pick(&i),
+            inertial_paper: pick(&ip),
         };
-        let mut reached = -f64::MIN_POSITIVE;
-        for k in 0..strain.len() {
-            if strain[k] >= 0.0 && strain[k] > reached {
-                reached = strain[k];
-                out.strain.push(strain[k]);
-                out.stress.push(stress[k]);
-                out.breakage.push(b[k]);
-                out.void_ratio.push(e[k]);
-                out.modified_void_ratio.push(es[k]);
-                out.inertial.push(i[k]);
-                out.inertial_paper.push(ip[k]);
-            }
-        }
         if out.strain.is_empty() {
             return Err("no row at strain >= 0 yet (still seating?)".into());
         }
@@ -178,26 +170,24 @@ fn run() -> Result<(), String> {
         f(n, 0),
         verdict(140_388.0, n, 0.03 * 140_388.0, " /m^3"),
     );
-    row(
-        "H0, m (deposit top)",
-        "not stated for the DEM sample (Fig. 17: D = 35 cm, H0 ≈ 13 cm)",
-        format!(
-            "{} ({})",
-            f(num("initial_height_m"), 4),
-            f(num("deposit_height_m"), 4)
+    // Seated value (value at the deposit's top).
+    let seated = |key: &str, deposit: &str, digits: usize| {
+        format!("{} ({})", f(num(key), digits), f(num(deposit), digits))
+    };
+    for (q, p, o) in [
+        (
+            "H0, m (deposit top)",
+            "not stated for the DEM sample (Fig. 17: D = 35 cm, H0 ≈ 13 cm)",
+            seated("initial_height_m", "deposit_height_m", 4),
         ),
-        "–".into(),
-    );
-    row(
-        "initial e (deposit top)",
-        "not stated (Fig. 20)",
-        format!(
-            "{} ({})",
-            f(num("initial_void_ratio"), 3),
-            f(num("deposit_void_ratio"), 3)
+        (
+            "initial e (deposit top)",
+            "not stated (Fig. 20)",
+            seated("initial_void_ratio", "deposit_void_ratio", 3),
         ),
-        "–".into(),
-    );
+    ] {
+        row(q, p, o, "–".into());
+    }
     row(
         "initial e*",
         "not stated (Fig. 20)",

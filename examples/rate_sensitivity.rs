@@ -9,7 +9,7 @@
 //! Each RUN_DIR holds an oedometer.csv (a run's, or its every-Nth-row copy named
 //! oedometer-every-10th-row.csv). Writes OUT/table.md and OUT/*.png, *.svg.
 
-use shellcrush::analysis::prediction::fit_breakage_slope;
+use shellcrush::analysis::prediction::{fit_breakage_slope, virgin_loading};
 use shellcrush::plot::Table;
 use shellcrush::plot::figure::{Figure, Legend, Series, Style};
 use std::fmt::Write;
@@ -36,24 +36,15 @@ impl Branch {
             t.column("modified_void_ratio")?,
         );
         let kinetic = t.column("kinetic_energy_j")?;
-        let mut b = Branch {
-            strain: Vec::new(),
-            stress: Vec::new(),
-            breakage: Vec::new(),
-            modified_void_ratio: Vec::new(),
-            kinetic_energy: Vec::new(),
+        let rows = virgin_loading(&strain);
+        let pick = |c: &[f64]| -> Vec<f64> { rows.iter().map(|&k| c[k]).collect() };
+        let b = Branch {
+            strain: pick(&strain),
+            stress: pick(&stress),
+            breakage: pick(&breakage),
+            modified_void_ratio: pick(&e_star),
+            kinetic_energy: pick(&kinetic),
         };
-        let mut reached = f64::NEG_INFINITY;
-        for k in 0..strain.len() {
-            if strain[k] > reached {
-                reached = strain[k];
-                b.strain.push(strain[k]);
-                b.stress.push(stress[k]);
-                b.breakage.push(breakage[k]);
-                b.modified_void_ratio.push(e_star[k]);
-                b.kinetic_energy.push(kinetic[k]);
-            }
-        }
         Ok(b)
     }
 

@@ -59,21 +59,26 @@ pub fn predict(strain: f64, e0: f64, breakage: BreakageLine, tube_void_ratio: f6
     }
 }
 
-/// The points of phase II, where `b_min <= b <= b_max` (the paper's phase II lies between b = 0.05 and
-/// b = 0.8), on the virgin loading only: a row below the largest strain reached before it (an unload
-/// and its reload, at a constant b) is left out.
-fn phase_two(strain: &[f64], b: &[f64], b_min: f64, b_max: f64) -> Vec<(f64, f64)> {
+/// Indices of the rows of the virgin loading: each row whose strain is a new maximum (an unload and
+/// its reload, below the largest strain reached before them, are left out).
+pub fn virgin_loading(strain: &[f64]) -> Vec<usize> {
     let mut reached = f64::NEG_INFINITY;
-    strain
-        .iter()
-        .zip(b)
-        .filter(|&(&x, _)| {
-            let virgin = x >= reached;
-            reached = reached.max(x);
+    (0..strain.len())
+        .filter(|&k| {
+            let virgin = strain[k] >= reached;
+            reached = reached.max(strain[k]);
             virgin
         })
-        .filter(|&(_, &b)| b >= b_min && b <= b_max)
-        .map(|(&x, &y)| (x, y))
+        .collect()
+}
+
+/// The points of phase II on the virgin loading, where `b_min <= b <= b_max` (the paper's phase II lies
+/// between b = 0.05 and b = 0.8).
+fn phase_two(strain: &[f64], b: &[f64], b_min: f64, b_max: f64) -> Vec<(f64, f64)> {
+    virgin_loading(strain)
+        .into_iter()
+        .filter(|&k| b[k] >= b_min && b[k] <= b_max)
+        .map(|k| (strain[k], b[k]))
         .collect()
 }
 
