@@ -26,9 +26,9 @@ pub struct CellSetup {
     pub layout: TubeLayout,
     /// Cross-section of the cell, m^2.
     pub area: f64,
-    /// Initial height H0, m.
+    /// The deposit's height (the initial height H0 unless a `seat` phase sets it), m.
     pub h0: f64,
-    /// Initial void ratio e0.
+    /// The void ratio at the deposit's height (e0 unless a `seat` phase sets it).
     pub e0: f64,
     /// Mass, diameter and density of one tube, for the inertial number.
     pub tube_scale: TubeScale,

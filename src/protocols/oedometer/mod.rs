@@ -120,6 +120,8 @@ struct Test<'a> {
     area: f64,
     /// The deposit's height (H0 without a seat), m.
     deposit_height: f64,
+    /// The void ratio at the deposit's height.
+    deposit_void_ratio: f64,
     tube_scale: TubeScale,
     progress: Progress,
     csv: CsvSeries,
@@ -149,8 +151,8 @@ impl<'a> Test<'a> {
             layout,
             area,
             h0,
+            e0,
             tube_scale,
-            ..
         } = build_cell(cfg, sample)?;
         let cell = sample.cell().map_err(RunError::Config)?;
         let o = &cfg.oedometer;
@@ -222,6 +224,7 @@ impl<'a> Test<'a> {
             cell,
             area,
             deposit_height: h0,
+            deposit_void_ratio: e0,
             tube_scale,
             progress,
             csv,
@@ -455,7 +458,7 @@ impl<'a> Test<'a> {
                 - 1.0,
             number_density_per_m3: self.sample.n_tubes as f64 / (self.area * initial_height),
             deposit_height_m: self.deposit_height,
-            deposit_void_ratio: self.cell.volume_to(self.cell.top) / solid - 1.0,
+            deposit_void_ratio: self.deposit_void_ratio,
             tube_void_ratio: self.layout.tube_void_ratio(),
             tube_void_ratio_nominal: self.layout.geom.cluster_void_ratio(),
             final_strain: (initial_height / (top - self.cell.bottom)).ln(),
