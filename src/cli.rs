@@ -72,7 +72,7 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/oedometer")]
         out: PathBuf,
-        /// Continue from OUT/checkpoint.json (same config and sample).
+        /// Continue from OUT/checkpoint.cbor.zst (same config and sample).
         #[arg(long)]
         resume: bool,
         /// Stop after this many steps in total, writing a checkpoint (to split a run; resume later).

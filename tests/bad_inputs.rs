@@ -12,7 +12,7 @@ use shellcrush::io::sample::CellGeometry;
 use shellcrush::math::{DQuat, DVec3};
 use shellcrush::model::link_law::LinkStrength;
 use shellcrush::protocols::deposit::oedometer_shell;
-use shellcrush::protocols::oedometer::OedometerConfig;
+use shellcrush::protocols::oedometer::{self, OedometerConfig};
 use shellcrush::protocols::packing::tube_scene;
 use shellcrush::scene::StrengthModel;
 use std::ffi::OsStr;
@@ -232,8 +232,8 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
         .output()
         .unwrap();
     common::assert_success(&ok);
-    let cp = out.join("checkpoint.json");
-    let good = read_json(&cp);
+    let cp = out.join(oedometer::CHECKPOINT_FILE);
+    let good = common::read_checkpoint(&out);
     let csv = std::fs::read(out.join("oedometer.csv")).unwrap();
     let cases: Vec<(Box<dyn FnOnce(&mut Value)>, Vec<&str>)> = vec![
         (
@@ -276,9 +276,9 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
     for (edit, needles) in cases {
         let mut v = good.clone();
         edit(&mut v);
-        write_json(&cp, &v);
+        common::write_checkpoint(&out, &v);
         let mut n = needles.clone();
-        n.push("checkpoint.json");
+        n.push(oedometer::CHECKPOINT_FILE);
         let args = base(&["--resume"]);
         let args: Vec<&OsStr> = args.iter().map(|a| a.as_os_str()).collect();
         refused(&args, &n);
@@ -291,9 +291,14 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
     std::fs::write(&cp, "{ \"format\": ").unwrap();
     let args = base(&["--resume"]);
     let args: Vec<&OsStr> = args.iter().map(|a| a.as_os_str()).collect();
-    refused(&args, &["checkpoint.json"]);
+    refused(&args, &[oedometer::CHECKPOINT_FILE]);
+    // A compressed checkpoint cut short.
+    common::write_checkpoint(&out, &good);
+    let whole = std::fs::read(&cp).unwrap();
+    std::fs::write(&cp, &whole[..whole.len() / 2]).unwrap();
+    refused(&args, &[oedometer::CHECKPOINT_FILE, "cut or corrupt"]);
     // Resuming on another sample of the same size.
-    write_json(&cp, &good);
+    common::write_checkpoint(&out, &good);
     let mut other = cell_sample();
     other.state.bodies[0].position.z += 1e-4;
     let other_path = d.join("other.json");
@@ -307,7 +312,7 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
             out.as_os_str(),
             os("--resume"),
         ],
-        &["checkpoint.json", "another sample"],
+        &[oedometer::CHECKPOINT_FILE, "another sample"],
     );
 }
 

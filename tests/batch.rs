@@ -274,7 +274,7 @@ fn killed_run_is_reported_then_resumed_without_redoing_the_finished_one() {
         .spawn()
         .unwrap();
     // Kill the long run once it has a checkpoint; the pid the batch recorded is the one to kill.
-    wait_for(&long.join("checkpoint.json"));
+    wait_for(&long.join(shellcrush::protocols::oedometer::CHECKPOINT_FILE));
     let pid = std::fs::read_to_string(long.join("pid")).unwrap();
     let pid = pid.trim();
     let state = json(&long.join("state.json"));
@@ -311,7 +311,7 @@ fn killed_run_is_reported_then_resumed_without_redoing_the_finished_one() {
     let files = [
         "oedometer.csv",
         "summary.json",
-        "checkpoint.json",
+        shellcrush::protocols::oedometer::CHECKPOINT_FILE,
         "state.json",
     ];
     let stamp = |d: &Path| -> Vec<(Vec<u8>, std::time::SystemTime)> {
@@ -332,7 +332,7 @@ fn killed_run_is_reported_then_resumed_without_redoing_the_finished_one() {
     let said = String::from_utf8_lossy(&out.stdout);
     assert!(said.contains("1 of 2 runs to run"), "{said}");
     assert!(
-        said.contains("r001-until_strain-0.04: oedometer started, resumed from checkpoint.json"),
+        said.contains("r001-until_strain-0.04: oedometer started, resumed from its checkpoint"),
         "{said}"
     );
     assert!(stamp(&short) == before, "the finished run was left alone");
@@ -345,7 +345,7 @@ fn killed_run_is_reported_then_resumed_without_redoing_the_finished_one() {
     let log = std::fs::read_to_string(long.join("stderr.log")).unwrap();
     assert!(
         log.contains(
-            "oedometer attempt 2 of run r001-until_strain-0.04, resumed from checkpoint.json"
+            "oedometer attempt 2 of run r001-until_strain-0.04, resumed from its checkpoint"
         ),
         "{log}"
     );

@@ -293,7 +293,7 @@ fn a_seat_phase_sets_h0_where_the_plate_reaches_the_seating_stress() {
         ..RunOptions::default()
     };
     oedometer::run(&cfg, sample, &split, &resume).unwrap();
-    for f in ["oedometer.csv", "checkpoint.json"] {
+    for f in ["oedometer.csv", oedometer::CHECKPOINT_FILE] {
         assert!(
             std::fs::read(dir.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
             "{f} differs after a split in the seat"
@@ -328,8 +328,8 @@ fn resumed_run_equals_uninterrupted_run_bit_for_bit() {
         "same rows, bit for bit"
     );
     assert_eq!(
-        read(&a, "checkpoint.json"),
-        read(&b, "checkpoint.json"),
+        read(&a, oedometer::CHECKPOINT_FILE),
+        read(&b, oedometer::CHECKPOINT_FILE),
         "same final state"
     );
 }
@@ -356,12 +356,15 @@ fn a_finished_run_extended_by_a_phase_equals_the_longer_run() {
     // Resuming the finished run changes nothing but rewrites its summary (a run killed between its
     // final checkpoint and its summary is completed that way).
     let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
-    let (csv, cp) = (read(&b, "oedometer.csv"), read(&b, "checkpoint.json"));
+    let (csv, cp) = (
+        read(&b, "oedometer.csv"),
+        read(&b, oedometer::CHECKPOINT_FILE),
+    );
     std::fs::remove_file(b.join("summary.json")).unwrap();
     let again = oedometer::run(&short, sample, &b, &resume).unwrap();
     assert!(b.join("summary.json").exists() && !again.interrupted);
     assert_eq!(read(&b, "oedometer.csv"), csv);
-    assert_eq!(read(&b, "checkpoint.json"), cp);
+    assert_eq!(read(&b, oedometer::CHECKPOINT_FILE), cp);
     let mut other = long.clone();
     other.oedometer.output_every = 200;
     let changed = oedometer::run(&other, sample, &b, &resume)
@@ -371,7 +374,10 @@ fn a_finished_run_extended_by_a_phase_equals_the_longer_run() {
     let sb = oedometer::run(&long, sample, &b, &resume).unwrap();
     assert_eq!(sb.steps, sa.steps);
     assert_eq!(read(&a, "oedometer.csv"), read(&b, "oedometer.csv"));
-    assert_eq!(read(&a, "checkpoint.json"), read(&b, "checkpoint.json"));
+    assert_eq!(
+        read(&a, oedometer::CHECKPOINT_FILE),
+        read(&b, oedometer::CHECKPOINT_FILE)
+    );
 }
 
 fn oedometer_cli(name: &str, sample: &Path, toml: &str) -> Output {
@@ -473,7 +479,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     };
     assert!(args("straight").output().unwrap().status.success());
     let mut child = args("killed").spawn().unwrap();
-    let checkpoint = dir.join("killed/checkpoint.json");
+    let checkpoint = dir.join("killed").join(oedometer::CHECKPOINT_FILE);
     let t0 = std::time::Instant::now();
     while !checkpoint.exists() {
         assert!(t0.elapsed().as_secs() < 60, "no checkpoint within a minute");
@@ -483,7 +489,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     child.kill().unwrap();
     let status = child.wait().unwrap();
     assert!(!status.success(), "the run was killed before its end");
-    // Every row written is whole, and the checkpoint is readable JSON.
+    // Every row written is whole, and the checkpoint is readable.
     let rows = std::fs::read_to_string(dir.join("killed/oedometer.csv")).unwrap();
     assert!(rows.ends_with('\n'));
     for line in rows.lines().skip(1) {
@@ -493,8 +499,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
             "{line}"
         );
     }
-    let _: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&checkpoint).unwrap()).unwrap();
+    let _ = common::read_checkpoint(&dir.join("killed"));
     let out = args("killed").arg("--resume").output().unwrap();
     assert_success(&out);
     let read = |d: &str, f: &str| std::fs::read(dir.join(d).join(f)).unwrap();
@@ -503,8 +508,8 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
         read("killed", "oedometer.csv")
     );
     assert_eq!(
-        read("straight", "checkpoint.json"),
-        read("killed", "checkpoint.json")
+        read("straight", oedometer::CHECKPOINT_FILE),
+        read("killed", oedometer::CHECKPOINT_FILE)
     );
     // The ParaView series of the resumed run lists the same snapshots, each written once.
     assert_eq!(
@@ -689,9 +694,7 @@ fn oedometer_starts_from_the_sample_state_at_time_zero() {
     };
     let s = oedometer::run(&quick_oedometer(), sample, &dir, &opts).unwrap();
     assert!(s.interrupted && s.steps == 0);
-    let cp: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoint.json")).unwrap())
-            .unwrap();
+    let cp = common::read_checkpoint(&dir);
     let state: EngineState = serde_json::from_value(cp["state"].clone()).unwrap();
     assert_eq!((state.time, state.steps), (0.0, 0));
     assert_eq!(

@@ -3,6 +3,8 @@
 //! checkpoint interval, or extended by an appended phase, writes the same bytes as the uninterrupted run,
 //! on 1 and 2 threads.
 
+mod common;
+
 use shellcrush::config::load;
 use shellcrush::io::Sample;
 use shellcrush::protocols::deposit::{self, DepositConfig};
@@ -84,7 +86,7 @@ fn bytes(dir: &Path, file: &str) -> Vec<u8> {
 /// The outputs that must not depend on how the run was split (summary.json holds wall times).
 const OUTPUTS: [&str; 4] = [
     "oedometer.csv",
-    "checkpoint.json",
+    oedometer::CHECKPOINT_FILE,
     "link_strengths.csv",
     "gsd_0.14MPa.csv",
 ];
@@ -97,7 +99,7 @@ fn assert_same(a: &Path, b: &Path, what: &str) {
 
 /// Steps at which interfaces broke in a finished run (from its final checkpoint).
 fn break_steps(dir: &Path) -> Vec<u64> {
-    let cp: serde_json::Value = serde_json::from_slice(&bytes(dir, "checkpoint.json")).unwrap();
+    let cp = common::read_checkpoint(dir);
     let dt =
         serde_json::from_slice::<serde_json::Value>(&bytes(dir, "summary.json")).unwrap()["dt_s"]
             .as_f64()
@@ -169,11 +171,7 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
             bytes(&straight, "oedometer.csv") == bytes(&dir, "oedometer.csv"),
             "checkpoint_every = {every}: rows differ"
         );
-        let state = |d: &Path| {
-            let v: serde_json::Value =
-                serde_json::from_slice(&bytes(d, "checkpoint.json")).unwrap();
-            v["state"].clone()
-        };
+        let state = |d: &Path| common::read_checkpoint(d)["state"].clone();
         assert!(
             state(&straight) == state(&dir),
             "checkpoint_every = {every}: final state differs"

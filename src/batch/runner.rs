@@ -119,7 +119,7 @@ impl Runner<'_> {
         crate::io::ensure_dir(&stage.dir).map_err(|e| e.to_string())?;
         let started = utc_iso8601(SystemTime::now());
         let how = if resume {
-            "resumed from checkpoint.json"
+            "resumed from its checkpoint"
         } else {
             "from scratch"
         };

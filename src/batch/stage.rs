@@ -90,7 +90,8 @@ impl Stage {
 
     /// Whether starting the stage again continues it: an oedometer with a checkpoint.
     pub fn resumable(&self) -> bool {
-        self.protocol == Protocol::Oedometer && self.dir.join("checkpoint.json").exists()
+        self.protocol == Protocol::Oedometer
+            && crate::protocols::oedometer::checkpoint_in(&self.dir).is_some()
     }
 
     /// The child process of the stage: `exe --threads T --verbose|--quiet COMMAND config.toml

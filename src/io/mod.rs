@@ -1,4 +1,4 @@
-//! Outputs: CSV time series and JSON summaries, written so that a killed run keeps what it wrote.
+//! Outputs: CSV time series, JSON summaries and compressed binary checkpoints, written so that a killed run keeps what it wrote.
 
 use serde::Serialize;
 use std::fs::File;
@@ -169,6 +169,8 @@ impl CsvSeries {
     }
 }
 
+pub mod compressed;
+pub use compressed::{read_compressed_or_json, write_compressed_atomic};
 pub mod run_record;
 pub mod status;
 pub mod vtk;

@@ -138,3 +138,20 @@ pub fn sample_of(tube: &TubeGeometry, poses: &[(DVec3, DQuat)]) -> Sample {
         },
     }
 }
+
+/// The checkpoint of the oedometer run in `dir`, as a JSON value (to inspect or spoil it).
+pub fn read_checkpoint(dir: &Path) -> serde_json::Value {
+    shellcrush::io::read_compressed_or_json(
+        &dir.join(shellcrush::protocols::oedometer::CHECKPOINT_FILE),
+    )
+    .unwrap()
+}
+
+/// Writes `v` as the checkpoint of the oedometer run in `dir`.
+pub fn write_checkpoint(dir: &Path, v: &serde_json::Value) {
+    shellcrush::io::write_compressed_atomic(
+        &dir.join(shellcrush::protocols::oedometer::CHECKPOINT_FILE),
+        v,
+    )
+    .unwrap()
+}

@@ -1,15 +1,18 @@
-//! Checkpoints: the config, the protocol state and the engine state, written atomically, read back and
-//! checked against the run that resumes them.
+//! Checkpoints: the config, the protocol state and the engine state, written atomically as compressed
+//! CBOR (`checkpoint.cbor.zst`), read back and checked against the run that resumes them.
+//!
+//! Earlier versions wrote the same record as pretty JSON (`checkpoint.json`, about 110 MB for the
+//! 2,000-tube main job); a run with only that file still resumes, and its next checkpoint replaces it.
 
 use super::config::OedometerConfig;
 use super::programme::Control;
 use super::summary::UnloadRecord;
 use crate::engine::state::EngineState;
 use crate::io::Sample;
-use crate::io::write_json_atomic;
+use crate::io::{read_compressed_or_json, write_compressed_atomic};
 use crate::protocols::RunError;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Protocol state carried by checkpoints: the programme's control state and what the outputs have
 /// reached. Its JSON keeps the flat layout of version 2 (the control's fields first).
@@ -128,11 +131,23 @@ const CHECKPOINT_FORMAT: &str = "shellcrush-oedometer-checkpoint";
 /// Version 2: the engine state carries its neighbour list, the progress `observed`.
 const CHECKPOINT_VERSION: u32 = 2;
 
-/// Reads and checks the format of a checkpoint file.
+/// The checkpoint file of a run directory.
+pub const CHECKPOINT_FILE: &str = "checkpoint.cbor.zst";
+/// The checkpoint file earlier versions wrote (the same record as JSON).
+const JSON_CHECKPOINT_FILE: &str = "checkpoint.json";
+
+/// The checkpoint a run in `dir` resumes from, if it has one: [`CHECKPOINT_FILE`], else the JSON
+/// checkpoint of an earlier version.
+pub fn checkpoint_in(dir: &Path) -> Option<PathBuf> {
+    [CHECKPOINT_FILE, JSON_CHECKPOINT_FILE]
+        .iter()
+        .map(|name| dir.join(name))
+        .find(|p| p.exists())
+}
+
+/// Reads and checks the format of a checkpoint file (compressed, or the JSON of earlier versions).
 pub(super) fn read_checkpoint(path: &Path) -> Result<Checkpoint, RunError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| RunError::input(path, format!("cannot read the checkpoint: {e}")))?;
-    let cp: Checkpoint = serde_json::from_str(&text)
+    let cp: Checkpoint = read_compressed_or_json(path)
         .map_err(|e| RunError::input(path, format!("checkpoint: {e}")))?;
     if cp.format != CHECKPOINT_FORMAT || cp.version != CHECKPOINT_VERSION {
         return Err(RunError::input(
@@ -146,10 +161,11 @@ pub(super) fn read_checkpoint(path: &Path) -> Result<Checkpoint, RunError> {
     Ok(cp)
 }
 
-/// Writes a checkpoint of the run atomically: a checkpoint is an observation, the engine goes on as if
-/// none had been written.
+/// Writes the checkpoint of the run in `dir` atomically: a checkpoint is an observation, the engine
+/// goes on as if none had been written. A JSON checkpoint of an earlier version is removed once the
+/// new one is whole, so that the directory holds one checkpoint.
 pub(super) fn write_checkpoint(
-    path: &Path,
+    dir: &Path,
     cfg: &OedometerConfig,
     sample: &Sample,
     fingerprint: &str,
@@ -165,6 +181,11 @@ pub(super) fn write_checkpoint(
         progress: progress.clone(),
         state,
     };
-    write_json_atomic(path, &cp)?;
+    write_compressed_atomic(&dir.join(CHECKPOINT_FILE), &cp)?;
+    let old = dir.join(JSON_CHECKPOINT_FILE);
+    if old.exists() {
+        std::fs::remove_file(&old)
+            .map_err(|e| RunError::input(&old, format!("cannot remove the old checkpoint: {e}")))?;
+    }
     Ok(())
 }

@@ -43,15 +43,16 @@ use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::model::walls::AxisDrive;
 use crate::protocols::RunError;
+pub use checkpoint::{CHECKPOINT_FILE, checkpoint_in};
 use checkpoint::{Progress, read_checkpoint, write_checkpoint};
 use programme::{Control, Decision, Ended, Observation};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Options of one invocation.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// Continue from DIR/checkpoint.json.
+    /// Continue from DIR's checkpoint (see [`checkpoint_in`]).
     pub resume: bool,
     /// Stop (after writing a checkpoint) once this many steps have been taken in total, as if killed.
     pub stop_after_steps: Option<u64>,
@@ -129,7 +130,6 @@ struct Test<'a> {
     history: Vec<(f64, f64, f64, f64)>,
     vtk: Option<VtkSeries>,
     status: StatusLine,
-    checkpoint_path: PathBuf,
     fingerprint: String,
     resumed_at: Option<u64>,
     started: Instant,
@@ -157,9 +157,14 @@ impl<'a> Test<'a> {
         let cell = sample.cell().map_err(RunError::Config)?;
         let o = &cfg.oedometer;
         ensure_dir(out)?;
-        let checkpoint_path = out.join("checkpoint.json");
         let csv_path = out.join("oedometer.csv");
         let (progress, csv, history) = if opts.resume {
+            let checkpoint_path = checkpoint_in(out).ok_or_else(|| {
+                RunError::input(
+                    &out.join(CHECKPOINT_FILE),
+                    "no checkpoint to resume from: run without --resume to start the test",
+                )
+            })?;
             let cp = read_checkpoint(&checkpoint_path)?;
             let bad = |e: String| RunError::input(&checkpoint_path, e);
             cp.check(cfg, sample, &csv_path).map_err(bad)?;
@@ -236,7 +241,6 @@ impl<'a> Test<'a> {
                 "oedometer [{bar:40}] {msg} eta {eta}",
                 "oedometer: ",
             ),
-            checkpoint_path,
             fingerprint: sample.fingerprint(),
             resumed_at,
             started: Instant::now(),
@@ -396,7 +400,7 @@ impl<'a> Test<'a> {
         self.progress.csv_bytes = self.csv.bytes()?;
         self.progress.observed = observed;
         write_checkpoint(
-            &self.checkpoint_path,
+            self.out,
             self.cfg,
             self.sample,
             &self.fingerprint,
