@@ -8,7 +8,7 @@
 //! the rest). Every number of the table is read or computed from those files here.
 
 use shellcrush::analysis::prediction::virgin_loading;
-use shellcrush::plot::Table;
+use shellcrush::io::Table;
 use std::fmt::Write;
 use std::path::Path;
 

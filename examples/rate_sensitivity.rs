@@ -10,7 +10,7 @@
 //! oedometer-every-10th-row.csv). Writes OUT/table.md and OUT/*.png, *.svg.
 
 use shellcrush::analysis::prediction::{fit_breakage_slope, virgin_loading};
-use shellcrush::plot::Table;
+use shellcrush::io::Table;
 use shellcrush::plot::figure::{Figure, Legend, Series, Style};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};

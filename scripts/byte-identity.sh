@@ -7,6 +7,9 @@
 set -euo pipefail
 before=$(realpath "$1"); after=$(realpath "$2"); work=$3; repo=$(cd "$(dirname "$0")/.." && pwd)
 rm -rf "$work"; mkdir -p "$work"
+printf '[urc]\nvtk_every = 4000\n' > "$work/urc.toml"
+printf '[shear]\nvtk_every = 4000\n' > "$work/shear.toml"
+sed '/^\[deposit\]/a vtk_every = 3000' "$repo/configs/deposit-20.toml" > "$work/dep-vtk.toml"
 cat > "$work/oed.toml" <<'T'
 [oedometer]
 plate_velocity = 0.5
@@ -27,7 +30,10 @@ for side in before after; do
   bin=${!side}; d="$work/$side"; mkdir -p "$d"
   "$bin" --quiet --threads 2 urc --out "$d/urc"
   "$bin" --quiet --threads 2 shear --out "$d/shear"
+  "$bin" --quiet --threads 2 urc "$work/urc.toml" --out "$d/urc-vtk"
+  "$bin" --quiet --threads 2 shear "$work/shear.toml" --out "$d/shear-vtk"
   "$bin" --quiet --threads 2 deposit "$repo/configs/deposit-20.toml" --out "$d/dep"
+  "$bin" --quiet --threads 2 deposit "$work/dep-vtk.toml" --out "$d/dep-vtk"
   "$bin" --quiet --threads 2 oedometer "$work/oed.toml" --sample "$d/dep/sample.json" --out "$d/oed"
   "$bin" --quiet --threads 2 oedometer "$work/oed.toml" --sample "$d/dep/sample.json" --out "$d/oed-split" --stop-after-steps 2500
   "$bin" --quiet --threads 2 oedometer "$work/oed.toml" --sample "$d/dep/sample.json" --out "$d/oed-split" --resume

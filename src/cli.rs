@@ -78,6 +78,10 @@ enum Command {
         /// Stop after this many steps in total, writing a checkpoint (to split a run; resume later).
         #[arg(long)]
         stop_after_steps: Option<u64>,
+        /// Stop after this many minutes of wall time in this invocation, writing a checkpoint (for a
+        /// session or a batch job with a time limit; the outputs do not depend on where it stops).
+        #[arg(long, value_name = "MINUTES")]
+        stop_after_minutes: Option<f64>,
     },
     /// Performance benchmark: median time per step of reproducible scenes on several thread counts, one
     /// line per measurement (deposits are made once and cached).
@@ -323,7 +327,19 @@ fn run_command(cli: Cli) -> Result<(), String> {
             out,
             resume,
             stop_after_steps,
+            stop_after_minutes,
         } => {
+            let stop_after_wall = stop_after_minutes
+                .map(|m| {
+                    if m.is_finite() && m > 0.0 {
+                        Ok(std::time::Duration::from_secs_f64(m * 60.0))
+                    } else {
+                        Err(format!(
+                            "--stop-after-minutes {m}: give a number of minutes > 0"
+                        ))
+                    }
+                })
+                .transpose()?;
             let cfg: oedometer::OedometerConfig =
                 load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate(None).map_err(|e| in_config(&config, e))?;
@@ -345,6 +361,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
             let opts = oedometer::RunOptions {
                 resume,
                 stop_after_steps,
+                stop_after_wall,
                 progress,
             };
             let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use shellcrush::plot::Table;
+use shellcrush::io::Table;
 use shellcrush::rockable::compare_oedometer::{CSV_COLUMNS, compare_oedometer, is_oedometer_run};
 use std::path::{Path, PathBuf};
 

@@ -495,7 +495,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
     for line in rows.lines().skip(1) {
         assert_eq!(
             line.split(',').filter(|v| v.parse::<f64>().is_ok()).count(),
-            oedometer::COLUMNS.len(),
+            <shellcrush::io::OedometerRow as shellcrush::io::Row>::COLUMNS.len(),
             "{line}"
         );
     }
@@ -546,7 +546,7 @@ fn killed_run_keeps_its_rows_and_checkpoint_and_resumes_to_the_same_result() {
 
 /// The named columns of a CSV file, row by row (through the program's own CSV reader).
 fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
-    let table = shellcrush::plot::Table::read(path).unwrap();
+    let table = shellcrush::io::Table::read(path).unwrap();
     let columns: Vec<Vec<f64>> = names.iter().map(|n| table.column(n).unwrap()).collect();
     (0..columns[0].len())
         .map(|k| columns.iter().map(|c| c[k]).collect())

@@ -74,7 +74,7 @@ fn run(
     let opts = RunOptions {
         resume,
         stop_after_steps: stop,
-        progress: false,
+        ..RunOptions::default()
     };
     oedometer::run(cfg, sample(), dir, &opts).unwrap()
 }
@@ -120,7 +120,8 @@ fn break_steps(dir: &Path) -> Vec<u64> {
 fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
     let cfg = programme();
     let straight = scratch("straight");
-    let total = pool(2).install(|| run(&cfg, &straight, false, None)).steps;
+    let first = pool(2).install(|| run(&cfg, &straight, false, None));
+    let total = first.steps;
     let breaks = break_steps(&straight);
     assert!(breaks.len() >= 3, "only {} break steps", breaks.len());
     assert!(total > 8_000, "{total} steps");
@@ -160,6 +161,35 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
             &format!("split at {splits:?} on {threads} threads"),
         );
     }
+
+    // Parts of a quarter of the run's wall time each (--stop-after-minutes): they stop wherever the
+    // clock says, and the outputs are the same.
+    let budget = std::time::Duration::from_secs_f64(first.wall_time_s / 4.0);
+    let timed = scratch("timed");
+    let parts = pool(2).install(|| {
+        let mut parts = 0;
+        loop {
+            let opts = RunOptions {
+                resume: parts > 0,
+                stop_after_wall: Some(budget),
+                ..RunOptions::default()
+            };
+            parts += 1;
+            if !oedometer::run(&cfg, sample(), &timed, &opts)
+                .unwrap()
+                .interrupted
+            {
+                break parts;
+            }
+            assert!(parts < 100, "no end after 100 parts of {budget:?}");
+        }
+    });
+    assert!(parts >= 2, "{parts} part(s) of {budget:?}");
+    assert_same(
+        &straight,
+        &timed,
+        &format!("{parts} parts of {budget:?} each"),
+    );
 
     // Checkpoints written often or rarely change no row and no state.
     for every in [200, 7000] {

@@ -10,7 +10,8 @@
 use super::plan::{Plan, RunPlan};
 use super::stage::Protocol;
 use super::state::{RunState, Status};
-use crate::plot::{Figure, Series, Style, Table};
+use crate::io::Table;
+use crate::plot::{Figure, Series, Style};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 

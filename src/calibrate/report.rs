@@ -3,8 +3,9 @@
 use super::Calibration;
 use super::measurements::{UrcMeasurements, std_dev};
 use crate::analysis::weibull::WeibullLaw;
+use crate::io::Table;
 use crate::io::run_record::{program_version, utc_iso8601};
-use crate::plot::{Figure, Legend, Series, Style, Table, weibull_figures};
+use crate::plot::{Figure, Legend, Series, Style, weibull_figures};
 use crate::scene::LINKS_PER_INTERFACE;
 use std::fmt::Write;
 use std::path::Path;

@@ -171,6 +171,12 @@ impl CsvSeries {
 
 pub mod compressed;
 pub use compressed::{read_compressed_or_json, write_compressed_atomic};
+pub mod recorder;
+pub use recorder::{Cadence, Recorder, Snapshots};
+pub mod rows;
+pub use rows::{OedometerRow, Row, SingleShellRow, read_rows};
+pub mod table;
+pub use table::Table;
 pub mod run_record;
 pub mod status;
 pub mod vtk;

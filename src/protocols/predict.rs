@@ -41,10 +41,10 @@ pub fn run(
         let rows: Vec<_> = read_series(&dir.join("oedometer.csv"))
             .map_err(|e| e.to_string())?
             .into_iter()
-            .filter(|r| r.0 >= 0.0)
+            .filter(|r| r.strain_axial >= 0.0)
             .collect();
-        let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
-        let bs: Vec<f64> = rows.iter().map(|r| r.2).collect();
+        let strains: Vec<f64> = rows.iter().map(|r| r.strain_axial).collect();
+        let bs: Vec<f64> = rows.iter().map(|r| r.breakage_ratio).collect();
         let fitted = fit_breakage_slope(&strains, &bs, 0.05, 0.8);
         let line = match (slope, fitted) {
             (Some(slope), _) => BreakageLine { slope, onset: 0.0 },
@@ -64,8 +64,8 @@ pub fn run(
             "{header},breakage_ratio_paper,modified_void_ratio_paper,simulated_modified_void_ratio\n"
         );
         for r in &rows {
-            let p = predict(r.0, e0, line, big_e0);
-            let paper = predict(r.0, e0, BreakageLine::PAPER, big_e0);
+            let p = predict(r.strain_axial, e0, line, big_e0);
+            let paper = predict(r.strain_axial, e0, BreakageLine::PAPER, big_e0);
             text += &format!(
                 "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
                 p.strain_axial,
@@ -74,7 +74,7 @@ pub fn run(
                 p.modified_void_ratio,
                 paper.breakage_ratio,
                 paper.modified_void_ratio,
-                r.3
+                r.modified_void_ratio
             );
         }
         std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;

@@ -4,8 +4,10 @@
 use crate::config::Model;
 use crate::engine::EngineParams;
 use crate::engine::{Engine, EngineState};
-use crate::io::vtk::VtkSeries;
-use crate::io::{CsvSeries, StatusLine, ensure_dir, write_json_atomic};
+use crate::io::{
+    Cadence, CsvSeries, Recorder, Row, SingleShellRow, Snapshots, StatusLine, ensure_dir,
+    write_json_atomic,
+};
 use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use crate::protocols::RunError;
@@ -13,16 +15,6 @@ use crate::scene::{InterfaceKind, Scene};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
-
-/// Columns of the load series (urc.csv, shear.csv).
-pub const SERIES_COLUMNS: [&str; 6] = [
-    "time_s",
-    "displacement_m",
-    "force_top_n",
-    "force_bottom_n",
-    "broken_interfaces",
-    "kinetic_energy_j",
-];
 
 /// How a test measures its load: the displacement of the driven side and the forces on both sides.
 pub trait LoadFrame {
@@ -154,6 +146,9 @@ pub fn single_tube_scene(
     Ok((scene, lo - DVec3::splat(r), hi + DVec3::splat(r)))
 }
 
+/// How often the status line of a single-shell test is refreshed, steps.
+const STATUS_EVERY: Cadence = Cadence::every(1000);
+
 /// Runs a single-shell test to its stop criterion, with `walls` and bodies driven as `grips` (index,
 /// velocity), writing `DIR/{name}.csv` and `DIR/summary.json`
 /// when `out` is given.
@@ -180,7 +175,7 @@ pub fn run_test(
             ensure_dir(dir)?;
             Some(CsvSeries::create(
                 &dir.join(format!("{name}.csv")),
-                &SERIES_COLUMNS,
+                SingleShellRow::COLUMNS,
             )?)
         }
         None => None,
@@ -201,18 +196,22 @@ pub fn run_test(
     let row = |e: &Engine, d: f64, nb: usize, s: &mut Option<CsvSeries>| -> Result<(), RunError> {
         if let Some(s) = s {
             let (ft, fb) = frame.forces(e);
-            s.row(&[e.time(), d, ft, fb, nb as f64, e.kinetic_energy()])?;
+            let row = SingleShellRow {
+                time_s: e.time(),
+                displacement_m: d,
+                force_top_n: ft,
+                force_bottom_n: fb,
+                broken_interfaces: nb as f64,
+                kinetic_energy_j: e.kinetic_energy(),
+            };
+            s.row(&row.values())?;
         }
         Ok(())
     };
     row(&engine, 0.0, 0, &mut series)?;
-    let mut vtk = match out {
-        Some(dir) if control.vtk_every > 0 => Some(VtkSeries::new(dir, name, false)?),
-        _ => None,
-    };
-    if let Some(v) = &mut vtk {
-        v.snapshot(&engine)?;
-    }
+    let rows = Cadence::every(control.output_every as u64);
+    let mut snapshots = Snapshots::open(out, name, control.vtk_every, None)?;
+    snapshots.write(&engine)?;
     // Fragments change only when an interface breaks: count them then, not every step.
     let mut fragments = engine.fragments();
     let mut last_row_step = 0u64;
@@ -237,16 +236,12 @@ pub fn run_test(
         if !engine.broken_last_step().is_empty() {
             fragments = engine.fragments();
         }
-        if step % control.output_every as u64 == 0 || !engine.broken_last_step().is_empty() {
+        if rows.due(step) || !engine.broken_last_step().is_empty() {
             row(&engine, d, broken.len(), &mut series)?;
             last_row_step = step;
         }
-        if let Some(v) = &mut vtk
-            && step % control.vtk_every == 0
-        {
-            v.snapshot(&engine)?;
-        }
-        if step % 1000 == 0 {
+        snapshots.observe(&engine)?;
+        if STATUS_EVERY.due(step) {
             status.update(
                 format!("displacement {d:.4e} m, {} broken", broken.len()),
                 Some(step),

@@ -11,8 +11,9 @@ use super::RockableError;
 use super::conf_file::read_conf;
 use super::driving::read_driving;
 use super::tokens::Tokens;
-use crate::io::{OutputError, ensure_dir, write_json_atomic};
-use crate::plot::{Table, compare_figure};
+use crate::io::Table;
+use crate::io::{OutputError, SingleShellRow, ensure_dir, read_rows, write_json_atomic};
+use crate::plot::compare_figure;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -202,31 +203,11 @@ pub fn read_ours(dir: &Path) -> Result<(Curve, Vec<BreakageRecord>, (f64, f64)),
                 dir.display()
             )
         })?;
-    let mut rd = csv::Reader::from_path(&series).map_err(|e| io_err(&series, e))?;
-    let headers = rd.headers().map_err(|e| io_err(&series, e))?.clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| io_err(&series, format!("no column {name}")))
+    let rows: Vec<SingleShellRow> = read_rows(&series).map_err(|e| io_err(&series, e))?;
+    let c = Curve {
+        displacement: rows.iter().map(|r| r.displacement_m).collect(),
+        force: rows.iter().map(|r| r.force_top_n).collect(),
     };
-    let (cd, cf) = (col("displacement_m")?, col("force_top_n")?);
-    let mut c = Curve::default();
-    for (k, rec) in rd.records().enumerate() {
-        let rec = rec.map_err(|e| io_err(&series, e))?;
-        let num = |i: usize| {
-            rec.get(i)
-                .and_then(|v| v.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    io_err(
-                        &series,
-                        format!("row {}: not a number in column {}", k + 2, i + 1),
-                    )
-                })
-        };
-        c.displacement.push(num(cd)?);
-        c.force.push(num(cf)?);
-    }
     if c.force.is_empty() {
         return Err(io_err(&series, "no rows"));
     }

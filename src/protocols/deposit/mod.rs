@@ -23,8 +23,9 @@ use crate::config::{
 };
 use crate::engine::{Engine, EngineParams};
 use crate::geometry::TubeGeometry;
-use crate::io::vtk::VtkSeries;
-use crate::io::{CellGeometry, Sample, StatusLine, ensure_dir, write_json_atomic};
+use crate::io::{
+    CellGeometry, Recorder, Sample, Snapshots, StatusLine, ensure_dir, write_json_atomic,
+};
 use crate::math::{DQuat, DVec3};
 use crate::model::link_law::LinkStrength;
 use crate::model::walls::Wall;
@@ -485,28 +486,18 @@ pub fn settle_poses(
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
     let energy_scale = layout.n_tubes as f64 * tube_mass * g_scale * tube.outer_diameter;
     let sector_weight = tube_mass / n as f64 * g_scale;
-    let vtk_every = d.vtk_every;
-    let mut vtk = match out {
-        Some(dir) if vtk_every > 0 => Some(VtkSeries::new(dir, input.section, false)?),
-        _ => None,
-    };
-    if let Some(v) = &mut vtk {
-        v.snapshot(&engine)?;
-    }
+    let mut snapshots = Snapshots::open(out, input.section, d.vtk_every, None)?;
+    snapshots.write(&engine)?;
     let (ke_ratio, ufr) = relax(
         &mut engine,
         input,
-        &mut vtk,
+        &mut snapshots,
         &mut status,
         energy_scale,
         sector_weight,
     )?;
     status.finish();
-    if let Some(v) = &mut vtk
-        && engine.counters().steps % vtk_every != 0
-    {
-        v.snapshot(&engine)?;
-    }
+    snapshots.write_final(&engine)?;
     let b = engine.bodies();
     let r = tube.sphere_radius;
     let mut top = bottom;
@@ -618,23 +609,18 @@ fn rapier_fall(
 fn relax(
     engine: &mut Engine,
     input: &SettleInput,
-    vtk: &mut Option<VtkSeries>,
+    snapshots: &mut Snapshots,
     status: &mut StatusLine,
     energy_scale: f64,
     sector_weight: f64,
 ) -> Result<(f64, f64), RunError> {
     let d = input.settle;
     let gravity = input.params.gravity.length();
-    let vtk_every = d.vtk_every;
     let check_steps = ((d.check_every / engine.dt()).ceil() as u64).max(1);
     loop {
         for _ in 0..check_steps {
             engine.step();
-            if let Some(v) = vtk.as_mut()
-                && engine.counters().steps % vtk_every == 0
-            {
-                v.snapshot(engine)?;
-            }
+            snapshots.observe(engine)?;
         }
         let ke = engine.kinetic_energy() / energy_scale;
         let ufr = if gravity > 0.0 {

@@ -11,6 +11,7 @@
 //! on the way in and multiplied back on the way out; masses stay in kg, inertias scale by 1/unit^2.
 
 use crate::geometry::{SpheroPolyhedron, TubeGeometry};
+use crate::io::Cadence;
 use crate::math::{DMat3, DQuat, DVec3};
 use rapier3d_f64::dynamics::{
     CoefficientCombineRule, IntegrationParameters, MassProperties, RigidBodyBuilder,
@@ -182,6 +183,9 @@ pub struct SettleReport {
 /// true circle (1.2e-5 m for R = 40 mm), well below the tubes' sphere radius.
 const WALL_SEGMENTS: usize = 128;
 
+/// How often the Rapier stage reports its time and kinetic energy, Rapier steps.
+const PROGRESS_EVERY: Cadence = Cadence::every(100);
+
 /// Runs the rigid deposit. `progress(time_s, kinetic_energy_j)` is called every ~100 steps.
 pub fn settle(
     model: &RigidTubeModel,
@@ -286,7 +290,7 @@ pub fn settle(
         } else {
             0
         };
-        if steps % 100 == 0 {
+        if PROGRESS_EVERY.due(steps as u64) {
             let energy: f64 = handles
                 .iter()
                 .map(|&h| world.bodies[h].kinetic_energy())

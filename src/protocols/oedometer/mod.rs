@@ -29,7 +29,7 @@ mod summary;
 
 pub use cell::{BOTTOM, CellSetup, TOP, build_cell};
 pub use config::{OedometerConfig, OedometerParams, Phase, RateControl};
-pub use outputs::{COLUMNS, read_series};
+pub use outputs::read_series;
 pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
 
 use crate::analysis::inertial_number::{InertialNumber, TubeScale};
@@ -38,8 +38,8 @@ use crate::analysis::prediction::{fit_breakage_slope, fit_breakage_slope_through
 use crate::analysis::void_ratio::modified_void_ratio_extremes;
 use crate::engine::Engine;
 use crate::io::sample::CellGeometry;
-use crate::io::vtk::VtkSeries;
-use crate::io::{CsvSeries, Sample, StatusLine, ensure_dir, write_json_atomic};
+use crate::io::{Cadence, Recorder, Snapshots};
+use crate::io::{CsvSeries, OedometerRow, Row, Sample, StatusLine, ensure_dir, write_json_atomic};
 use crate::math::DVec3;
 use crate::model::walls::AxisDrive;
 use crate::protocols::RunError;
@@ -56,6 +56,9 @@ pub struct RunOptions {
     pub resume: bool,
     /// Stop (after writing a checkpoint) once this many steps have been taken in total, as if killed.
     pub stop_after_steps: Option<u64>,
+    /// Stop (after writing a checkpoint) once this invocation has run this long; where it stops
+    /// changes no output, since a resume continues exactly.
+    pub stop_after_wall: Option<std::time::Duration>,
     /// Show a progress bar.
     pub progress: bool,
 }
@@ -96,11 +99,11 @@ pub fn run(
         let step = test.engine.counters().steps;
         // A resumed run has already written the outputs of its first step.
         if test.resumed_at != Some(step) {
-            if step % cfg.oedometer.output_every == 0 {
+            if Cadence::every(cfg.oedometer.output_every).due(step) {
                 test.record_row(&obs, vz)?;
             }
             test.snapshot()?;
-            if test.checkpoint_or_stop(opts.stop_after_steps)? {
+            if test.checkpoint_or_stop(opts)? {
                 interrupted = true;
                 break;
             }
@@ -126,9 +129,9 @@ struct Test<'a> {
     tube_scale: TubeScale,
     progress: Progress,
     csv: CsvSeries,
-    /// (strain, stress, b, e*) of the rows written, for the virgin modulus before an unload.
-    history: Vec<(f64, f64, f64, f64)>,
-    vtk: Option<VtkSeries>,
+    /// The rows written, for the virgin modulus before an unload.
+    history: Vec<OedometerRow>,
+    snapshots: Snapshots,
     status: StatusLine,
     fingerprint: String,
     resumed_at: Option<u64>,
@@ -181,7 +184,7 @@ impl<'a> Test<'a> {
                 )));
             }
             engine.restore(&cp.state).map_err(|e| bad(e.to_string()))?;
-            let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes, &COLUMNS)?;
+            let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes, OedometerRow::COLUMNS)?;
             (cp.progress, csv, read_series(&csv_path)?)
         } else {
             let progress = Progress {
@@ -197,19 +200,18 @@ impl<'a> Test<'a> {
             outputs::write_strengths(&engine, &layout, out)?;
             (
                 progress,
-                CsvSeries::create(&csv_path, &COLUMNS)?,
+                CsvSeries::create(&csv_path, OedometerRow::COLUMNS)?,
                 Vec::new(),
             )
         };
         let resumed_at = (opts.resume && progress.observed).then(|| engine.counters().steps);
-        let vtk = if o.vtk_every > 0 {
-            let mut v = VtkSeries::new(out, "oedometer", opts.resume)?;
-            // Snapshots written after the checkpoint are written again by the resumed run.
-            v.truncate_after(engine.time());
-            Some(v)
-        } else {
-            None
-        };
+        // Snapshots written after the checkpoint are written again by the resumed run.
+        let snapshots = Snapshots::open(
+            Some(out),
+            "oedometer",
+            o.vtk_every,
+            opts.resume.then(|| engine.time()),
+        )?;
         let target_strain = o
             .phases
             .iter()
@@ -234,7 +236,7 @@ impl<'a> Test<'a> {
             progress,
             csv,
             history,
-            vtk,
+            snapshots,
             status: StatusLine::new(
                 opts.progress,
                 Some(1000),
@@ -272,10 +274,11 @@ impl<'a> Test<'a> {
             Ended::Seat { height } => {
                 self.progress.initial_height = Some(height);
                 for bits in std::mem::take(&mut self.progress.seat_rows) {
-                    let mut row: Vec<f64> = bits.into_iter().map(f64::from_bits).collect();
-                    row[1] = (height / row[1]).ln();
-                    self.csv.row(&row)?;
-                    self.history.push((row[1], row[2], row[4], row[6]));
+                    let values: Vec<f64> = bits.into_iter().map(f64::from_bits).collect();
+                    let mut row = OedometerRow::from_values(&values);
+                    row.strain_axial = (height / row.strain_axial).ln();
+                    self.csv.row(&row.values())?;
+                    self.history.push(row);
                 }
             }
             Ended::Unload => {
@@ -322,24 +325,32 @@ impl<'a> Test<'a> {
         } else {
             0.8 * control.smoothed_stress + 0.2 * sigma
         };
-        let row = [
-            self.engine.time(),
-            strain,
-            stress_top,
-            -self.engine.walls()[BOTTOM].force.z / self.area,
-            state.breakage_ratio,
-            state.void_ratio,
-            state.modified_void_ratio,
-            state.broken_interfaces as f64,
-            state.bonded_fraction,
-            state.coordination,
-            InertialNumber::Dimensionless.value(strain_rate, sigma, &self.tube_scale),
-            InertialNumber::Paper.value(strain_rate, sigma, &self.tube_scale),
-            self.engine.kinetic_energy(),
-            vz,
-            control.phase as f64,
-            step as f64,
-        ];
+        let row = OedometerRow {
+            time_s: self.engine.time(),
+            strain_axial: strain,
+            stress_top_pa: stress_top,
+            stress_bottom_pa: -self.engine.walls()[BOTTOM].force.z / self.area,
+            breakage_ratio: state.breakage_ratio,
+            void_ratio: state.void_ratio,
+            modified_void_ratio: state.modified_void_ratio,
+            broken_interfaces: state.broken_interfaces as f64,
+            bonded_fraction: state.bonded_fraction,
+            coordination: state.coordination,
+            inertial_number: InertialNumber::Dimensionless.value(
+                strain_rate,
+                sigma,
+                &self.tube_scale,
+            ),
+            inertial_number_paper: InertialNumber::Paper.value(
+                strain_rate,
+                sigma,
+                &self.tube_scale,
+            ),
+            kinetic_energy_j: self.engine.kinetic_energy(),
+            plate_velocity_m_s: vz,
+            phase: control.phase as f64,
+            step: step as f64,
+        };
         if o.control == RateControl::Inertial {
             // Speed that gives I = target at the smoothed stress; at most 5 % change per output step.
             let want = o.inertial_number.plate_speed(
@@ -353,18 +364,16 @@ impl<'a> Test<'a> {
         }
         let seating = self.progress.initial_height.is_none();
         if seating {
-            // The strain is known once H0 is.
-            let mut row = row.map(f64::to_bits).to_vec();
-            row[1] = height.to_bits();
-            self.progress.seat_rows.push(row);
+            // The strain is known once H0 is: the row keeps the plate gap in its place.
+            let row = OedometerRow {
+                strain_axial: height,
+                ..row
+            };
+            let bits = row.values().into_iter().map(f64::to_bits).collect();
+            self.progress.seat_rows.push(bits);
         } else {
-            self.csv.row(&row)?;
-            self.history.push((
-                strain,
-                stress_top,
-                state.breakage_ratio,
-                state.modified_void_ratio,
-            ));
+            self.csv.row(&row.values())?;
+            self.history.push(row);
             for (k, &level) in o.stress_levels.iter().enumerate() {
                 if !self.progress.levels_done[k] && stress_top >= level {
                     self.progress.levels_done[k] = true;
@@ -386,12 +395,7 @@ impl<'a> Test<'a> {
 
     /// The ParaView snapshot of this step, if one is due.
     fn snapshot(&mut self) -> Result<(), RunError> {
-        let every = self.cfg.oedometer.vtk_every;
-        if let Some(v) = &mut self.vtk
-            && self.engine.counters().steps % every == 0
-        {
-            v.snapshot(&self.engine)?;
-        }
+        self.snapshots.observe(&self.engine)?;
         Ok(())
     }
 
@@ -409,15 +413,19 @@ impl<'a> Test<'a> {
         )
     }
 
-    /// The regular checkpoint, and the stop asked for by `--stop-after-steps` (true: stop here).
-    fn checkpoint_or_stop(&mut self, stop_after: Option<u64>) -> Result<bool, RunError> {
+    /// The regular checkpoint, and the stop asked for by `--stop-after-steps` or
+    /// `--stop-after-minutes` (true: stop here).
+    fn checkpoint_or_stop(&mut self, opts: &RunOptions) -> Result<bool, RunError> {
         let step = self.engine.counters().steps;
-        let every = self.cfg.oedometer.checkpoint_every;
-        let regular = every > 0 && step > 0 && step % every == 0;
+        // Step 0 has nothing to keep: the run starts from its sample.
+        let regular = step > 0 && Cadence::every(self.cfg.oedometer.checkpoint_every).due(step);
         if regular {
             self.checkpoint(true)?;
         }
-        let stop = stop_after.is_some_and(|n| step >= n);
+        let stop = opts.stop_after_steps.is_some_and(|n| step >= n)
+            || opts
+                .stop_after_wall
+                .is_some_and(|t| self.started.elapsed() >= t);
         if stop && !regular {
             self.checkpoint(true)?;
         }
@@ -431,13 +439,13 @@ impl<'a> Test<'a> {
             self.checkpoint(false)?;
         }
         let rows = read_series(&self.out.join("oedometer.csv"))?;
-        let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
-        let bs: Vec<f64> = rows.iter().map(|r| r.2).collect();
+        let strains: Vec<f64> = rows.iter().map(|r| r.strain_axial).collect();
+        let bs: Vec<f64> = rows.iter().map(|r| r.breakage_ratio).collect();
         // The seating rows (negative strains) are not part of the test.
         let curve: Vec<(f64, f64)> = rows
             .iter()
-            .filter(|r| r.0 >= 0.0)
-            .map(|r| (r.0, r.3))
+            .filter(|r| r.strain_axial >= 0.0)
+            .map(|r| (r.strain_axial, r.modified_void_ratio))
             .collect();
         let (min_estar, max_estar) = modified_void_ratio_extremes(&curve);
         let top = self.engine.walls()[TOP].position.z;

@@ -1,67 +1,23 @@
-//! The files an oedometer run writes besides its checkpoint and summary: oedometer.csv (its columns
-//! and reader), link_strengths.csv, and the grading and orientation files at the stress levels.
+//! The files an oedometer run writes besides its checkpoint and summary: oedometer.csv (its reader;
+//! the row type is [`OedometerRow`]), link_strengths.csv, and the grading and orientation files at the
+//! stress levels.
 
 use crate::analysis::orientation::abs_cos_pdf;
 use crate::analysis::packing::{TubeLayout, fragment_sizes, intact_tube_axes};
 use crate::analysis::sieving::{EXPERIMENTAL_SIEVES, grading};
 use crate::engine::Engine;
-use crate::io::CsvSeries;
+use crate::io::{CsvSeries, OedometerRow, read_rows};
 use crate::math::DVec3;
 use crate::protocols::RunError;
 use std::path::Path;
-
-/// Columns of oedometer.csv.
-pub const COLUMNS: [&str; 16] = [
-    "time_s",
-    "strain_axial",
-    "stress_top_pa",
-    "stress_bottom_pa",
-    "breakage_ratio",
-    "void_ratio",
-    "modified_void_ratio",
-    "broken_interfaces",
-    "bonded_fraction",
-    "coordination",
-    "inertial_number",
-    "inertial_number_paper",
-    "kinetic_energy_j",
-    "plate_velocity_m_s",
-    "phase",
-    "step",
-];
 
 fn level_name(stress: f64) -> String {
     format!("{}MPa", stress / 1e6)
 }
 
-/// (strain, stress_top, b, e*) of every row of an oedometer.csv.
-pub fn read_series(path: &Path) -> Result<Vec<(f64, f64, f64, f64)>, RunError> {
-    let bad = |e: String| RunError::input(path, e);
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
-    let headers = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| bad(format!("no column {name}")))
-    };
-    let (cs, cst, cb, ce) = (
-        col("strain_axial")?,
-        col("stress_top_pa")?,
-        col("breakage_ratio")?,
-        col("modified_void_ratio")?,
-    );
-    let mut rows = Vec::new();
-    for (k, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| bad(e.to_string()))?;
-        let num = |c: usize| -> Result<f64, RunError> {
-            rec.get(c)
-                .and_then(|v| v.parse().ok())
-                .ok_or_else(|| bad(format!("row {}: column {c} is not a number", k + 2)))
-        };
-        rows.push((num(cs)?, num(cst)?, num(cb)?, num(ce)?));
-    }
-    Ok(rows)
+/// Every row of an oedometer.csv.
+pub fn read_series(path: &Path) -> Result<Vec<OedometerRow>, RunError> {
+    read_rows(path).map_err(|e| RunError::input(path, e))
 }
 
 /// link_strengths.csv: the thresholds drawn for every link (tube, interface, f_I*, f_II*).

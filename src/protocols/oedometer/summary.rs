@@ -1,6 +1,7 @@
 //! What an oedometer run produced: summary.json and its unload records.
 
 use super::config::OedometerConfig;
+use crate::io::OedometerRow;
 use serde::{Deserialize, Serialize};
 
 /// Strain span before an unload over which the virgin tangent modulus is fitted (0.25 to 0.30 for an
@@ -26,15 +27,15 @@ pub struct UnloadRecord {
 
 impl UnloadRecord {
     /// The record of an unload starting at (`strain`, `stress`), with the virgin tangent modulus of the
-    /// rows (strain, stress, b, e*) written before it: a least-squares slope over the last
+    /// rows written before it: a least-squares slope over the last
     /// [`VIRGIN_MODULUS_SPAN`] of loading. The stress of a row is noisy (contacts open and close under
     /// the plate); a two-row secant over 0.01 of strain was noise.
-    pub fn at_reversal(strain: f64, stress: f64, history: &[(f64, f64, f64, f64)]) -> Self {
+    pub fn at_reversal(strain: f64, stress: f64, history: &[OedometerRow]) -> Self {
         let loaded: Vec<(f64, f64)> = history
             .iter()
             .rev()
-            .take_while(|h| h.0 >= strain - VIRGIN_MODULUS_SPAN)
-            .map(|h| (h.0, h.1))
+            .take_while(|h| h.strain_axial >= strain - VIRGIN_MODULUS_SPAN)
+            .map(|h| (h.strain_axial, h.stress_top_pa))
             .collect();
         let spans = loaded
             .last()
@@ -123,11 +124,15 @@ mod tests {
     fn the_virgin_modulus_is_the_least_squares_tangent_of_the_last_span() {
         // Rows every 0.001 of strain on stress = 1e6 strain + 1e3 (-1)^k (noise of +-1 kPa): the
         // fitted slope stays near 1 MPa, where a two-row secant would swing by 2e5 Pa.
-        let history: Vec<(f64, f64, f64, f64)> = (0..=300)
+        let history: Vec<OedometerRow> = (0..=300)
             .map(|k| {
                 let x = k as f64 * 0.001;
                 let noise = if k % 2 == 0 { 1e3 } else { -1e3 };
-                (x, 1e6 * x + noise, 0.0, 0.0)
+                OedometerRow {
+                    strain_axial: x,
+                    stress_top_pa: 1e6 * x + noise,
+                    ..OedometerRow::default()
+                }
             })
             .collect();
         let r = UnloadRecord::at_reversal(0.3, 3e5, &history);

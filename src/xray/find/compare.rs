@@ -2,8 +2,8 @@
 //! positives, axis and position errors, and the |cos alpha| distributions.
 
 use super::{Detection, Zone};
+use crate::io::Table;
 use crate::math::DVec3;
-use crate::plot::Table;
 use std::path::Path;
 
 /// One shell of a truth CSV.
