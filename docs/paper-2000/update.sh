@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Copies what the main job wrote (RUN, default /tmp/s/main3) into docs/paper-2000/run, without the
-# checkpoint and the 5 MB link_strengths.csv, draws its figures and writes table.md from those files.
-#   docs/paper-2000/update.sh [RUN]
+# Copies what the main job wrote (RUN: a run directory, e.g. one unpacked by
+# scripts/paper-2000-state.sh) into docs/paper-2000/run, without the checkpoint and the 5 MB
+# link_strengths.csv, draws its figures and writes table.md from those files.
+#   docs/paper-2000/update.sh RUN
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-run=${1:-/tmp/s/main3}
+[ $# -eq 1 ] || { echo "usage: $0 RUN" >&2; exit 2; }
+run=$1
 dest=docs/paper-2000/run
 rm -rf "$dest"; mkdir -p "$dest"
 for f in oedometer.csv summary.json run.json prediction.csv gsd_*MPa.csv orientation_*MPa.csv; do

@@ -170,16 +170,7 @@ pub fn run_test(
     let link_k = params.link_law.k_normal;
     let kinds: Vec<InterfaceKind> = scene.interfaces.iter().map(|i| i.kind).collect();
     let mut engine = test_engine(params, scene, walls, grips, initial)?;
-    let mut series = match out {
-        Some(dir) => {
-            ensure_dir(dir)?;
-            Some(CsvSeries::create(
-                &dir.join(format!("{name}.csv")),
-                SingleShellRow::COLUMNS,
-            )?)
-        }
-        None => None,
-    };
+    let mut series = LoadSeries::open(out, name, control.output_every as u64)?;
     let total_steps = (control.max_displacement / (control.velocity * engine.dt())).ceil() as u64;
     let mut status = StatusLine::new(
         progress,
@@ -193,28 +184,11 @@ pub fn run_test(
     let mut broken: Vec<BrokenInterface> = Vec::new();
     let mut low_since: Option<f64> = None;
     let started = Instant::now();
-    let row = |e: &Engine, d: f64, nb: usize, s: &mut Option<CsvSeries>| -> Result<(), RunError> {
-        if let Some(s) = s {
-            let (ft, fb) = frame.forces(e);
-            let row = SingleShellRow {
-                time_s: e.time(),
-                displacement_m: d,
-                force_top_n: ft,
-                force_bottom_n: fb,
-                broken_interfaces: nb as f64,
-                kinetic_energy_j: e.kinetic_energy(),
-            };
-            s.row(&row.values())?;
-        }
-        Ok(())
-    };
-    row(&engine, 0.0, 0, &mut series)?;
-    let rows = Cadence::every(control.output_every as u64);
+    series.write(&engine, frame, 0.0, 0)?;
     let mut snapshots = Snapshots::open(out, name, control.vtk_every, None)?;
     snapshots.write(&engine)?;
     // Fragments change only when an interface breaks: count them then, not every step.
     let mut fragments = engine.fragments();
-    let mut last_row_step = 0u64;
     let stop_reason = loop {
         engine.step();
         let d = frame.displacement(&engine);
@@ -236,9 +210,8 @@ pub fn run_test(
         if !engine.broken_last_step().is_empty() {
             fragments = engine.fragments();
         }
-        if rows.due(step) || !engine.broken_last_step().is_empty() {
-            row(&engine, d, broken.len(), &mut series)?;
-            last_row_step = step;
+        if series.cadence.due(step) || !engine.broken_last_step().is_empty() {
+            series.write(&engine, frame, d, broken.len())?;
         }
         snapshots.observe(&engine)?;
         if STATUS_EVERY.due(step) {
@@ -255,8 +228,8 @@ pub fn run_test(
     status.finish();
     let wall_time = started.elapsed().as_secs_f64();
     let d_final = frame.displacement(&engine);
-    if last_row_step != engine.counters().steps {
-        row(&engine, d_final, broken.len(), &mut series)?;
+    if series.last_step != Some(engine.counters().steps) {
+        series.write(&engine, frame, d_final, broken.len())?;
     }
     let summary = TestSummary {
         test: name.to_string(),
@@ -283,6 +256,57 @@ pub fn run_test(
         write_json_atomic(&dir.join("summary.json"), &summary)?;
     }
     Ok(summary)
+}
+
+/// The load series of a test (DIR/{name}.csv): a row every `output_every` steps, at every break and
+/// at the end; nothing without an output directory.
+struct LoadSeries {
+    csv: Option<CsvSeries>,
+    cadence: Cadence,
+    /// The step of the last row.
+    last_step: Option<u64>,
+}
+
+impl LoadSeries {
+    fn open(out: Option<&Path>, name: &str, every: u64) -> Result<Self, RunError> {
+        let csv = match out {
+            Some(dir) => {
+                ensure_dir(dir)?;
+                let path = dir.join(format!("{name}.csv"));
+                Some(CsvSeries::create(&path, SingleShellRow::COLUMNS)?)
+            }
+            None => None,
+        };
+        Ok(Self {
+            csv,
+            cadence: Cadence::every(every),
+            last_step: None,
+        })
+    }
+
+    /// The row of the engine's step at displacement `d` with `broken` interfaces broken.
+    fn write(
+        &mut self,
+        e: &Engine,
+        frame: &dyn LoadFrame,
+        d: f64,
+        broken: usize,
+    ) -> Result<(), RunError> {
+        if let Some(csv) = &mut self.csv {
+            let (ft, fb) = frame.forces(e);
+            let row = SingleShellRow {
+                time_s: e.time(),
+                displacement_m: d,
+                force_top_n: ft,
+                force_bottom_n: fb,
+                broken_interfaces: broken as f64,
+                kinetic_energy_j: e.kinetic_energy(),
+            };
+            csv.row(&row.values())?;
+        }
+        self.last_step = Some(e.counters().steps);
+        Ok(())
+    }
 }
 
 /// The engine of a single-shell test: the scene between `walls`, from `initial` if given, with the

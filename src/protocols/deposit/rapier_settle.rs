@@ -199,6 +199,74 @@ pub fn settle(
     let s = 1.0 / unit;
     let bounding = model.bounding_radius_about_com();
 
+    let (mut world, handles) = build_world(model, cell, initial, params)?;
+
+    let rest_steps = (params.rest_time / params.dt).ceil() as usize;
+    let max_steps = (params.max_time / params.dt).ceil() as usize;
+    let (mut steps, mut calm_steps, mut max_speed) = (0usize, 0usize, f64::INFINITY);
+    while steps < max_steps && calm_steps < rest_steps.max(1) {
+        world.step();
+        steps += 1;
+        if !world.quarantine().is_empty() {
+            return Err(format!(
+                "the Rapier state became non-finite at step {steps} (t = {} s): reduce dt",
+                steps as f64 * params.dt
+            ));
+        }
+        max_speed = handles
+            .iter()
+            .map(|&h| {
+                let rb = &world.bodies[h];
+                (rb.linvel().length() + rb.angvel().length() * bounding * s) * unit
+            })
+            .fold(0.0, f64::max);
+        calm_steps = if max_speed < params.rest_speed {
+            calm_steps + 1
+        } else {
+            0
+        };
+        if PROGRESS_EVERY.due(steps as u64) {
+            let energy: f64 = handles
+                .iter()
+                .map(|&h| world.bodies[h].kinetic_energy())
+                .sum();
+            progress(steps as f64 * params.dt, energy * unit * unit);
+        }
+    }
+
+    let poses = handles
+        .iter()
+        .map(|&h| {
+            let rb = &world.bodies[h];
+            let origin = rb.translation();
+            TubePose {
+                position: origin * unit,
+                orientation: *rb.rotation(),
+                velocity: rb.velocity_at_point(origin) * unit,
+                angular_velocity: rb.angvel(),
+            }
+        })
+        .collect();
+    Ok(SettleReport {
+        poses,
+        time: steps as f64 * params.dt,
+        steps,
+        max_speed,
+        settled: calm_steps >= rest_steps.max(1),
+    })
+}
+
+/// The Rapier world of the deposit: the cell's walls, then one rigid body per tube (in the order of
+/// `initial`) with the compound collider of its sectors, in the internal length unit.
+fn build_world(
+    model: &RigidTubeModel,
+    cell: &Cell,
+    initial: &[TubePose],
+    params: &RapierSettleParams,
+) -> Result<(PhysicsWorld, Vec<RigidBodyHandle>), String> {
+    let unit = params.length_unit;
+    let s = 1.0 / unit;
+    let bounding = model.bounding_radius_about_com();
     let mut world = PhysicsWorld::new();
     world.gravity = params.gravity * s;
     world.integration_parameters = integration_parameters(params.dt);
@@ -265,60 +333,7 @@ pub fn settle(
             world.insert(body, collider).0
         })
         .collect();
-
-    let rest_steps = (params.rest_time / params.dt).ceil() as usize;
-    let max_steps = (params.max_time / params.dt).ceil() as usize;
-    let (mut steps, mut calm_steps, mut max_speed) = (0usize, 0usize, f64::INFINITY);
-    while steps < max_steps && calm_steps < rest_steps.max(1) {
-        world.step();
-        steps += 1;
-        if !world.quarantine().is_empty() {
-            return Err(format!(
-                "the Rapier state became non-finite at step {steps} (t = {} s): reduce dt",
-                steps as f64 * params.dt
-            ));
-        }
-        max_speed = handles
-            .iter()
-            .map(|&h| {
-                let rb = &world.bodies[h];
-                (rb.linvel().length() + rb.angvel().length() * bounding * s) * unit
-            })
-            .fold(0.0, f64::max);
-        calm_steps = if max_speed < params.rest_speed {
-            calm_steps + 1
-        } else {
-            0
-        };
-        if PROGRESS_EVERY.due(steps as u64) {
-            let energy: f64 = handles
-                .iter()
-                .map(|&h| world.bodies[h].kinetic_energy())
-                .sum();
-            progress(steps as f64 * params.dt, energy * unit * unit);
-        }
-    }
-
-    let poses = handles
-        .iter()
-        .map(|&h| {
-            let rb = &world.bodies[h];
-            let origin = rb.translation();
-            TubePose {
-                position: origin * unit,
-                orientation: *rb.rotation(),
-                velocity: rb.velocity_at_point(origin) * unit,
-                angular_velocity: rb.angvel(),
-            }
-        })
-        .collect();
-    Ok(SettleReport {
-        poses,
-        time: steps as f64 * params.dt,
-        steps,
-        max_speed,
-        settled: calm_steps >= rest_steps.max(1),
-    })
+    Ok((world, handles))
 }
 
 /// Rapier's settings for the internal unit and the step.

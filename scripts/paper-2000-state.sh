@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The main job's run directory kept in the repository (runs/paper-2000), compressed, so that a run split
+# over working sessions on machines that are not kept goes on exactly where the last part stopped.
+#
+#   scripts/paper-2000-state.sh unpack RUN   # runs/paper-2000 -> RUN, then:
+#   shellcrush oedometer --out RUN --threads 2 --resume --stop-after-minutes 140
+#   scripts/paper-2000-state.sh pack RUN     # RUN -> runs/paper-2000 (replaced whole), then commit it
+#
+# Packed: every file of RUN but plots/ and vtk/; files above 1 MB (the sample, link_strengths.csv) go
+# through zstd -19 and get a .zst suffix. The checkpoint is already compressed (checkpoint.cbor.zst) and
+# is copied as it is. oedometer.csv stays plain text, so that git stores each part as appended lines.
+set -euo pipefail
+usage() { echo "usage: $0 pack|unpack RUN" >&2; exit 2; }
+[ $# -eq 2 ] || usage
+cmd=$1; run=$2
+repo=$(cd "$(dirname "$0")/.." && pwd); state=$repo/runs/paper-2000
+command -v zstd >/dev/null || { echo "$0: zstd not found: install it (apt-get install zstd)" >&2; exit 1; }
+case "$cmd" in
+  pack)
+    [ -e "$run/checkpoint.cbor.zst" ] || { echo "$0: $run has no checkpoint.cbor.zst: nothing to pack" >&2; exit 1; }
+    tmp=$(mktemp -d "$repo/runs/.pack.XXXXXX")
+    (cd "$run" && find . -type f ! -path './plots/*' ! -path './vtk/*' ! -name '*.tmp' | sort) |
+    while IFS= read -r f; do
+      mkdir -p "$tmp/$(dirname "$f")"
+      if [[ "$f" == *.zst ]] || [ "$(stat -c %s "$run/$f")" -le 1000000 ]; then
+        cp "$run/$f" "$tmp/$f"
+      else
+        zstd -q -19 -T2 "$run/$f" -o "$tmp/$f.zst"
+      fi
+    done
+    rm -rf "$state"; mv "$tmp" "$state"
+    echo "packed $run into $state ($(du -sh "$state" | cut -f1))"
+    ;;
+  unpack)
+    [ -d "$state" ] || { echo "$0: no $state to unpack" >&2; exit 1; }
+    mkdir -p "$run"
+    (cd "$state" && find . -type f | sort) |
+    while IFS= read -r f; do
+      mkdir -p "$run/$(dirname "$f")"
+      if [[ "$f" == *.zst ]] && [[ "$f" != */checkpoint.cbor.zst ]]; then
+        zstd -q -d -f "$state/$f" -o "$run/${f%.zst}"
+      else
+        cp "$state/$f" "$run/$f"
+      fi
+    done
+    echo "unpacked $state into $run"
+    ;;
+  *) usage ;;
+esac
