@@ -209,6 +209,21 @@ impl Default for EngineConfig {
     }
 }
 
+/// The engine parameters of the built-in defaults: the paper's URC reference case (Table 3
+/// stiffnesses at 12 sectors, e_n^2 = 0.1, no gravity, no Cundall damping), from the config sections'
+/// own defaults, the one place they are written.
+pub fn default_engine_params() -> EngineParams {
+    let (tube, links, contact, engine) = Default::default();
+    Model {
+        tube: &tube,
+        links: &links,
+        contact: &contact,
+        engine: &engine,
+    }
+    .engine_params()
+    .expect("the built-in defaults are valid")
+}
+
 /// The model shared by every protocol: tube, links, contacts and engine settings.
 pub struct Model<'a> {
     /// `[tube]`.

@@ -1,5 +1,6 @@
 //! Integration and interaction physics: free rotation, energy in collisions, thread-count independence.
 
+use shellcrush::config::default_engine_params;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::geometry::TubeGeometry;
 use shellcrush::math::{DQuat, DVec3};
@@ -27,7 +28,7 @@ fn sector_scene(bodies: &[(DVec3, DQuat, DVec3, DVec3)]) -> Scene {
 }
 
 fn undamped() -> EngineParams {
-    let mut p = EngineParams::default();
+    let mut p = default_engine_params();
     p.sector_contact.damping = NormalDamping::CriticalFraction(0.0);
     p.wall_contact.damping = NormalDamping::CriticalFraction(0.0);
     p
@@ -37,7 +38,7 @@ fn undamped() -> EngineParams {
 fn free_sector_spinning_about_a_non_principal_axis_conserves_energy_and_momentum() {
     let w0 = DVec3::new(40.0, -25.0, 90.0);
     let scene = sector_scene(&[(DVec3::ZERO, DQuat::from_rotation_y(0.3), DVec3::ZERO, w0)]);
-    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    let mut e = Engine::new(scene, default_engine_params()).unwrap();
     let (k0, l0) = (e.kinetic_energy(), e.bodies().angular_momentum[0]);
     let mut worst_k = 0.0f64;
     for _ in 0..100_000 {
@@ -83,7 +84,7 @@ fn tumbling_sector_follows_eulers_equations() {
     let q0 = DQuat::from_rotation_y(0.3);
     let w0 = DVec3::new(40.0, -25.0, 90.0);
     let scene = sector_scene(&[(DVec3::ZERO, q0, DVec3::ZERO, w0)]);
-    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    let mut e = Engine::new(scene, default_engine_params()).unwrap();
     for _ in 0..20_000 {
         e.step();
     }
@@ -105,7 +106,7 @@ fn rotation_about_a_principal_axis_matches_the_exact_solution() {
         DVec3::ZERO,
         DVec3::new(0.0, 0.0, w),
     )]);
-    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    let mut e = Engine::new(scene, default_engine_params()).unwrap();
     for _ in 0..10_000 {
         e.step();
     }
@@ -230,7 +231,7 @@ fn results_do_not_depend_on_the_thread_count() {
             let params = EngineParams {
                 gravity: DVec3::new(0.0, 0.0, -9.81),
                 cundall_damping: 0.3,
-                ..EngineParams::default()
+                ..default_engine_params()
             };
             let mut e = Engine::new(scene, params).unwrap();
             let mut touched = false;

@@ -1,6 +1,7 @@
 //! URC reference case against the native code, and its independence of dt, rate and partition.
 
-use shellcrush::engine::{Engine, EngineParams};
+use shellcrush::config::default_engine_params;
+use shellcrush::engine::Engine;
 use shellcrush::math::DVec3;
 use shellcrush::model::walls::Wall;
 use shellcrush::protocols::single_shell::{TestSummary, single_tube_scene};
@@ -68,7 +69,7 @@ fn primary_breakage_starts_in_the_inner_links_under_the_plates() {
         Wall::plane("top", DVec3::new(0.0, hi.y, 0.0), -DVec3::Y)
             .with_velocity(DVec3::new(0.0, -0.01, 0.0)),
     ];
-    let mut e = Engine::new(scene, EngineParams::default()).unwrap();
+    let mut e = Engine::new(scene, default_engine_params()).unwrap();
     // Body-frame vertices 0, 3, 4, 7 are the inner ones (radius R_in + r).
     let inner = |v: u16| matches!(v, 0 | 3 | 4 | 7);
     // Primary breakage comes at 0.2235 mm of plate travel; give up (and fail) at 0.3 mm.

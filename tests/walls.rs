@@ -1,5 +1,6 @@
 //! Walls with imposed force, Cundall damping, and the neighbour-list skin.
 
+use shellcrush::config::default_engine_params;
 use shellcrush::engine::{Engine, EngineParams};
 use shellcrush::geometry::TubeGeometry;
 use shellcrush::math::DVec3;
@@ -26,7 +27,7 @@ fn one_sector(gravity: DVec3) -> (Scene, EngineParams, f64) {
     });
     let params = EngineParams {
         gravity,
-        ..EngineParams::default()
+        ..default_engine_params()
     };
     (scene, params, sector.mass.mass)
 }

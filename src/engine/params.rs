@@ -20,7 +20,8 @@ pub enum TimeStep {
     Fixed(f64),
 }
 
-/// Everything the engine needs besides the scene. SI units.
+/// Everything the engine needs besides the scene. SI units. Its defaults live with the config's, in
+/// one place: [`crate::config::default_engine_params`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct EngineParams {
     /// Time step choice.
@@ -39,38 +40,6 @@ pub struct EngineParams {
     pub wall_contact: ContactLaw,
     /// Law of the cohesive links.
     pub link_law: LinkLaw,
-}
-
-impl Default for EngineParams {
-    /// The paper's URC reference case (Table 3 stiffnesses at 12 sectors, e_n^2 = 0.1, no gravity, no
-    /// Cundall damping).
-    fn default() -> Self {
-        Self {
-            time_step: TimeStep::Auto {
-                safety: DEFAULT_DT_SAFETY,
-            },
-            skin: 5e-5,
-            cundall_damping: 0.0,
-            gravity: DVec3::ZERO,
-            sector_contact: ContactLaw {
-                kn: 5.5e6,
-                kt: 5.5e6,
-                mu: 0.3,
-                damping: NormalDamping::RestitutionSquared(0.1),
-            },
-            wall_contact: ContactLaw {
-                kn: 5.5e6,
-                kt: 5.5e6,
-                mu: 0.24,
-                damping: NormalDamping::RestitutionSquared(0.1),
-            },
-            link_law: LinkLaw {
-                k_normal: 5.5e6,
-                k_tangential: 5.5e6,
-                q: 2.0,
-            },
-        }
-    }
 }
 
 /// Sub-springs that may act at one vertex at once, for the critical step. Two flat faces pressed together

@@ -2,8 +2,8 @@
 //!
 //! CBOR keeps the serde layout of the JSON form (maps, flattened fields, options) and stores every
 //! f64 exactly (as the shortest of f16, f32 or f64 that holds it, infinities included), so a state read
-//! back is bit for bit the one written. For the 2,000-tube main job it is about a tenth of the pretty
-//! JSON it replaces, small enough to keep a long run's checkpoint beside its outputs.
+//! back is bit for bit the one written. For the 2,000-tube main job it is 16 MB, a seventh of the
+//! 114 MB of pretty JSON it replaces: small enough to keep a long run's checkpoint in a repository.
 
 use super::{OutputError, write_atomic};
 use serde::Serialize;
