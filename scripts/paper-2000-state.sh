@@ -18,12 +18,14 @@ command -v zstd >/dev/null || { echo "$0: zstd not found: install it (apt-get in
 case "$cmd" in
   pack)
     [ -e "$run/checkpoint.cbor.zst" ] || { echo "$0: $run has no checkpoint.cbor.zst: nothing to pack" >&2; exit 1; }
-    tmp=$(mktemp -d "$repo/runs/.pack.XXXXXX")
+    mkdir -p "$repo/runs"; tmp=$(mktemp -d "$repo/runs/.pack.XXXXXX")
     (cd "$run" && find . -type f ! -path './plots/*' ! -path './vtk/*' ! -name '*.tmp' | sort) |
     while IFS= read -r f; do
       mkdir -p "$tmp/$(dirname "$f")"
       if [[ "$f" == *.zst ]] || [ "$(stat -c %s "$run/$f")" -le 1000000 ]; then
         cp "$run/$f" "$tmp/$f"
+      elif [ -e "$state/$f.zst" ] && zstd -q -d -c "$state/$f.zst" | cmp -s - "$run/$f"; then
+        cp "$state/$f.zst" "$tmp/$f.zst"   # unchanged since the last pack (the sample): not compressed again
       else
         zstd -q -19 -T2 "$run/$f" -o "$tmp/$f.zst"
       fi
