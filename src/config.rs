@@ -214,14 +214,9 @@ impl Default for EngineConfig {
 /// own defaults, the one place they are written.
 pub fn default_engine_params() -> EngineParams {
     let (tube, links, contact, engine) = Default::default();
-    Model {
-        tube: &tube,
-        links: &links,
-        contact: &contact,
-        engine: &engine,
-    }
-    .engine_params()
-    .expect("the built-in defaults are valid")
+    Model::new(&tube, &links, &contact, &engine)
+        .engine_params()
+        .expect("the built-in defaults are valid")
 }
 
 /// The model shared by every protocol: tube, links, contacts and engine settings.
@@ -288,7 +283,22 @@ impl ContactConfig {
     }
 }
 
-impl Model<'_> {
+impl<'a> Model<'a> {
+    /// The model of a config's `[tube]`, `[links]`, `[contact]` and `[engine]` sections.
+    pub fn new(
+        tube: &'a TubeGeometry,
+        links: &'a LinkConfig,
+        contact: &'a ContactsConfig,
+        engine: &'a EngineConfig,
+    ) -> Self {
+        Self {
+            tube,
+            links,
+            contact,
+            engine,
+        }
+    }
+
     /// Validates everything and builds the engine parameters, with the link stiffnesses scaled to the
     /// tube's N_circ.
     pub fn engine_params(&self) -> Result<EngineParams, String> {

@@ -1,7 +1,7 @@
 //! Engine parameters, in one documented struct.
 
 use crate::math::DVec3;
-use crate::model::contact_law::{ContactLaw, NormalDamping};
+use crate::model::contact_law::ContactLaw;
 use crate::model::link_law::LinkLaw;
 
 /// Fraction of the critical step used by the automatic time step unless told otherwise. At this value

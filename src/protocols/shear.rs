@@ -13,6 +13,7 @@
 use super::RunError;
 use super::single_shell::{
     LoadFrame, TestControl, TestSummary, require_even_sectors, run_test, single_tube_scene,
+    validate_test,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::Engine;
@@ -111,18 +112,12 @@ impl ShearConfig {
 
     /// Checks every value before any work: the model's laws and strengths, and `[shear]`.
     pub fn validate(&self) -> Result<(), String> {
-        self.model().validate()?;
-        self.control().validate("shear").map_err(|e| e.to_string())
+        validate_test(&self.model(), &self.control(), "shear")
     }
 
     /// The model part of the config (everything but the `[shear]` section).
     pub fn model(&self) -> Model<'_> {
-        Model {
-            tube: &self.tube,
-            links: &self.links,
-            contact: &self.contact,
-            engine: &self.engine,
-        }
+        Model::new(&self.tube, &self.links, &self.contact, &self.engine)
     }
 }
 

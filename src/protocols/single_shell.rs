@@ -414,6 +414,13 @@ impl TestControl {
     }
 }
 
+/// Checks a single-shell test's config before any work: the model's laws and strengths, and the
+/// stopping and output settings of its `section`.
+pub fn validate_test(model: &Model, control: &TestControl, section: &str) -> Result<(), String> {
+    model.validate()?;
+    control.validate(section).map_err(|e| e.to_string())
+}
+
 /// Requires an even number of sectors, so that two interfaces (or two sector centres) face each other
 /// across the tube, as the test's loading needs.
 pub fn require_even_sectors(n_circ: usize, why: &str) -> Result<(), RunError> {

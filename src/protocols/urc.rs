@@ -6,6 +6,7 @@ use super::RunError;
 use super::packing::sample_scene;
 use super::single_shell::{
     LoadFrame, TestControl, TestSummary, require_even_sectors, run_test, single_tube_scene,
+    validate_test,
 };
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model};
 use crate::engine::{Engine, EngineParams, EngineState};
@@ -114,18 +115,12 @@ impl UrcConfig {
 
     /// Checks every value before any work: the model's laws and strengths, and `[urc]`.
     pub fn validate(&self) -> Result<(), String> {
-        self.model().validate()?;
-        self.control().validate("urc").map_err(|e| e.to_string())
+        validate_test(&self.model(), &self.control(), "urc")
     }
 
     /// The model part of the config (everything but the `[urc]` section).
     pub fn model(&self) -> Model<'_> {
-        Model {
-            tube: &self.tube,
-            links: &self.links,
-            contact: &self.contact,
-            engine: &self.engine,
-        }
+        Model::new(&self.tube, &self.links, &self.contact, &self.engine)
     }
 }
 

@@ -236,12 +236,7 @@ pub fn export_oedometer(
         }
     }
     cfg.validate(None).map_err(RunError::Config)?;
-    let model = Model {
-        tube: &sample.tube,
-        links: &cfg.links,
-        contact: &cfg.contact,
-        engine: &cfg.engine,
-    };
+    let model = Model::new(&sample.tube, &cfg.links, &cfg.contact, &cfg.engine);
     let v = o.plate_velocity;
     let h0 = cell.top - cell.bottom;
     write_case(sample, &model, out, |case| {

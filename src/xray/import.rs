@@ -145,13 +145,8 @@ impl Default for ImportConfig {
 impl ImportConfig {
     /// Checks every value; one line naming the key. Returns the engine parameters of the settling.
     pub fn validate(&self) -> Result<crate::engine::EngineParams, String> {
-        let mut params = Model {
-            tube: &self.tube,
-            links: &self.links,
-            contact: &self.contact,
-            engine: &self.engine,
-        }
-        .engine_params()?;
+        let mut params =
+            Model::new(&self.tube, &self.links, &self.contact, &self.engine).engine_params()?;
         if let Some(d) = self.cell.diameter {
             positive("cell.diameter", d, "m")?;
         }

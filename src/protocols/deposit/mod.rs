@@ -219,12 +219,7 @@ impl Default for DepositConfig {
 
 impl DepositConfig {
     fn model(&self) -> Model<'_> {
-        Model {
-            tube: &self.tube,
-            links: &self.links,
-            contact: &self.contact,
-            engine: &self.engine,
-        }
+        Model::new(&self.tube, &self.links, &self.contact, &self.engine)
     }
 
     /// Checks every value; one line naming the key.

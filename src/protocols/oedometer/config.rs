@@ -175,12 +175,7 @@ impl Default for OedometerConfig {
 
 impl OedometerConfig {
     pub(super) fn model<'a>(&'a self, sample: &'a Sample) -> Model<'a> {
-        Model {
-            tube: &sample.tube,
-            links: &self.links,
-            contact: &self.contact,
-            engine: &self.engine,
-        }
+        Model::new(&sample.tube, &self.links, &self.contact, &self.engine)
     }
 
     /// Checks every value before any work: the laws and strengths (for the sample's tube, or without a
@@ -189,13 +184,7 @@ impl OedometerConfig {
     pub fn validate(&self, e0: Option<f64>) -> Result<(), String> {
         if e0.is_none() {
             let tube = crate::protocols::deposit::oedometer_shell();
-            Model {
-                tube: &tube,
-                links: &self.links,
-                contact: &self.contact,
-                engine: &self.engine,
-            }
-            .validate()?;
+            Model::new(&tube, &self.links, &self.contact, &self.engine).validate()?;
         }
         let o = &self.oedometer;
         positive("oedometer.plate_velocity", o.plate_velocity, "m/s")?;
