@@ -22,37 +22,28 @@ use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// `[shear]` section.
+/// `[shear]` section: the test's stopping and output settings, with `velocity` the speed of the upper
+/// half-box and the displacements those of the halves relative to each other.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct ShearParams {
-    /// Speed of the upper half-box, m/s.
-    pub velocity: f64,
-    /// Stop at this relative displacement of the halves, m.
-    pub max_displacement: f64,
-    /// Stop once the shell is in this many fragments (0: never).
-    pub stop_fragments: usize,
-    /// After primary breakage, stop when the force stays below this fraction of the peak...
-    pub collapse_force_fraction: f64,
-    /// ...over this much further displacement, m.
-    pub collapse_window: f64,
-    /// Series row every this many steps.
-    pub output_every: usize,
-    /// ParaView snapshot every this many steps (0: none).
-    pub vtk_every: u64,
-}
+#[serde(transparent)]
+pub struct ShearParams(pub TestControl);
 
 impl Default for ShearParams {
     fn default() -> Self {
-        Self {
-            velocity: 0.01,
-            max_displacement: 1.0e-3,
-            stop_fragments: 2,
-            collapse_force_fraction: 0.01,
-            collapse_window: 1e-4,
-            output_every: 100,
-            vtk_every: 0,
-        }
+        Self(default_control())
+    }
+}
+
+/// The shear test's stopping and output settings.
+pub fn default_control() -> TestControl {
+    TestControl {
+        velocity: 0.01,
+        max_displacement: 1.0e-3,
+        stop_fragments: 2,
+        collapse_force_fraction: 0.01,
+        collapse_window: 1e-4,
+        output_every: 100,
+        vtk_every: 0,
     }
 }
 
@@ -98,16 +89,7 @@ impl LoadFrame for ShearBox {
 impl ShearConfig {
     /// The stopping and output settings of `[shear]`.
     pub fn control(&self) -> TestControl {
-        let p = &self.shear;
-        TestControl {
-            velocity: p.velocity,
-            max_displacement: p.max_displacement,
-            stop_fragments: p.stop_fragments,
-            collapse_force_fraction: p.collapse_force_fraction,
-            collapse_window: p.collapse_window,
-            output_every: p.output_every,
-            vtk_every: p.vtk_every,
-        }
+        self.shear.0.clone()
     }
 
     /// Checks every value before any work: the model's laws and strengths, and `[shear]`.
@@ -130,7 +112,7 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         "the shear test needs an interface at 0 and at 180 degrees",
     )?;
     let (scene, _, _) = single_tube_scene(&model, 0.0)?;
-    let p = &cfg.shear;
+    let p = &cfg.shear.0;
     let (upper, lower): (Vec<usize>, Vec<usize>) =
         (0..scene.bodies.len()).partition(|&i| scene.bodies[i].position.y > 0.0);
     let mut grips = Vec::new();

@@ -12,7 +12,7 @@ use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use crate::protocols::RunError;
 use crate::scene::{InterfaceKind, Scene};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
@@ -24,8 +24,11 @@ pub trait LoadFrame {
     fn forces(&self, engine: &Engine) -> (f64, f64);
 }
 
-/// Stopping and output settings of a single-shell test.
-#[derive(Clone, Debug)]
+/// Stopping and output settings of a single-shell test (the keys of `[shear]`; `[urc]` names the
+/// velocity `plate_velocity`). A key a section lacks is the shear test's default, the one section
+/// read as this type.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default = "crate::protocols::shear::default_control")]
 pub struct TestControl {
     /// Driving velocity, m/s.
     pub velocity: f64,
