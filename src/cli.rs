@@ -397,12 +397,20 @@ fn run_command(cli: Cli) -> Result<(), String> {
             } else {
                 format!("max e* = {:.4} at strain {:.4} after it", max.1, max.0)
             };
-            println!(
-                "  min e* = {:.4} at strain {:.4}, {peak}; outputs: {}",
-                min.1,
-                min.0,
-                out.display()
-            );
+            if min.1.is_nan() {
+                // Stopped inside the seat: no test row yet.
+                println!(
+                    "  no test row yet (still seating); outputs: {}",
+                    out.display()
+                );
+            } else {
+                println!(
+                    "  min e* = {:.4} at strain {:.4}, {peak}; outputs: {}",
+                    min.1,
+                    min.0,
+                    out.display()
+                );
+            }
             // A prediction.csv of an earlier invocation stops at its final strain: the plots write it
             // again from this run's rows.
             let stale = out.join("prediction.csv");

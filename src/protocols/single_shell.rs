@@ -28,7 +28,10 @@ pub trait LoadFrame {
 /// velocity `plate_velocity`). A key a section lacks is the shear test's default, the one section
 /// read as this type.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default = "crate::protocols::shear::default_control")]
+#[serde(
+    deny_unknown_fields,
+    default = "crate::protocols::shear::default_control"
+)]
 pub struct TestControl {
     /// Driving velocity, m/s.
     pub velocity: f64,
