@@ -30,7 +30,7 @@ case "$cmd" in
         zstd -q -19 -T2 "$run/$f" -o "$tmp/$f.zst"
       fi
     done
-    rm -rf "$state"; mv "$tmp" "$state"
+    chmod 755 "$tmp"; rm -rf "$state"; mv "$tmp" "$state"
     echo "packed $run into $state ($(du -sh "$state" | cut -f1))"
     ;;
   unpack)
