@@ -386,6 +386,21 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     ),
     (
         "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4, approach = { velocity = 0.01, until_stress = 1e3 } }, { action = \"load\", until_strain = 0.1 }]\n",
+        &["oedometer.phases[0].approach.velocity", "plate_velocity"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4, approach = { velocity = 0.5, until_stress = 2e4 } }, { action = \"load\", until_strain = 0.1 }]\n",
+        &["oedometer.phases[0].approach.until_stress", "below"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4, approach = { speed = 0.5 } }, { action = \"load\", until_strain = 0.1 }]\n",
+        &["speed"],
+    ),
+    (
+        "oedometer",
         "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4 }, { action = \"unload\", until_stress_fraction = 0.5 }]\n",
         &["oedometer.phases[1]", "unload"],
     ),

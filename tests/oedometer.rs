@@ -7,7 +7,9 @@ use shellcrush::analysis::packing::measure;
 use shellcrush::engine::{Engine, EngineState};
 use shellcrush::io::Sample;
 use shellcrush::protocols::deposit::{self, DepositConfig, DepositEngine};
-use shellcrush::protocols::oedometer::{self, OedometerConfig, Phase, RateControl, RunOptions};
+use shellcrush::protocols::oedometer::{
+    self, Approach, OedometerConfig, Phase, RateControl, RunOptions,
+};
 use shellcrush::protocols::packing::{scene_from_state, tube_scene};
 use shellcrush::scene::StrengthModel;
 use std::path::{Path, PathBuf};
@@ -245,7 +247,13 @@ fn a_seat_phase_sets_h0_where_the_plate_reaches_the_seating_stress() {
     let (sample, _) = sample20();
     let seat = 2e4;
     let mut cfg = quick_oedometer();
-    cfg.oedometer.phases.insert(0, Phase::Seat { stress: seat });
+    cfg.oedometer.phases.insert(
+        0,
+        Phase::Seat {
+            stress: seat,
+            approach: None,
+        },
+    );
     let dir = scratch("seat");
     let s = oedometer::run(&cfg, sample, &dir, &RunOptions::default()).unwrap();
     let cell = sample.cell().unwrap();
@@ -297,6 +305,85 @@ fn a_seat_phase_sets_h0_where_the_plate_reaches_the_seating_stress() {
         assert!(
             std::fs::read(dir.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
             "{f} differs after a split in the seat"
+        );
+    }
+}
+
+#[test]
+fn a_seat_approach_crosses_the_heap_at_its_speed_then_seats_at_the_plate_speed_and_resumes_exactly()
+{
+    let (sample, _) = sample20();
+    let seat = 2e4;
+    let with_seat = |approach: Option<Approach>| {
+        let mut cfg = quick_oedometer();
+        cfg.oedometer.plate_velocity = 0.1;
+        cfg.oedometer.phases.insert(
+            0,
+            Phase::Seat {
+                stress: seat,
+                approach,
+            },
+        );
+        cfg
+    };
+    let seat_rows = |dir: &Path| -> Vec<shellcrush::io::OedometerRow> {
+        let rows = oedometer::read_series(&dir.join("oedometer.csv")).unwrap();
+        rows.into_iter().filter(|r| r.phase == 0.0).collect()
+    };
+    let plain = scratch("approach-plain");
+    oedometer::run(&with_seat(None), sample, &plain, &RunOptions::default()).unwrap();
+    let cfg = with_seat(Some(Approach {
+        velocity: 0.5,
+        until_stress: seat / 10.0,
+    }));
+    let dir = scratch("approach");
+    let s = oedometer::run(&cfg, sample, &dir, &RunOptions::default()).unwrap();
+    assert!(s.initial_height_m < s.deposit_height_m);
+    let (slow, fast) = (seat_rows(&plain), seat_rows(&dir));
+    // The approach at five times the plate speed first, then the plate speed to the end of the seat.
+    assert_eq!(fast[0].plate_velocity_m_s, -0.5);
+    assert_eq!(fast.last().unwrap().plate_velocity_m_s, -0.1);
+    assert!(
+        fast.iter()
+            .all(|r| [-0.5, -0.1].contains(&r.plate_velocity_m_s))
+    );
+    let approach_rows = fast
+        .iter()
+        .take_while(|r| r.plate_velocity_m_s == -0.5)
+        .count();
+    assert!(
+        fast[approach_rows..]
+            .iter()
+            .all(|r| r.plate_velocity_m_s == -0.1),
+        "the approach came back"
+    );
+    let steps = |rows: &[shellcrush::io::OedometerRow]| rows.last().unwrap().step;
+    assert!(
+        steps(&fast) < steps(&slow),
+        "seat of {} steps with the approach, {} without",
+        steps(&fast),
+        steps(&slow)
+    );
+    // Split inside the approach and resumed: the same bytes.
+    let split = scratch("approach-split");
+    let stop = RunOptions {
+        stop_after_steps: Some(fast[approach_rows / 2].step as u64 + 1),
+        ..RunOptions::default()
+    };
+    assert!(
+        oedometer::run(&cfg, sample, &split, &stop)
+            .unwrap()
+            .interrupted
+    );
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    oedometer::run(&cfg, sample, &split, &resume).unwrap();
+    for f in ["oedometer.csv", oedometer::CHECKPOINT_FILE] {
+        assert!(
+            std::fs::read(dir.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
+            "{f} differs after a split in the approach"
         );
     }
 }

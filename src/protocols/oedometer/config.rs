@@ -9,6 +9,19 @@ use crate::io::Sample;
 use crate::scene::StrengthScatter;
 use serde::{Deserialize, Serialize};
 
+/// The first part of a seat: the plate moves at `velocity` until the top stress, low-pass filtered
+/// over `servo_filter_time`, first reaches `until_stress`; the rest of the seat is at the plate speed.
+/// The deposit's top is a heap the plate must cross before it bears on the whole packing; this crosses
+/// it at a speed that only light loads allow, so `until_stress` must stay well below the seat's stress.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Approach {
+    /// Plate speed of the approach, m/s (not below `plate_velocity`).
+    pub velocity: f64,
+    /// Filtered top stress that ends the approach, Pa (below the seat's `stress`).
+    pub until_stress: f64,
+}
+
 /// One phase of the loading programme.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(tag = "action", rename_all = "kebab-case", deny_unknown_fields)]
@@ -20,6 +33,10 @@ pub enum Phase {
     Seat {
         /// Seating stress, Pa.
         stress: f64,
+        /// A faster first part of the seat, through the deposit's loose heaped top (none: the whole seat
+        /// at the plate speed).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        approach: Option<Approach>,
     },
     /// Move the plate down until a strain or a stress (the first reached).
     Load {
@@ -109,9 +126,18 @@ impl Default for OedometerParams {
             // one at 0.3 is the 200-tube benchmark's. The seat of 10 kPa is about 14 times the
             // 2,000-tube sample's own weight per area (725 Pa) and a sixth of the stress of the first
             // break in the 200-tube runs (64 to 91 kPa): it closes the deposit's heaped top and
-            // breaks nothing.
+            // breaks nothing. The 2,000-tube deposit's top is a dome about 30 mm high; at 0.05 m/s
+            // the plate bore less than 500 Pa over its first 8 mm (406,209 steps), so the seat
+            // crosses the dome at 0.25 m/s (the 200-tube benchmark's top speed) until 1 kPa, and
+            // bears the rest of its load at the paper's speed.
             phases: vec![
-                Phase::Seat { stress: 1e4 },
+                Phase::Seat {
+                    stress: 1e4,
+                    approach: Some(Approach {
+                        velocity: 0.25,
+                        until_stress: 1e3,
+                    }),
+                },
                 Phase::Load {
                     until_strain: Some(0.3),
                     until_stress: None,
@@ -278,13 +304,32 @@ impl OedometerConfig {
                     positive(&name("stress"), *stress, "Pa")?;
                     positive(&name("duration"), *duration, "s")?;
                 }
-                Phase::Seat { stress } => {
+                Phase::Seat { stress, approach } => {
                     if k > 0 {
                         return Err(format!(
                             "oedometer.phases[{k}] is a seat: only the first phase can seat the plate; move it first or drop it"
                         ));
                     }
                     positive(&name("stress"), *stress, "Pa")?;
+                    if let Some(a) = approach {
+                        positive(&name("approach.velocity"), a.velocity, "m/s")?;
+                        positive(&name("approach.until_stress"), a.until_stress, "Pa")?;
+                        if a.velocity < o.plate_velocity {
+                            return Err(format!(
+                                "{} = {} m/s is slower than oedometer.plate_velocity = {} m/s: an approach is the faster part of the seat; raise it or drop the approach",
+                                name("approach.velocity"),
+                                a.velocity,
+                                o.plate_velocity
+                            ));
+                        }
+                        if a.until_stress >= *stress {
+                            return Err(format!(
+                                "{} = {:e} Pa is not below the seat's stress {stress:e} Pa: the approach must end before the seat does",
+                                name("approach.until_stress"),
+                                a.until_stress
+                            ));
+                        }
+                    }
                 }
             }
         }

@@ -28,7 +28,7 @@ pub mod programme;
 mod summary;
 
 pub use cell::{BOTTOM, CellSetup, TOP, build_cell};
-pub use config::{OedometerConfig, OedometerParams, Phase, RateControl};
+pub use config::{Approach, OedometerConfig, OedometerParams, Phase, RateControl};
 pub use outputs::read_series;
 pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
 
@@ -258,6 +258,7 @@ impl<'a> Test<'a> {
             height: self.engine.walls()[TOP].position.z - self.cell.bottom,
             stress_top,
             time: self.engine.time(),
+            step: self.engine.counters().steps,
             dt: self.engine.dt(),
         }
     }

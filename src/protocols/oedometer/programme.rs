@@ -2,6 +2,8 @@
 //! (height, top stress, time), the phase either goes on with a plate velocity or ends. A pure function
 //! of the observation and the control state, so that each rule is tested alone.
 
+#[cfg(test)]
+use super::config::Approach;
 use super::config::{OedometerParams, Phase};
 use serde::{Deserialize, Serialize};
 
@@ -18,8 +20,15 @@ pub struct Control {
     pub speed: f64,
     /// Top stress smoothed over the output rows, Pa (what `inertial` control reads).
     pub smoothed_stress: f64,
-    /// Top stress low-pass filtered for the servo of `hold` phases, Pa.
+    /// Top stress low-pass filtered for the servo of `hold` phases and a seat's approach, Pa.
     pub servo_stress: f64,
+    /// Whether the seat's approach has ended (absent from checkpoints written before approaches).
+    #[serde(default)]
+    pub approach_over: bool,
+    /// The step whose stress `servo_stress` last took in. A resumed run decides its first step again
+    /// (the checkpoint was written after that decision); this keeps it from filtering that step twice.
+    #[serde(default)]
+    pub filtered_step: Option<u64>,
 }
 
 impl Control {
@@ -34,6 +43,8 @@ impl Control {
                 .clamp(params.min_plate_velocity, params.max_plate_velocity),
             smoothed_stress: 0.0,
             servo_stress: 0.0,
+            approach_over: false,
+            filtered_step: None,
         }
     }
 }
@@ -47,6 +58,8 @@ pub struct Observation {
     pub stress_top: f64,
     /// Simulated time, s.
     pub time: f64,
+    /// Engine step.
+    pub step: u64,
     /// Time step, s.
     pub dt: f64,
 }
@@ -91,8 +104,10 @@ pub fn decide(
     let stress_top = obs.stress_top;
     let phase = &params.phases[control.phase];
     let ended = match phase {
-        Phase::Seat { stress } => {
-            if stress_top >= *stress {
+        Phase::Seat { stress, approach } => {
+            // Never during the approach: H0 is where the plate bears the seat's stress at its own speed.
+            let approached = approach.is_none() || control.approach_over;
+            if approached && stress_top >= *stress {
                 Some(Ended::Seat { height: obs.height })
             } else if strain >= params.max_strain {
                 return Err(format!(
@@ -153,19 +168,47 @@ pub fn decide(
         return Ok(Decision::Ended(ended));
     }
     let vz = match phase {
+        Phase::Seat {
+            stress,
+            approach: Some(approach),
+        } if !control.approach_over => {
+            // Filtered, so that one tube struck at the approach speed does not end it.
+            filter_stress(control, params, obs);
+            control.approach_over = control.servo_stress >= approach.until_stress;
+            if !control.approach_over {
+                -approach.velocity
+            } else if stress_top >= *stress {
+                // H0 would be where the fast plate overshot, not where the seat's stress is borne.
+                return Err(format!(
+                    "oedometer.phases[0].approach: the top stress was {stress_top:.3e} Pa, beyond the seat's {stress:e} Pa, when the approach ended; lower approach.velocity or approach.until_stress"
+                ));
+            } else {
+                -control.speed
+            }
+        }
         Phase::Seat { .. } | Phase::Load { .. } => -control.speed,
         Phase::Unload { .. } => control.speed,
         Phase::Hold { stress, .. } => {
             // The plate force answers its own velocity at once through the contacts' viscous term;
             // reading it raw makes a stiff servo flip sign every step. A low-pass filter keeps the
             // loop stable.
-            let a = (obs.dt / params.servo_filter_time).min(1.0);
-            control.servo_stress += a * (stress_top - control.servo_stress);
+            filter_stress(control, params, obs);
             (-params.servo_gain * (stress - control.servo_stress))
                 .clamp(-params.max_plate_velocity, params.max_plate_velocity)
         }
     };
     Ok(Decision::Drive(vz))
+}
+
+/// One step of the low-pass filter of the top stress (time constant `servo_filter_time`), once per
+/// engine step.
+fn filter_stress(control: &mut Control, params: &OedometerParams, obs: &Observation) {
+    if control.filtered_step == Some(obs.step) {
+        return;
+    }
+    control.filtered_step = Some(obs.step);
+    let a = (obs.dt / params.servo_filter_time).min(1.0);
+    control.servo_stress += a * (obs.stress_top - control.servo_stress);
 }
 
 #[cfg(test)]
@@ -184,6 +227,7 @@ mod tests {
             height,
             stress_top,
             time,
+            step: (time / 1e-6).round() as u64,
             dt: 1e-6,
         }
     }
@@ -229,7 +273,10 @@ mod tests {
     #[test]
     fn a_seat_ends_at_its_stress_and_reports_the_height() {
         let p = params(vec![
-            Phase::Seat { stress: 1e4 },
+            Phase::Seat {
+                stress: 1e4,
+                approach: None,
+            },
             Phase::Load {
                 until_strain: Some(0.1),
                 until_stress: None,
@@ -249,6 +296,54 @@ mod tests {
         let e = decide(&mut c, &p, None, 0.15, &at(0.06, 10.0, 0.0)).unwrap_err();
         assert!(
             e.contains("oedometer.phases[0]") && e.contains("seating stress"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_seat_approaches_fast_until_its_filtered_stress_then_seats_at_the_plate_speed() {
+        let p = params(vec![Phase::Seat {
+            stress: 1e4,
+            approach: Some(Approach {
+                velocity: 0.5,
+                until_stress: 1e3,
+            }),
+        }]);
+        let mut c = Control::start(&p);
+        let mut step = 0;
+        let mut drive = |c: &mut Control, stress: f64| {
+            step += 1;
+            decide(c, &p, None, 0.15, &at(0.149, stress, step as f64 * 1e-6))
+        };
+        assert_eq!(drive(&mut c, 0.0), Ok(Decision::Drive(-0.5)));
+        // Beyond the seat's stress during the approach (a stroke on one tube): not the end of the seat.
+        assert_eq!(drive(&mut c, 2e4), Ok(Decision::Drive(-0.5)));
+        c.servo_stress = 0.0;
+        // dt / servo_filter_time = 1e-6 / 1e-4: one step at 5 kPa moves the filtered stress 50 Pa only.
+        assert_eq!(drive(&mut c, 5e3), Ok(Decision::Drive(-0.5)));
+        assert!((c.servo_stress - 50.0).abs() < 1e-9, "{}", c.servo_stress);
+        // That step decided again, as a resumed run does with its first step: filtered once.
+        let again = decide(&mut c, &p, None, 0.15, &at(0.149, 5e3, 3e-6));
+        assert_eq!(again, Ok(Decision::Drive(-0.5)));
+        assert!((c.servo_stress - 50.0).abs() < 1e-9, "{}", c.servo_stress);
+        // Held at 5 kPa, the deficit 4,950 Pa shrinks by 1 % a step and is below 4,000 Pa at the
+        // 22nd: from then on the plate speed, even where the stress falls back.
+        let steps = (0..40)
+            .take_while(|_| drive(&mut c, 5e3) == Ok(Decision::Drive(-0.5)))
+            .count();
+        assert_eq!(steps, 21, "filtered stress {}", c.servo_stress);
+        assert!(c.approach_over && c.servo_stress >= 1e3);
+        assert_eq!(drive(&mut c, 0.0), Ok(Decision::Drive(-0.05)));
+        assert_eq!(
+            drive(&mut c, 1.1e4),
+            Ok(Decision::Ended(Ended::Seat { height: 0.149 }))
+        );
+        // An approach that ends with the plate already beyond the seat's stress: a one-line error.
+        let mut c = Control::start(&p);
+        c.servo_stress = 999.0;
+        let e = decide(&mut c, &p, None, 0.15, &at(0.149, 2e4, 0.0)).unwrap_err();
+        assert!(
+            e.contains("phases[0].approach") && e.contains("beyond the seat"),
             "{e}"
         );
     }
