@@ -174,7 +174,10 @@ pub use compressed::{read_compressed_or_json, write_compressed_atomic};
 pub mod recorder;
 pub use recorder::{Cadence, Recorder, Snapshots};
 pub mod rows;
-pub use rows::{OedometerRow, Row, SingleShellRow, read_rows};
+pub use rows::{
+    GradingRow, LinkStrengthRow, OedometerRow, OrientationRow, PredictionRow, Row,
+    RunPredictionRow, SingleShellRow, csv_text, read_rows,
+};
 pub mod table;
 pub use table::Table;
 pub mod run_record;

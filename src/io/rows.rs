@@ -113,6 +113,98 @@ csv_row! {
     }
 }
 
+csv_row! {
+    /// A row of link_strengths.csv: the thresholds drawn for one link, written at the start of an
+    /// oedometer run.
+    LinkStrengthRow {
+        /// Index of the link's tube (its first sector's body index over the sectors per tube).
+        tube,
+        /// Index of the link's interface (glued pair of sectors) in the sample; its 4 links share it.
+        interface,
+        /// Normal (mode I) strength f_I*, N.
+        strength_normal_n,
+        /// Tangential (mode II) strength f_II*, N.
+        strength_tangential_n,
+    }
+}
+
+csv_row! {
+    /// A row of gsd_<stress>MPa.csv: one sieve of the fragments' grading at a stress level.
+    GradingRow {
+        /// Mesh size, m (every fragment size and every experimental sieve).
+        sieve_m,
+        /// Mass fraction of fragments strictly smaller than the mesh (the band's lower, "retained"
+        /// edge), 0..1.
+        passing_min,
+        /// Mass fraction of fragments not larger than the mesh (the band's upper, "passes" edge), 0..1.
+        passing_max,
+        /// 1 at an experimental sieve (3.15, 5, 12.5, 16 mm), 0 elsewhere.
+        experimental_sieve,
+    }
+}
+
+csv_row! {
+    /// A row of orientation_<stress>MPa.csv: one bin of the pdf of |cos alpha| (alpha: the angle
+    /// between an intact tube's axis and the vertical) at a stress level.
+    OrientationRow {
+        /// Centre of the bin of |cos alpha| (dimensionless, 0..1).
+        abs_cos_alpha,
+        /// Probability density in the bin (dimensionless; 1 everywhere for random axes).
+        density,
+        /// Intact tubes counted (the same in every row).
+        intact_tubes,
+    }
+}
+
+csv_row! {
+    /// A row of the analytic prediction written without a run (`shellcrush predict --e0`, to
+    /// `--out` or standard output): the model at one strain.
+    PredictionRow {
+        /// Natural axial strain ln(H0/H).
+        strain_axial,
+        /// Breakage ratio b of the model's line.
+        breakage_ratio,
+        /// Void ratio e.
+        void_ratio,
+        /// Modified void ratio e*.
+        modified_void_ratio,
+    }
+}
+
+csv_row! {
+    /// A row of a run's prediction.csv (`shellcrush predict --run`): the model at one of the run's
+    /// strains with the run's line of b, the model with the paper's b = 2 strain, and the simulated e*.
+    RunPredictionRow {
+        /// Natural axial strain ln(H0/H) of the run's row.
+        strain_axial,
+        /// Breakage ratio b of the run's line (fitted or given slope).
+        breakage_ratio,
+        /// Void ratio e of the model.
+        void_ratio,
+        /// Modified void ratio e* of the model.
+        modified_void_ratio,
+        /// Breakage ratio of the paper's line b = 2 strain (Eq. 18).
+        breakage_ratio_paper,
+        /// Modified void ratio e* of the model with the paper's line.
+        modified_void_ratio_paper,
+        /// The run's simulated e* at this strain.
+        simulated_modified_void_ratio,
+    }
+}
+
+/// The whole text of a series of `rows`, header first: the bytes [`crate::io::CsvSeries`] writes for
+/// them (numbers in `{:e}`), for a file written at once or to standard output.
+pub fn csv_text<R: Row>(rows: &[R]) -> String {
+    let mut text = R::COLUMNS.join(",");
+    text.push('\n');
+    for r in rows {
+        let values: Vec<String> = r.values().iter().map(|v| format!("{v:e}")).collect();
+        text += &values.join(",");
+        text.push('\n');
+    }
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,5 +243,143 @@ mod tests {
         let e = read_rows::<OedometerRow>(&path).unwrap_err();
         assert!(e.contains("row 2"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Rows of `R` with distinct numbers in every cell (fractions, a tiny and a large one).
+    fn sample_rows<R: Row>() -> Vec<R> {
+        (0..3)
+            .map(|r| {
+                let values: Vec<f64> = (0..R::COLUMNS.len())
+                    .map(|k| match (r, k) {
+                        (1, 0) => 1e-300,
+                        (2, 0) => 6.02e23,
+                        _ => (k as f64 + 1.0) / (r as f64 + 3.0) - 0.25,
+                    })
+                    .collect();
+                R::from_values(&values)
+            })
+            .collect()
+    }
+
+    /// Writes `rows` to `file` as the protocols do (a CsvSeries with the type's columns), checks the
+    /// header against today's `header` and reads them back; returns the file's text.
+    fn written_and_read_back<R: Row + PartialEq + std::fmt::Debug>(
+        file: &str,
+        header: &str,
+        rows: &[R],
+    ) -> String {
+        let dir = std::env::temp_dir().join(format!("sc-rows-{file}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(file);
+        let mut csv = CsvSeries::create(&path, R::COLUMNS).unwrap();
+        for r in rows {
+            csv.row(&r.values()).unwrap();
+        }
+        drop(csv);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text.lines().next(),
+            Some(header),
+            "{file}: the columns of today"
+        );
+        assert_eq!(read_rows::<R>(&path).unwrap(), rows, "{file} read back");
+        // The text of a file written at once is the bytes of the series.
+        assert_eq!(csv_text(rows), text, "{file}: csv_text");
+        std::fs::remove_dir_all(&dir).unwrap();
+        text
+    }
+
+    #[test]
+    fn link_strengths_rows_are_read_back_with_their_header() {
+        let rows = sample_rows::<LinkStrengthRow>();
+        let text = written_and_read_back(
+            "link_strengths.csv",
+            "tube,interface,strength_normal_n,strength_tangential_n",
+            &rows,
+        );
+        // The bytes of the numbers as written before the row type: `{:e}` in column order.
+        let r = rows[0];
+        let line = format!(
+            "{:e},{:e},{:e},{:e}",
+            r.tube, r.interface, r.strength_normal_n, r.strength_tangential_n
+        );
+        assert_eq!(text.lines().nth(1), Some(line.as_str()));
+    }
+
+    #[test]
+    fn grading_rows_are_read_back_with_their_header() {
+        let rows = sample_rows::<GradingRow>();
+        let text = written_and_read_back(
+            "gsd_0.14MPa.csv",
+            "sieve_m,passing_min,passing_max,experimental_sieve",
+            &rows,
+        );
+        let r = rows[2];
+        let line = format!(
+            "{:e},{:e},{:e},{:e}",
+            r.sieve_m, r.passing_min, r.passing_max, r.experimental_sieve
+        );
+        assert_eq!(text.lines().nth(3), Some(line.as_str()));
+    }
+
+    #[test]
+    fn orientation_rows_are_read_back_with_their_header() {
+        let rows = sample_rows::<OrientationRow>();
+        let text = written_and_read_back(
+            "orientation_0.14MPa.csv",
+            "abs_cos_alpha,density,intact_tubes",
+            &rows,
+        );
+        let r = rows[1];
+        let line = format!("{:e},{:e},{:e}", r.abs_cos_alpha, r.density, r.intact_tubes);
+        assert_eq!(text.lines().nth(2), Some(line.as_str()));
+    }
+
+    #[test]
+    fn prediction_rows_give_the_bytes_of_the_hand_written_files() {
+        // `predict --e0`: the header and lines predict.rs formatted by hand before the row type.
+        let rows = sample_rows::<PredictionRow>();
+        let header = "strain_axial,breakage_ratio,void_ratio,modified_void_ratio";
+        let mut old = format!("{header}\n");
+        for p in &rows {
+            old += &format!(
+                "{:e},{:e},{:e},{:e}\n",
+                p.strain_axial, p.breakage_ratio, p.void_ratio, p.modified_void_ratio
+            );
+        }
+        assert_eq!(csv_text(&rows), old);
+        assert_eq!(written_and_read_back("prediction.csv", header, &rows), old);
+        // `predict --run`: the same four columns, then the paper's model and the simulated e*.
+        let rows = sample_rows::<RunPredictionRow>();
+        let mut old = format!(
+            "{header},breakage_ratio_paper,modified_void_ratio_paper,simulated_modified_void_ratio\n"
+        );
+        for p in &rows {
+            old += &format!(
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                p.strain_axial,
+                p.breakage_ratio,
+                p.void_ratio,
+                p.modified_void_ratio,
+                p.breakage_ratio_paper,
+                p.modified_void_ratio_paper,
+                p.simulated_modified_void_ratio
+            );
+        }
+        assert_eq!(csv_text(&rows), old);
+        let header = old.lines().next().unwrap();
+        assert_eq!(written_and_read_back("prediction.csv", header, &rows), old);
+        // A run's prediction reads as the model's four columns too (the plots read either).
+        let dir = std::env::temp_dir().join(format!("sc-rows-prediction-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("prediction.csv");
+        std::fs::write(&path, &old).unwrap();
+        let four: Vec<PredictionRow> = read_rows(&path).unwrap();
+        assert_eq!(four[1].modified_void_ratio, rows[1].modified_void_ratio);
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(
+            csv_text::<PredictionRow>(&[]),
+            "strain_axial,breakage_ratio,void_ratio,modified_void_ratio\n"
+        );
     }
 }

@@ -14,7 +14,7 @@ pub mod figure;
 
 pub use figure::{Figure, Legend, Series, Style};
 
-use crate::io::Table;
+use crate::io::{GradingRow, Table, read_rows};
 use std::path::{Path, PathBuf};
 
 fn line(label: &str, points: Vec<(f64, f64)>) -> Series {
@@ -152,21 +152,18 @@ fn oedometer_figures(dir: &Path, notes: &mut Vec<String>) -> Result<Vec<(String,
     ])
 }
 
-fn grading(t: &Table, stress: &str) -> Result<Figure, String> {
-    let sieve = t.column("sieve_m")?;
-    let upper: Vec<(f64, f64)> = sieve
+fn grading(rows: &[GradingRow], stress: &str) -> Figure {
+    let upper: Vec<(f64, f64)> = rows
         .iter()
-        .zip(t.column("passing_max")?)
-        .map(|(&s, p)| (s * 1e3, 100.0 * p))
+        .map(|r| (r.sieve_m * 1e3, 100.0 * r.passing_max))
         .collect();
-    let lower: Vec<f64> = t.column("passing_min")?.iter().map(|p| 100.0 * p).collect();
-    let experimental: Vec<f64> = sieve
+    let lower: Vec<f64> = rows.iter().map(|r| 100.0 * r.passing_min).collect();
+    let experimental: Vec<f64> = rows
         .iter()
-        .zip(t.column("experimental_sieve")?)
-        .filter(|(_, e)| *e != 0.0)
-        .map(|(&s, _)| s * 1e3)
+        .filter(|r| r.experimental_sieve != 0.0)
+        .map(|r| r.sieve_m * 1e3)
         .collect();
-    Ok(Figure {
+    Figure {
         title: format!("grading at {stress}"),
         x_label: "sieve opening (mm)".into(),
         y_label: "passing (% of mass)".into(),
@@ -178,7 +175,7 @@ fn grading(t: &Table, stress: &str) -> Result<Figure, String> {
         }],
         markers: Some(("experimental sieves".into(), experimental)),
         ..Figure::default()
-    })
+    }
 }
 
 fn orientation(t: &Table, stress: &str) -> Result<Figure, String> {
@@ -319,10 +316,8 @@ pub fn plot_run(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>), String> {
             .strip_prefix("gsd_")
             .and_then(|s| s.strip_suffix(".csv"))
         {
-            figures.push((
-                format!("grading_{stress}"),
-                grading(&Table::read(&p)?, stress)?,
-            ));
+            let rows = read_rows::<GradingRow>(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            figures.push((format!("grading_{stress}"), grading(&rows, stress)));
         } else if let Some(stress) = name
             .strip_prefix("orientation_")
             .and_then(|s| s.strip_suffix(".csv"))

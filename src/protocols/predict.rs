@@ -2,6 +2,7 @@
 
 use super::oedometer::read_series;
 use crate::analysis::prediction::{BreakageLine, fit_breakage_slope, predict};
+use crate::io::{PredictionRow, RunPredictionRow, csv_text};
 use crate::protocols::deposit::oedometer_shell;
 use std::io::Write;
 use std::path::Path;
@@ -9,8 +10,8 @@ use std::path::Path;
 /// Writes the prediction. With `run`: e0 and E0 from its summary.json (the model basis of its e*), strains
 /// from its oedometer.csv (the test's, from strain 0); output `run/prediction.csv` with two models side
 /// by side: the run's own phase-II line of b (slope and onset fitted, or `slope` through the origin if
-/// given) and the paper's b = 2 strain (Eq. 18). Without: `e0` is required, and the paper's line is used
-/// unless `slope` is given.
+/// given) and the paper's b = 2 strain (Eq. 18), rows [`RunPredictionRow`]. Without: `e0` is required,
+/// the paper's line is used unless `slope` is given, and the rows are [`PredictionRow`]s.
 pub fn run(
     run: Option<&Path>,
     e0: Option<f64>,
@@ -19,7 +20,6 @@ pub fn run(
     max_strain: f64,
     out: Option<&Path>,
 ) -> Result<(), String> {
-    let header = "strain_axial,breakage_ratio,void_ratio,modified_void_ratio";
     if let Some(dir) = run {
         if e0.is_some() || tube_void_ratio.is_some() || out.is_some() {
             return Err("predict: --run takes e0, E0 and the output place from the run; drop --e0, --tube-void-ratio and --out".into());
@@ -60,23 +60,23 @@ pub fn run(
             }
         };
         let path = dir.join("prediction.csv");
-        let mut text = format!(
-            "{header},breakage_ratio_paper,modified_void_ratio_paper,simulated_modified_void_ratio\n"
-        );
-        for r in &rows {
-            let p = predict(r.strain_axial, e0, line, big_e0);
-            let paper = predict(r.strain_axial, e0, BreakageLine::PAPER, big_e0);
-            text += &format!(
-                "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-                p.strain_axial,
-                p.breakage_ratio,
-                p.void_ratio,
-                p.modified_void_ratio,
-                paper.breakage_ratio,
-                paper.modified_void_ratio,
-                r.modified_void_ratio
-            );
-        }
+        let prediction: Vec<RunPredictionRow> = rows
+            .iter()
+            .map(|r| {
+                let p = predict(r.strain_axial, e0, line, big_e0);
+                let paper = predict(r.strain_axial, e0, BreakageLine::PAPER, big_e0);
+                RunPredictionRow {
+                    strain_axial: p.strain_axial,
+                    breakage_ratio: p.breakage_ratio,
+                    void_ratio: p.void_ratio,
+                    modified_void_ratio: p.modified_void_ratio,
+                    breakage_ratio_paper: paper.breakage_ratio,
+                    modified_void_ratio_paper: paper.modified_void_ratio,
+                    simulated_modified_void_ratio: r.modified_void_ratio,
+                }
+            })
+            .collect();
+        let text = csv_text(&prediction);
         std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         println!(
             "prediction: e0 = {e0:.4}, E0 = {big_e0:.4}, b = {:.3} (strain {:+.4}){}, and the paper's b = 2 strain -> {}",
@@ -102,15 +102,19 @@ pub fn run(
             "predict: --e0, --tube-void-ratio, --slope and --max-strain must be positive".into(),
         );
     }
-    let mut text = format!("{header}\n");
     let n = 140;
-    for k in 0..=n {
-        let p = predict(max_strain * k as f64 / n as f64, e0, line, big_e0);
-        text += &format!(
-            "{:e},{:e},{:e},{:e}\n",
-            p.strain_axial, p.breakage_ratio, p.void_ratio, p.modified_void_ratio
-        );
-    }
+    let prediction: Vec<PredictionRow> = (0..=n)
+        .map(|k| {
+            let p = predict(max_strain * k as f64 / n as f64, e0, line, big_e0);
+            PredictionRow {
+                strain_axial: p.strain_axial,
+                breakage_ratio: p.breakage_ratio,
+                void_ratio: p.void_ratio,
+                modified_void_ratio: p.modified_void_ratio,
+            }
+        })
+        .collect();
+    let text = csv_text(&prediction);
     match out {
         Some(path) => {
             std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
