@@ -218,3 +218,71 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
     });
     assert_same(&straight, &extended, "extended by a phase");
 }
+
+/// The rate control and the hold servo change the control state after a step's plate velocity is
+/// decided (the speed at an output step, the filtered stress at every step). A run split at output
+/// steps and inside a hold must still drive every step as the uninterrupted run does.
+#[test]
+fn an_inertial_run_split_at_output_steps_and_in_a_hold_writes_the_uninterrupted_bytes() {
+    let mut cfg = programme();
+    let o = &mut cfg.oedometer;
+    o.control = RateControl::Inertial;
+    o.inertial_target = 1e-3;
+    // Between 0.25 and 0.5 m/s: the speed changes (by 5 % an output step) while the run stays short.
+    o.min_plate_velocity = 0.25;
+    o.phases = vec![
+        Phase::Load {
+            until_strain: None,
+            until_stress: Some(5e4),
+        },
+        Phase::Hold {
+            stress: 5e4,
+            duration: 5e-4,
+        },
+        Phase::Load {
+            until_strain: Some(0.045),
+            until_stress: None,
+        },
+    ];
+    let straight = scratch("inertial-straight");
+    let total = pool(2).install(|| run(&cfg, &straight, false, None)).steps;
+    let rows = oedometer::read_series(&straight.join("oedometer.csv")).unwrap();
+    // The speed changes at the output steps: the case where a resumed step decided again would differ.
+    let mut speeds: Vec<u64> = rows
+        .iter()
+        .filter(|r| r.phase != 1.0)
+        .map(|r| r.plate_velocity_m_s.to_bits())
+        .collect();
+    speeds.sort_unstable();
+    speeds.dedup();
+    assert!(
+        speeds.len() >= 10,
+        "{} plate speeds in the loads",
+        speeds.len()
+    );
+    let hold: Vec<u64> = rows
+        .iter()
+        .filter(|r| r.phase == 1.0)
+        .map(|r| r.step as u64)
+        .collect();
+    assert!(hold.len() >= 4, "{} rows in the hold", hold.len());
+    let every = cfg.oedometer.output_every;
+    let mut splits = vec![
+        every * 5,
+        hold[1],
+        hold[1] + 1,
+        hold[hold.len() / 2] + 37,
+        (total / 2 / every) * every,
+        (total - 200) / every * every,
+    ];
+    splits.sort_unstable();
+    splits.dedup();
+    let chain = scratch("inertial-chain");
+    pool(2).install(|| {
+        for (k, &s) in splits.iter().enumerate() {
+            assert!(run(&cfg, &chain, k > 0, Some(s)).interrupted);
+        }
+        assert_eq!(run(&cfg, &chain, true, None).steps, total);
+    });
+    assert_same(&straight, &chain, &format!("inertial, split at {splits:?}"));
+}

@@ -86,19 +86,18 @@ pub struct Engine {
 impl Engine {
     /// Takes over a scene. Computes the critical step, checks or picks dt, finds the initial contacts and
     /// evaluates the initial forces.
+    ///
+    /// The parameters are the config's, validated there (`config::EngineConfig`); a value out of range
+    /// here is a bug of the caller and panics. What only the scene can tell (a shape with too many
+    /// features, a force-driven wall without mass, a fixed dt above the sample's critical step) is an
+    /// error.
     pub fn new(scene: Scene, params: EngineParams) -> Result<Self, EngineError> {
-        if !(params.skin > 0.0) {
-            return Err(EngineError::Invalid(format!(
-                "engine.skin = {} m must be > 0",
-                params.skin
-            )));
-        }
-        if !(0.0..1.0).contains(&params.cundall_damping) {
-            return Err(EngineError::Invalid(format!(
-                "engine.cundall_damping = {} must be in [0, 1)",
-                params.cundall_damping
-            )));
-        }
+        assert!(params.skin > 0.0, "skin = {} m must be > 0", params.skin);
+        assert!(
+            (0.0..1.0).contains(&params.cundall_damping),
+            "cundall_damping = {} must be in [0, 1)",
+            params.cundall_damping
+        );
         if let Some(s) = scene
             .shapes
             .iter()
@@ -159,19 +158,14 @@ impl Engine {
             .fold(f64::INFINITY, f64::min);
         let dt = match params.time_step {
             TimeStep::Auto { safety } => {
-                if !(safety > 0.0 && safety <= 1.0) {
-                    return Err(EngineError::Invalid(format!(
-                        "engine.dt_safety = {safety} must be in (0, 1]"
-                    )));
-                }
+                assert!(
+                    safety > 0.0 && safety <= 1.0,
+                    "dt_safety = {safety} must be in (0, 1]"
+                );
                 safety * critical_dt
             }
             TimeStep::Fixed(dt) => {
-                if !(dt > 0.0) {
-                    return Err(EngineError::Invalid(format!(
-                        "engine.dt = {dt} s must be > 0"
-                    )));
-                }
+                assert!(dt > 0.0, "dt = {dt} s must be > 0");
                 if dt > critical_dt {
                     return Err(EngineError::TimeStepTooLarge {
                         dt,

@@ -26,7 +26,7 @@ impl Cadence {
 
     /// Whether the output is due at `step`.
     pub fn due(self, step: u64) -> bool {
-        self.every > 0 && step % self.every == 0
+        self.every > 0 && step.is_multiple_of(self.every)
     }
 
     /// Whether the output is ever due.

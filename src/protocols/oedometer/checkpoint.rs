@@ -31,6 +31,11 @@ pub(super) struct Progress {
     /// a checkpoint taken after them, false for the final one, taken when the last phase ended before
     /// them (a run extended by appended phases writes them then, as the longer run does).
     pub observed: bool,
+    /// The plate velocity the step of an observed checkpoint was driven at, m/s: the resumed run drives
+    /// that step with it rather than deciding it again from a control state that has moved on (absent
+    /// from checkpoints written before it, whose resumed step is decided again).
+    #[serde(default)]
+    pub drive: Option<f64>,
     /// The initial height H0, m: the deposit's height, or the seated height once a `seat` phase has
     /// ended (None while it lasts).
     #[serde(default)]
@@ -118,9 +123,13 @@ impl Checkpoint {
             c.servo_stress,
             p.max_stress,
         ];
-        if numbers.iter().any(|x| !x.is_finite()) || !(c.speed > 0.0) {
+        if numbers.iter().any(|x| !x.is_finite())
+            || !(c.speed > 0.0)
+            || p.drive.is_some_and(|v| !v.is_finite())
+        {
             return Err(
-                "progress: a stress, time or speed is not finite (or the speed not > 0)".into(),
+                "progress: a stress, time, speed or drive is not finite (or the speed not > 0)"
+                    .into(),
             );
         }
         self.state.check().map_err(|e| format!("state: {e}"))

@@ -75,35 +75,44 @@ pub fn run(
     let mut interrupted = false;
     while test.progress.control.phase < phases {
         let obs = test.observe();
-        let h0 = test.progress.initial_height;
-        let decision = programme::decide(
-            &mut test.progress.control,
-            &cfg.oedometer,
-            h0,
-            test.deposit_height,
-            &obs,
-        )
-        .map_err(|e| RunError::Runtime(format!("{e}; outputs so far are in {}", out.display())))?;
-        let vz = match decision {
-            Decision::Ended(ended) => {
-                test.phase_ended(ended, &obs)?;
-                continue;
+        let step = test.engine.counters().steps;
+        // A resumed run's first step is the checkpoint's: its outputs are written, and it is driven as
+        // the run that wrote it drove it (the control state has moved on since that decision: the rate
+        // control's speed, the stress filters).
+        let resumed_step = test.resumed_at == Some(step);
+        let vz = match test.progress.drive.filter(|_| resumed_step) {
+            Some(vz) => vz,
+            None => {
+                let decision = programme::decide(
+                    &mut test.progress.control,
+                    &cfg.oedometer,
+                    test.progress.initial_height,
+                    test.deposit_height,
+                    &obs,
+                )
+                .map_err(|e| {
+                    RunError::Runtime(format!("{e}; outputs so far are in {}", out.display()))
+                })?;
+                match decision {
+                    Decision::Ended(ended) => {
+                        test.phase_ended(ended, &obs)?;
+                        continue;
+                    }
+                    Decision::Drive(vz) => vz,
+                }
             }
-            Decision::Drive(vz) => vz,
         };
         test.engine.wall_mut(TOP).drive = [
             AxisDrive::Velocity(0.0),
             AxisDrive::Velocity(0.0),
             AxisDrive::Velocity(vz),
         ];
-        let step = test.engine.counters().steps;
-        // A resumed run has already written the outputs of its first step.
-        if test.resumed_at != Some(step) {
+        if !resumed_step {
             if Cadence::every(cfg.oedometer.output_every).due(step) {
                 test.record_row(&obs, vz)?;
             }
             test.snapshot()?;
-            if test.checkpoint_or_stop(opts)? {
+            if test.checkpoint_or_stop(opts, vz)? {
                 interrupted = true;
                 break;
             }
@@ -164,7 +173,7 @@ impl<'a> Test<'a> {
         let (progress, csv, history) = if opts.resume {
             let checkpoint_path = checkpoint_in(out).ok_or_else(|| {
                 RunError::input(
-                    &out.join(CHECKPOINT_FILE),
+                    out.join(CHECKPOINT_FILE),
                     "no checkpoint to resume from: run without --resume to start the test",
                 )
             })?;
@@ -194,6 +203,7 @@ impl<'a> Test<'a> {
                 max_stress: 0.0,
                 unload_records: Vec::new(),
                 observed: false,
+                drive: None,
                 initial_height: (!matches!(o.phases[0], Phase::Seat { .. })).then_some(h0),
                 seat_rows: Vec::new(),
             };
@@ -400,10 +410,12 @@ impl<'a> Test<'a> {
         Ok(())
     }
 
-    /// Writes the checkpoint of this step (`observed`: its outputs are written).
-    fn checkpoint(&mut self, observed: bool) -> Result<(), RunError> {
+    /// Writes the checkpoint of this step: `drive`, the plate velocity of a step whose outputs are
+    /// written, or None for the final checkpoint (taken when the last phase ended, before them).
+    fn checkpoint(&mut self, drive: Option<f64>) -> Result<(), RunError> {
         self.progress.csv_bytes = self.csv.bytes()?;
-        self.progress.observed = observed;
+        self.progress.observed = drive.is_some();
+        self.progress.drive = drive;
         write_checkpoint(
             self.out,
             self.cfg,
@@ -416,19 +428,19 @@ impl<'a> Test<'a> {
 
     /// The regular checkpoint, and the stop asked for by `--stop-after-steps` or
     /// `--stop-after-minutes` (true: stop here).
-    fn checkpoint_or_stop(&mut self, opts: &RunOptions) -> Result<bool, RunError> {
+    fn checkpoint_or_stop(&mut self, opts: &RunOptions, vz: f64) -> Result<bool, RunError> {
         let step = self.engine.counters().steps;
         // Step 0 has nothing to keep: the run starts from its sample.
         let regular = step > 0 && Cadence::every(self.cfg.oedometer.checkpoint_every).due(step);
         if regular {
-            self.checkpoint(true)?;
+            self.checkpoint(Some(vz))?;
         }
         let stop = opts.stop_after_steps.is_some_and(|n| step >= n)
             || opts
                 .stop_after_wall
                 .is_some_and(|t| self.started.elapsed() >= t);
         if stop && !regular {
-            self.checkpoint(true)?;
+            self.checkpoint(Some(vz))?;
         }
         Ok(stop)
     }
@@ -437,7 +449,7 @@ impl<'a> Test<'a> {
     fn finish(mut self, interrupted: bool) -> Result<OedometerSummary, RunError> {
         self.status.finish();
         if !interrupted {
-            self.checkpoint(false)?;
+            self.checkpoint(None)?;
         }
         let rows = read_series(&self.out.join("oedometer.csv"))?;
         let strains: Vec<f64> = rows.iter().map(|r| r.strain_axial).collect();

@@ -25,8 +25,8 @@ pub struct Control {
     /// Whether the seat's approach has ended (absent from checkpoints written before approaches).
     #[serde(default)]
     pub approach_over: bool,
-    /// The step whose stress `servo_stress` last took in. A resumed run decides its first step again
-    /// (the checkpoint was written after that decision); this keeps it from filtering that step twice.
+    /// The step whose stress `servo_stress` last took in: a run resumed from a checkpoint without the
+    /// progress' `drive` (written by 5f0bc4a) decides that step again, and must not filter it twice.
     #[serde(default)]
     pub filtered_step: Option<u64>,
 }
