@@ -8,7 +8,8 @@
 #
 # Packed: every file of RUN but plots/ and vtk/; files above 1 MB (the sample, link_strengths.csv) go
 # through zstd -19 and get a .zst suffix. The checkpoint is already compressed (checkpoint.cbor.zst) and
-# is copied as it is. oedometer.csv stays plain text, so that git stores each part as appended lines.
+# is copied as it is. oedometer.csv stays plain text at any size, so that git stores each part as
+# appended lines.
 set -euo pipefail
 usage() { echo "usage: $0 pack|unpack RUN" >&2; exit 2; }
 [ $# -eq 2 ] || usage
@@ -22,7 +23,7 @@ case "$cmd" in
     (cd "$run" && find . -type f ! -path './plots/*' ! -path './vtk/*' ! -name '*.tmp' | sort) |
     while IFS= read -r f; do
       mkdir -p "$tmp/$(dirname "$f")"
-      if [[ "$f" == *.zst ]] || [ "$(stat -c %s "$run/$f")" -le 1000000 ]; then
+      if [[ "$f" == *.zst ]] || [[ "$f" == ./oedometer.csv ]] || [ "$(stat -c %s "$run/$f")" -le 1000000 ]; then
         cp "$run/$f" "$tmp/$f"
       elif [ -e "$state/$f.zst" ] && zstd -q -d -c "$state/$f.zst" | cmp -s - "$run/$f"; then
         cp "$state/$f.zst" "$tmp/$f.zst"   # unchanged since the last pack (the sample): not compressed again

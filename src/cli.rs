@@ -78,8 +78,9 @@ enum Command {
         /// Stop after this many steps in total, writing a checkpoint (to split a run; resume later).
         #[arg(long)]
         stop_after_steps: Option<u64>,
-        /// Stop after this many minutes of wall time in this invocation, writing a checkpoint (for a
-        /// session or a batch job with a time limit; the outputs do not depend on where it stops).
+        /// Stop after this many minutes of wall time in this invocation (counted from its start, the
+        /// deposit included), writing a checkpoint (for a session or a batch job with a time limit;
+        /// the outputs do not depend on where it stops).
         #[arg(long, value_name = "MINUTES")]
         stop_after_minutes: Option<f64>,
     },
@@ -329,15 +330,17 @@ fn run_command(cli: Cli) -> Result<(), String> {
             stop_after_steps,
             stop_after_minutes,
         } => {
-            let stop_after_wall = stop_after_minutes
+            // Counted from here: the deposit and the sample's reading are part of the invocation.
+            let started = std::time::Instant::now();
+            let stop_at = stop_after_minutes
                 .map(|m| {
-                    if m.is_finite() && m > 0.0 {
-                        Ok(std::time::Duration::from_secs_f64(m * 60.0))
-                    } else {
-                        Err(format!(
-                            "--stop-after-minutes {m}: give a number of minutes > 0"
-                        ))
-                    }
+                    std::time::Duration::try_from_secs_f64(m * 60.0)
+                        .ok()
+                        .filter(|d| !d.is_zero())
+                        .and_then(|d| started.checked_add(d))
+                        .ok_or_else(|| {
+                            format!("--stop-after-minutes {m}: give a number of minutes > 0 (at most a few years)")
+                        })
                 })
                 .transpose()?;
             let cfg: oedometer::OedometerConfig =
@@ -361,7 +364,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
             let opts = oedometer::RunOptions {
                 resume,
                 stop_after_steps,
-                stop_after_wall,
+                stop_at,
                 progress,
             };
             let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {

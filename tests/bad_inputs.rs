@@ -391,6 +391,14 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     ),
     (
         "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4, approach = { velocity = 2.0, until_stress = 1e3 } }, { action = \"load\", until_strain = 0.1 }]\n",
+        &[
+            "oedometer.phases[0].approach.velocity",
+            "max_plate_velocity",
+        ],
+    ),
+    (
+        "oedometer",
         "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4, approach = { velocity = 0.5, until_stress = 2e4 } }, { action = \"load\", until_strain = 0.1 }]\n",
         &["oedometer.phases[0].approach.until_stress", "below"],
     ),

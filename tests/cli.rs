@@ -3,6 +3,7 @@
 mod common;
 use common::{assert_one_line_error, assert_success, bin, run_in};
 use shellcrush::config::Model;
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -231,4 +232,18 @@ fn a_closed_stdout_ends_the_run_without_a_panic() {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_wall_time_limit_that_is_no_duration_is_rejected() {
+    for (k, minutes) in ["0", "-5", "1e300", "nan"].iter().enumerate() {
+        let arg = format!("--stop-after-minutes={minutes}");
+        let out = run_in(
+            &scratch(&format!("minutes-{k}")),
+            "oedometer",
+            "",
+            &[OsStr::new(&arg)],
+        );
+        assert_one_line_error(&out, &["--stop-after-minutes"]);
+    }
 }

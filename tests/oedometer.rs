@@ -288,23 +288,38 @@ fn a_seat_phase_sets_h0_where_the_plate_reaches_the_seating_stress() {
     assert!((s.final_strain - 0.02).abs() < 2e-3, "{}", s.final_strain);
 
     // Split inside the seat and resumed: the same bytes.
-    let split = scratch("seat-split");
     let seat_steps = seating.last().unwrap()[15] as u64;
-    let stop = RunOptions {
-        stop_after_steps: Some(seat_steps / 2 + 1),
+    assert_split_is_exact(&cfg, sample, &dir, seat_steps / 2 + 1, "seat-split");
+}
+
+/// Runs `cfg` stopped after `stop` steps in the scratch directory `name`, resumes it to the end, and
+/// asserts that its rows and final checkpoint are those of the uninterrupted run in `straight`.
+fn assert_split_is_exact(
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    straight: &Path,
+    stop: u64,
+    name: &str,
+) {
+    let split = scratch(name);
+    let stopped = RunOptions {
+        stop_after_steps: Some(stop),
         ..RunOptions::default()
     };
-    let sb = oedometer::run(&cfg, sample, &split, &stop).unwrap();
-    assert!(sb.interrupted);
+    assert!(
+        oedometer::run(cfg, sample, &split, &stopped)
+            .unwrap()
+            .interrupted
+    );
     let resume = RunOptions {
         resume: true,
         ..RunOptions::default()
     };
-    oedometer::run(&cfg, sample, &split, &resume).unwrap();
+    oedometer::run(cfg, sample, &split, &resume).unwrap();
     for f in ["oedometer.csv", oedometer::CHECKPOINT_FILE] {
         assert!(
-            std::fs::read(dir.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
-            "{f} differs after a split in the seat"
+            std::fs::read(straight.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
+            "{f} differs after a split at step {stop} ({name})"
         );
     }
 }
@@ -365,27 +380,8 @@ fn a_seat_approach_crosses_the_heap_at_its_speed_then_seats_at_the_plate_speed_a
         steps(&slow)
     );
     // Split inside the approach and resumed: the same bytes.
-    let split = scratch("approach-split");
-    let stop = RunOptions {
-        stop_after_steps: Some(fast[approach_rows / 2].step as u64 + 1),
-        ..RunOptions::default()
-    };
-    assert!(
-        oedometer::run(&cfg, sample, &split, &stop)
-            .unwrap()
-            .interrupted
-    );
-    let resume = RunOptions {
-        resume: true,
-        ..RunOptions::default()
-    };
-    oedometer::run(&cfg, sample, &split, &resume).unwrap();
-    for f in ["oedometer.csv", oedometer::CHECKPOINT_FILE] {
-        assert!(
-            std::fs::read(dir.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(),
-            "{f} differs after a split in the approach"
-        );
-    }
+    let stop = fast[approach_rows / 2].step as u64 + 1;
+    assert_split_is_exact(&cfg, sample, &dir, stop, "approach-split");
 }
 
 #[test]

@@ -171,7 +171,7 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
         loop {
             let opts = RunOptions {
                 resume: parts > 0,
-                stop_after_wall: Some(budget),
+                stop_at: Some(std::time::Instant::now() + budget),
                 ..RunOptions::default()
             };
             parts += 1;

@@ -29,7 +29,8 @@ pub fn write_compressed_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(
 }
 
 /// Reads a file written by [`write_compressed_atomic`], or, when it does not start as a zstd frame
-/// does, the same value as JSON (the form earlier versions wrote). The error says what failed.
+/// does and is not named `.zst`, the same value as JSON (the form earlier versions wrote). The error
+/// says what failed.
 pub fn read_compressed_or_json<T: DeserializeOwned>(path: &Path) -> Result<T, String> {
     let file = std::fs::File::open(path).map_err(|e| format!("cannot read it: {e}"))?;
     let mut reader = BufReader::new(file);
@@ -39,6 +40,8 @@ pub fn read_compressed_or_json<T: DeserializeOwned>(path: &Path) -> Result<T, St
         let z = zstd::Decoder::with_buffer(reader).map_err(|e| format!("zstd: {e}"))?;
         ciborium::from_reader(z)
             .map_err(|e| format!("not a whole CBOR record ({e}): the file is cut or corrupt"))
+    } else if path.extension().is_some_and(|x| x == "zst") {
+        Err("not a zstd file: it is cut or corrupt".into())
     } else {
         serde_json::from_reader(reader).map_err(|e| format!("{e}"))
     }

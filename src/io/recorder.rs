@@ -21,9 +21,6 @@ impl Cadence {
         Self { every: steps }
     }
 
-    /// Never due.
-    pub const NEVER: Self = Self::every(0);
-
     /// Whether the output is due at `step`.
     pub fn due(self, step: u64) -> bool {
         self.every > 0 && step.is_multiple_of(self.every)
@@ -122,7 +119,8 @@ mod tests {
         let c = Cadence::every(3);
         let due: Vec<u64> = (0..10).filter(|&s| c.due(s)).collect();
         assert_eq!(due, [0, 3, 6, 9]);
-        assert!((0..10).all(|s| !Cadence::NEVER.due(s)));
-        assert!(Cadence::NEVER.is_never() && !c.is_never());
+        let never = Cadence::every(0);
+        assert!((0..10).all(|s| !never.due(s)));
+        assert!(never.is_never() && !c.is_never());
     }
 }

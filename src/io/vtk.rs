@@ -90,12 +90,7 @@ impl VtkSeries {
         self.snapshots = self.entries.iter().filter(|e| e.2 == 0).count();
     }
 
-    /// Snapshots written so far.
-    pub fn snapshots(&self) -> usize {
-        self.snapshots
-    }
-
-    /// Writes the engine's current state as snapshot number `snapshots()` and rewrites the collection.
+    /// Writes the engine's current state as the next snapshot and rewrites the collection.
     pub fn snapshot(&mut self, engine: &Engine) -> Result<(), OutputError> {
         let k = self.snapshots;
         let t = engine.time();

@@ -112,13 +112,16 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
         "the shear test needs an interface at 0 and at 180 degrees",
     )?;
     let (scene, _, _) = single_tube_scene(&model, 0.0)?;
-    let p = &cfg.shear.0;
+    let control = cfg.control();
     let (upper, lower): (Vec<usize>, Vec<usize>) =
         (0..scene.bodies.len()).partition(|&i| scene.bodies[i].position.y > 0.0);
     let mut grips = Vec::new();
-    grips.extend(upper.iter().map(|&i| (i, DVec3::new(p.velocity, 0.0, 0.0))));
+    grips.extend(
+        upper
+            .iter()
+            .map(|&i| (i, DVec3::new(control.velocity, 0.0, 0.0))),
+    );
     grips.extend(lower.iter().map(|&i| (i, DVec3::ZERO)));
-    let control = cfg.control();
     let strength = model
         .nominal_strength()
         .map_err(RunError::Config)?
@@ -126,7 +129,7 @@ pub fn run(cfg: &ShearConfig, out: Option<&Path>, progress: bool) -> Result<Test
     let frame = ShearBox {
         upper,
         lower,
-        velocity: p.velocity,
+        velocity: control.velocity,
     };
     run_test(
         "shear",

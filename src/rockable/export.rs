@@ -236,7 +236,7 @@ pub fn export_oedometer(
         }
     }
     cfg.validate(None).map_err(RunError::Config)?;
-    let model = Model::new(&sample.tube, &cfg.links, &cfg.contact, &cfg.engine);
+    let model = cfg.model(sample);
     let v = o.plate_velocity;
     let h0 = cell.top - cell.bottom;
     write_case(sample, &model, out, |case| {

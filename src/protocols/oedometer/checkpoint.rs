@@ -1,21 +1,23 @@
 //! Checkpoints: the config, the protocol state and the engine state, written atomically as compressed
 //! CBOR (`checkpoint.cbor.zst`), read back and checked against the run that resumes them.
 //!
-//! Earlier versions wrote the same record as pretty JSON (`checkpoint.json`, about 110 MB for the
+//! Earlier versions wrote the same record as pretty JSON (`checkpoint.json`, 114 MB for the
 //! 2,000-tube main job); a run with only that file still resumes, and its next checkpoint replaces it.
 
 use super::config::OedometerConfig;
 use super::programme::Control;
 use super::summary::UnloadRecord;
 use crate::engine::state::EngineState;
-use crate::io::Sample;
+use crate::io::{OedometerRow, Row, Sample};
 use crate::io::{read_compressed_or_json, write_compressed_atomic};
 use crate::protocols::RunError;
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// Protocol state carried by checkpoints: the programme's control state and what the outputs have
-/// reached. Its JSON keeps the flat layout of version 2 (the control's fields first).
+/// reached. Its serde layout (CBOR, or the JSON of earlier versions) is the flat one of version 2,
+/// the control's fields first.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub(super) struct Progress {
     #[serde(flatten)]
@@ -41,7 +43,8 @@ pub(super) struct Progress {
     #[serde(default)]
     pub initial_height: Option<f64>,
     /// Rows of a `seat` phase while it lasts, with the plate gap H in place of the strain, as the bits
-    /// of their numbers (JSON has no infinity, and the inertial number at zero stress is one).
+    /// of their numbers (so that the JSON form holds them too: JSON has no infinity, and the inertial
+    /// number at zero stress is one).
     #[serde(default)]
     pub seat_rows: Vec<Vec<u64>>,
 }
@@ -56,6 +59,55 @@ fn extends(cfg: &OedometerConfig, old: &OedometerConfig) -> bool {
     let mut prefix = cfg.clone();
     prefix.oedometer.phases.truncate(n);
     prefix == *old
+}
+
+/// The first key at which the resolved config `now` differs from `then` (the checkpoint's), with what
+/// differs there, to name it in the refusal.
+fn config_difference(now: &OedometerConfig, then: &OedometerConfig) -> Option<(String, String)> {
+    fn walk(now: &Value, then: &Value, key: &str) -> Option<(String, String)> {
+        let sub = |k: &str| {
+            if key.is_empty() {
+                k.to_string()
+            } else {
+                format!("{key}.{k}")
+            }
+        };
+        match (now, then) {
+            (Value::Object(a), Value::Object(b)) => a
+                .iter()
+                .find_map(|(k, v)| match b.get(k) {
+                    Some(w) => walk(v, w, &sub(k)),
+                    None => Some((sub(k), "absent in the checkpoint's config".into())),
+                })
+                .or_else(|| {
+                    b.keys()
+                        .find(|k| !a.contains_key(*k))
+                        .map(|k| (sub(k), "set in the checkpoint's config, absent here".into()))
+                }),
+            (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
+                .iter()
+                .zip(b)
+                .enumerate()
+                .find_map(|(i, (v, w))| walk(v, w, &format!("{key}[{i}]"))),
+            (Value::Array(a), Value::Array(b)) => Some((
+                key.to_string(),
+                format!(
+                    "{} entries here, {} in the checkpoint's config",
+                    a.len(),
+                    b.len()
+                ),
+            )),
+            _ => (now != then).then(|| {
+                (
+                    key.to_string(),
+                    format!("{now} here, {then} in the checkpoint's config"),
+                )
+            }),
+        }
+    }
+    let now = serde_json::to_value(now).ok()?;
+    let then = serde_json::to_value(then).ok()?;
+    walk(&now, &then, "")
 }
 
 /// Checkpoint file: config, protocol state and engine state.
@@ -77,7 +129,11 @@ impl Checkpoint {
     /// names the first bad record.
     pub fn check(&self, cfg: &OedometerConfig, sample: &Sample, csv: &Path) -> Result<(), String> {
         if !extends(cfg, &self.config) {
-            return Err("the config differs from the one the checkpoint was written with; resume with the same config (or the same with phases appended)".into());
+            let at = config_difference(cfg, &self.config)
+                .map_or(String::new(), |(key, why)| format!(" at {key} ({why})"));
+            return Err(format!(
+                "the config differs from the one the checkpoint was written with{at}; resume with the same config (or the same with phases appended)"
+            ));
         }
         if self.n_tubes != sample.n_tubes {
             return Err(format!(
@@ -131,6 +187,17 @@ impl Checkpoint {
                 "progress: a stress, time, speed or drive is not finite (or the speed not > 0)"
                     .into(),
             );
+        }
+        if let Some(k) = p
+            .seat_rows
+            .iter()
+            .position(|r| r.len() != OedometerRow::COLUMNS.len())
+        {
+            return Err(format!(
+                "progress.seat_rows[{k}] has {} numbers for the {} columns of oedometer.csv",
+                p.seat_rows[k].len(),
+                OedometerRow::COLUMNS.len()
+            ));
         }
         self.state.check().map_err(|e| format!("state: {e}"))
     }
@@ -193,8 +260,45 @@ pub(super) fn write_checkpoint(
     write_compressed_atomic(&dir.join(CHECKPOINT_FILE), &cp)?;
     let old = dir.join(JSON_CHECKPOINT_FILE);
     if old.exists() {
-        std::fs::remove_file(&old)
-            .map_err(|e| RunError::input(&old, format!("cannot remove the old checkpoint: {e}")))?;
+        std::fs::remove_file(&old).map_err(|e| {
+            RunError::Runtime(format!(
+                "cannot remove the old checkpoint {} ({e}); the new one is written: remove the old one by hand",
+                old.display()
+            ))
+        })?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocols::oedometer::config::Phase;
+
+    #[test]
+    fn a_refused_config_names_the_first_key_that_differs() {
+        let then = OedometerConfig::default();
+        let mut now = then.clone();
+        assert_eq!(config_difference(&now, &then), None);
+        now.contact.sector.mu = 0.5;
+        let (key, why) = config_difference(&now, &then).unwrap();
+        assert_eq!(key, "contact.sector.mu");
+        assert!(
+            why.contains("0.5 here") && why.contains("0.3 in the checkpoint"),
+            "{why}"
+        );
+        let mut now = then.clone();
+        now.oedometer.phases[0] = Phase::Seat {
+            stress: 1e4,
+            approach: None,
+        };
+        let (key, why) = config_difference(&now, &then).unwrap();
+        assert_eq!(key, "oedometer.phases[0].approach");
+        assert!(why.contains("set in the checkpoint"), "{why}");
+        let mut now = then.clone();
+        now.oedometer.phases.pop();
+        let (key, why) = config_difference(&now, &then).unwrap();
+        assert_eq!(key, "oedometer.phases");
+        assert!(why.contains("3 entries here, 4"), "{why}");
+    }
 }

@@ -200,7 +200,8 @@ impl Default for OedometerConfig {
 }
 
 impl OedometerConfig {
-    pub(super) fn model<'a>(&'a self, sample: &'a Sample) -> Model<'a> {
+    /// The model part of the config for `sample`'s tube (everything but `[oedometer]`).
+    pub fn model<'a>(&'a self, sample: &'a Sample) -> Model<'a> {
         Model::new(&sample.tube, &self.links, &self.contact, &self.engine)
     }
 
@@ -314,6 +315,14 @@ impl OedometerConfig {
                     if let Some(a) = approach {
                         positive(&name("approach.velocity"), a.velocity, "m/s")?;
                         positive(&name("approach.until_stress"), a.until_stress, "Pa")?;
+                        if a.velocity > o.max_plate_velocity {
+                            return Err(format!(
+                                "{} = {} m/s is above oedometer.max_plate_velocity = {} m/s, the bound of every plate speed; lower it or raise max_plate_velocity",
+                                name("approach.velocity"),
+                                a.velocity,
+                                o.max_plate_velocity
+                            ));
+                        }
                         if a.velocity < o.plate_velocity {
                             return Err(format!(
                                 "{} = {} m/s is slower than oedometer.plate_velocity = {} m/s: an approach is the faster part of the seat; raise it or drop the approach",

@@ -56,9 +56,11 @@ pub struct RunOptions {
     pub resume: bool,
     /// Stop (after writing a checkpoint) once this many steps have been taken in total, as if killed.
     pub stop_after_steps: Option<u64>,
-    /// Stop (after writing a checkpoint) once this invocation has run this long; where it stops
-    /// changes no output, since a resume continues exactly.
-    pub stop_after_wall: Option<std::time::Duration>,
+    /// Stop (after writing a checkpoint) at the first step once the wall clock has passed this
+    /// instant (the CLI's `--stop-after-minutes` counts from the start of the invocation, deposit
+    /// and sample reading included); where it stops changes no output, since a resume continues
+    /// exactly.
+    pub stop_at: Option<Instant>,
     /// Show a progress bar.
     pub progress: bool,
 }
@@ -170,7 +172,7 @@ impl<'a> Test<'a> {
         let o = &cfg.oedometer;
         ensure_dir(out)?;
         let csv_path = out.join("oedometer.csv");
-        let (progress, csv, history) = if opts.resume {
+        let (mut progress, csv, history) = if opts.resume {
             let checkpoint_path = checkpoint_in(out).ok_or_else(|| {
                 RunError::input(
                     out.join(CHECKPOINT_FILE),
@@ -215,6 +217,11 @@ impl<'a> Test<'a> {
             )
         };
         let resumed_at = (opts.resume && progress.observed).then(|| engine.counters().steps);
+        if let (Some(step), None) = (resumed_at, progress.drive) {
+            // A checkpoint without `drive` (written before it existed): its step is decided again, and
+            // the stress filters have taken that step in already.
+            progress.control.filtered_step = Some(step);
+        }
         // Snapshots written after the checkpoint are written again by the resumed run.
         let snapshots = Snapshots::open(
             Some(out),
@@ -436,9 +443,7 @@ impl<'a> Test<'a> {
             self.checkpoint(Some(vz))?;
         }
         let stop = opts.stop_after_steps.is_some_and(|n| step >= n)
-            || opts
-                .stop_after_wall
-                .is_some_and(|t| self.started.elapsed() >= t);
+            || opts.stop_at.is_some_and(|t| Instant::now() >= t);
         if stop && !regular {
             self.checkpoint(Some(vz))?;
         }

@@ -2,8 +2,6 @@
 //! (height, top stress, time), the phase either goes on with a plate velocity or ends. A pure function
 //! of the observation and the control state, so that each rule is tested alone.
 
-#[cfg(test)]
-use super::config::Approach;
 use super::config::{OedometerParams, Phase};
 use serde::{Deserialize, Serialize};
 
@@ -92,7 +90,8 @@ pub enum Ended {
 
 /// Advances the programme by one observation. `h0` is the initial height (None while seating) and
 /// `deposit_height` the height strains count from until then. The error is the one-line reason why the
-/// phase cannot end (a target not reached by `max_strain`, the plate leaving the sample).
+/// phase cannot end (a target not reached by `max_strain`, the plate leaving the sample, a seat's
+/// approach that ended past the seat's stress).
 pub fn decide(
     control: &mut Control,
     params: &OedometerParams,
@@ -213,6 +212,7 @@ fn filter_stress(control: &mut Control, params: &OedometerParams, obs: &Observat
 
 #[cfg(test)]
 mod tests {
+    use super::super::config::Approach;
     use super::*;
 
     fn params(phases: Vec<Phase>) -> OedometerParams {
