@@ -1,6 +1,6 @@
-//! A CSV file of numbers read whole, its columns by name: what figures, comparisons and summaries
-//! read when they need a few columns of any series (the typed rows of [`super::rows`] are for the files
-//! whose every column the reader uses).
+//! A CSV file of numbers read whole, its columns by name: what figures and batch summaries read when
+//! they pick a few columns of a series by name, including files of other versions or programs. Code
+//! that computes with a file this crate writes reads it as its typed row ([`super::rows`]).
 
 use std::path::{Path, PathBuf};
 
