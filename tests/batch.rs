@@ -1,4 +1,4 @@
-//! `shellcrush batch`: sweep expansion (factorial, zip, ranges, two-stage routing), one-line errors for
+//! `shellcrush batch`: sweep expansion (factorial, zip, one at a time, ranges, two-stage routing), one-line errors for
 //! bad sweeps before any run starts, a two-run oedometer batch with one child killed by SIGKILL and
 //! resumed by the next call, and the Slurm job array (its scripts run as a task would).
 
@@ -126,6 +126,30 @@ fn factorial_zip_and_ranges_expand_to_checked_runs() {
     assert_eq!(t["contact"]["sector"]["mu"].as_float(), Some(0.3));
     assert_eq!(t["tube"]["n_axial"].as_integer(), Some(3));
     assert_eq!(plan.runs[2].dir, dir.join("o/runs/r002-mu-0.3_n_axial-3"));
+    // One at a time: one base run, then each other value alone, named by the parameter it moves.
+    write_files(
+        &dir,
+        &[(
+            "sweep.toml",
+            "command = \"urc\"\nconfig = \"urc.toml\"\ncombine = \"one-at-a-time\"\n\
+             [[parameter]]\nkey = \"links.strength_ratio\"\nvalues = [0.34, 1.0, 1.7]\n\
+             [[parameter]]\nkey = \"links.strength_normal\"\nvalues = [190.0, 92.4]\n",
+        )],
+    );
+    let plan = Plan::new(&dir.join("sweep.toml"), Some(&dir.join("o"))).unwrap();
+    let ids: Vec<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        [
+            "r000-base",
+            "r001-strength_ratio-1.0",
+            "r002-strength_ratio-1.7",
+            "r003-strength_normal-92.4",
+        ]
+    );
+    let t = &plan.runs[3].stages[0].table;
+    assert_eq!(t["links"]["strength_ratio"].as_float(), Some(0.34));
+    assert_eq!(t["links"]["strength_normal"].as_float(), Some(92.4));
 }
 
 #[test]
@@ -179,7 +203,7 @@ fn deposit_and_oedometer_keys_go_to_their_stage() {
 fn bad_sweeps_fail_in_one_line_before_any_run() {
     let dir = scratch("bad");
     write_files(&dir, &[("urc.toml", URC_BASE), ("sample.json", "{}")]);
-    let cases: [(&str, &[&str]); 9] = [
+    let cases: [(&str, &[&str]); 10] = [
         (
             "command = \"oedometer\"\nsample = \"sample.json\"\n[[parameter]]\nkey = \"links.strenght_ratio\"\nvalues = [1.0]\n",
             &[
@@ -224,6 +248,10 @@ fn bad_sweeps_fail_in_one_line_before_any_run() {
         (
             "command = \"urc\"\nconfig = \"urc.toml\"\n",
             &["no [[parameter]]"],
+        ),
+        (
+            "command = \"urc\"\ncombine = \"one-at-a-time\"\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0, 1.5, 2.0]\n",
+            &["one-at-a-time", "\"links.q\" repeats its first value 2.0"],
         ),
     ];
     for (sweep, needles) in cases {
@@ -496,6 +524,43 @@ fn slurm_array_runs_each_run_as_a_task_and_a_job_collects_the_summary() {
     assert_png(&dir.join("out/overlay.png"), (900, 600));
     let out = batch(&dir, &["--run-index", "3"]);
     assert_one_line_error(&out, &["--run-index 3", "3 runs"]);
+}
+
+#[test]
+fn a_one_at_a_time_batch_overlays_each_parameter_with_the_shared_base_run() {
+    let dir = scratch("one-at-a-time");
+    write_files(
+        &dir,
+        &[
+            ("urc.toml", URC_BASE),
+            (
+                "sweep.toml",
+                "command = \"urc\"\nconfig = \"urc.toml\"\ncombine = \"one-at-a-time\"\n\
+                 [[parameter]]\nkey = \"links.strength_normal\"\nvalues = [85.0, 80.0]\n\
+                 [[parameter]]\nkey = \"links.strength_ratio\"\nvalues = [0.34, 1.0]\n",
+            ),
+        ],
+    );
+    assert_success(&batch(&dir, &["--jobs", "2"]));
+    let rows = summary_rows(&dir.join("out/summary.csv"));
+    let ids: Vec<&str> = rows.iter().map(|r| r["run"].as_str()).collect();
+    assert_eq!(
+        ids,
+        ["r000-base", "r001-strength_normal-80.0", "r002-strength_ratio-1.0"]
+    );
+    assert!(rows.iter().all(|r| r["status"] == "done"));
+    for stem in [
+        "overlay",
+        "overlay_links_strength_normal",
+        "overlay_links_strength_ratio",
+    ] {
+        assert_png(&dir.join(format!("out/{stem}.png")), (900, 600));
+        assert_svg(&dir.join(format!("out/{stem}.svg")), (900, 600));
+    }
+    // Each parameter's figure holds the base run and that parameter's runs, not the other's.
+    let ratio = std::fs::read_to_string(dir.join("out/overlay_links_strength_ratio.svg")).unwrap();
+    assert!(ratio.contains("r000-base") && ratio.contains("r002-strength_ratio-1.0"));
+    assert!(!ratio.contains("r001-strength_normal-80.0"));
 }
 
 /// The path of `program` on PATH.

@@ -109,8 +109,7 @@ impl Plan {
                 values,
             });
         }
-        let combos = combinations(&swept, file.combine)
-            .map_err(|e| format!("{origin}: combine = \"zip\": {e}"))?;
+        let combos = combinations(&swept, file.combine).map_err(|e| format!("{origin}: {e}"))?;
         let out = out.map_or_else(|| default_out(sweep), Path::to_path_buf);
         let keys: Vec<String> = swept.iter().map(|s| s.key.clone()).collect();
         // A parameter with one value is a fixed setting of every run: it names no run.
@@ -127,7 +126,16 @@ impl Plan {
                 .zip(combo)
                 .map(|(s, &k)| (s.key.clone(), s.values[k].clone()))
                 .collect();
-            let id = format!("r{i:0width$}-{}", label(&names, &parameters));
+            // One at a time, a run is named by the parameter it moves off its first value.
+            let named: Vec<Option<String>> = match file.combine {
+                Combine::OneAtATime => names
+                    .iter()
+                    .zip(combo)
+                    .map(|(n, &k)| n.clone().filter(|_| k > 0))
+                    .collect(),
+                _ => names.clone(),
+            };
+            let id = format!("r{i:0width$}-{}", label(&named, &parameters));
             let run_dir = out.join("runs").join(&id);
             let mut tables: Vec<toml::Table> = bases.iter().map(|b| b.1.clone()).collect();
             for (s, &k) in swept.iter().zip(combo) {
@@ -366,11 +374,29 @@ fn combinations(swept: &[Swept], combine: Combine) -> Result<Vec<Vec<usize>>, St
                 })
                 .collect()
         })),
+        Combine::OneAtATime => {
+            if let Some(s) = swept.iter().find(|s| s.values[1..].contains(&s.values[0])) {
+                return Err(format!(
+                    "combine = \"one-at-a-time\": parameter \"{}\" repeats its first value {}: that run would be the base run again; remove the repeat",
+                    s.key,
+                    super::parameter::value_text(&s.values[0])
+                ));
+            }
+            let base = vec![0; swept.len()];
+            let moved = swept.iter().enumerate().flat_map(|(i, s)| {
+                (1..s.values.len()).map(move |k| {
+                    let mut c = vec![0; swept.len()];
+                    c[i] = k;
+                    c
+                })
+            });
+            Ok(std::iter::once(base).chain(moved).collect())
+        }
         Combine::Zip => {
             let n = swept[0].values.len();
             if let Some(s) = swept.iter().find(|s| s.values.len() != n) {
                 return Err(format!(
-                    "parameter \"{}\" has {} values and \"{}\" {n}: zipped parameters need as many values each",
+                    "combine = \"zip\": parameter \"{}\" has {} values and \"{}\" {n}: zipped parameters need as many values each",
                     s.key,
                     s.values.len(),
                     swept[0].key
@@ -449,6 +475,17 @@ mod tests {
         assert!(e.contains("\"b\" has 3 values and \"a\" 2"), "{e}");
         let z = combinations(&[swept("a", 3), swept("b", 3)], Combine::Zip).unwrap();
         assert_eq!(z, [[0, 0], [1, 1], [2, 2]]);
+    }
+
+    #[test]
+    fn one_at_a_time_moves_each_parameter_off_a_shared_base_run() {
+        let s = [swept("a", 3), swept("b", 1), swept("c", 2)];
+        let o = combinations(&s, Combine::OneAtATime).unwrap();
+        assert_eq!(o, [[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 0, 1]]);
+        let mut repeat = swept("a", 3);
+        repeat.values[2] = repeat.values[0].clone();
+        let e = combinations(&[repeat], Combine::OneAtATime).unwrap_err();
+        assert!(e.contains("\"a\" repeats its first value 0"), "{e}");
     }
 
     #[test]

@@ -123,10 +123,10 @@ impl Runner<'_> {
         } else {
             "from scratch"
         };
+        let attempt = next_attempt(&state.attempts, stage.protocol.name());
         let header = format!(
-            "== {} attempt {} of run {}, {how}, {started} ==\n",
+            "== {} attempt {attempt} of run {}, {how}, {started} ==\n",
             stage.protocol.name(),
-            state.attempts.len() + 1,
             run.id
         );
         let stdout = log(&stage.dir.join("stdout.log"), &header)?;
@@ -174,6 +174,12 @@ impl Runner<'_> {
             println!("{line}");
         }
     }
+}
+
+/// The number of the next attempt of `stage`, counted among that stage's attempts only (a run's
+/// first oedometer attempt is its first, after the deposit's).
+fn next_attempt(attempts: &[Attempt], stage: &str) -> usize {
+    1 + attempts.iter().filter(|a| a.stage == stage).count()
 }
 
 /// Opens a log for appending (earlier attempts stay above) and writes the attempt's header.
@@ -225,5 +231,26 @@ fn describe(status: ExitStatus, dir: &Path) -> String {
             }
         }
         None => "ended without an exit code".into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attempts_are_counted_per_stage() {
+        let attempt = |stage: &str| Attempt {
+            stage: stage.into(),
+            resumed: false,
+            pid: 1,
+            started: String::new(),
+            wall_time_s: None,
+            exit: None,
+        };
+        let a = [attempt("deposit"), attempt("oedometer")];
+        assert_eq!(next_attempt(&a[..1], "oedometer"), 1);
+        assert_eq!(next_attempt(&a, "oedometer"), 2);
+        assert_eq!(next_attempt(&a, "deposit"), 2);
     }
 }

@@ -1,6 +1,8 @@
 //! OUT/summary.csv (one row per run: its id, parameters, status and key results) and the overlay
 //! figures of the finished runs' curves (OUT/overlay.png and .svg, and for oedometer sweeps
-//! OUT/overlay_breakage and OUT/overlay_modified_void_ratio), drawn with [`crate::plot::Figure`].
+//! OUT/overlay_breakage and OUT/overlay_modified_void_ratio; a one-at-a-time sweep also draws them for
+//! each parameter, the base run and the runs moving it: OUT/overlay_<key>), drawn with
+//! [`crate::plot::Figure`].
 //!
 //! Stress plateau (`stress_plateau_pa`): the median top-plate stress over the rows of the virgin loading
 //! branch (strain at its running maximum, so unload-reload loops are left out) whose breakage ratio lies
@@ -10,6 +12,7 @@
 use super::plan::{Plan, RunPlan};
 use super::stage::Protocol;
 use super::state::{RunState, Status};
+use super::sweep::Combine;
 use crate::io::Table;
 use crate::plot::{Figure, Series, Style};
 use serde::Deserialize;
@@ -288,8 +291,42 @@ pub fn write(plan: &Plan, states: &[RunState]) -> Result<Vec<PathBuf>, String> {
     if done.is_empty() {
         return Ok(written);
     }
+    written.extend(save_overlays(protocol, &done, &plan.out, None)?);
+    if plan.combine == Combine::OneAtATime {
+        // A figure per parameter: the base run and the runs that move that parameter alone.
+        let base = &plan.runs[0];
+        for (i, key) in plan.keys.iter().enumerate() {
+            let group: Vec<&RunPlan> = done
+                .iter()
+                .copied()
+                .filter(|r| {
+                    r.parameters
+                        .iter()
+                        .zip(&base.parameters)
+                        .enumerate()
+                        .all(|(j, (p, q))| j == i || p.1 == q.1)
+                })
+                .collect();
+            if group.len() > 1 {
+                written.extend(save_overlays(protocol, &group, &plan.out, Some(key))?);
+            }
+        }
+    }
+    Ok(written)
+}
+
+/// Draws the overlays of `protocol` for `runs` into OUT/{stem}.png and .svg, or, for the study of
+/// one parameter `key`, into OUT/{stem}_{key with '.' as '_'} with the key in the title.
+fn save_overlays(
+    protocol: Protocol,
+    runs: &[&RunPlan],
+    out: &Path,
+    key: Option<&str>,
+) -> Result<Vec<PathBuf>, String> {
+    let suffix = key.map_or(String::new(), |k| format!("_{}", k.replace('.', "_")));
+    let mut written = Vec::new();
     for o in overlays(protocol) {
-        let series = done
+        let series = runs
             .iter()
             .map(|r| {
                 let t = Table::read(&r.measured().dir.join(o.file))?;
@@ -301,14 +338,14 @@ pub fn write(plan: &Plan, states: &[RunState]) -> Result<Vec<PathBuf>, String> {
             })
             .collect::<Result<Vec<_>, String>>()?;
         let fig = Figure {
-            title: o.title.into(),
+            title: key.map_or(o.title.into(), |k| format!("{}: {k}", o.title)),
             x_label: o.x_label.into(),
             y_label: o.y_label.into(),
             log_y: o.log_y,
             series,
             ..Figure::default()
         };
-        written.extend(fig.save(&plan.out.join(o.stem))?);
+        written.extend(fig.save(&out.join(format!("{}{suffix}", o.stem)))?);
     }
     Ok(written)
 }

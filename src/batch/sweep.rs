@@ -50,6 +50,10 @@ pub enum Combine {
     Factorial,
     /// The i-th values of every parameter together (all lists of one length).
     Zip,
+    /// A base run with every parameter at its first value, then one run for each other value of
+    /// each parameter, the rest at their first values: the one-factor-at-a-time study of a
+    /// sensitivity analysis, whose base run is not repeated for every parameter.
+    OneAtATime,
 }
 
 /// A sweep file. Paths are relative to the file.
@@ -66,7 +70,7 @@ pub struct SweepFile {
     pub oedometer_config: Option<PathBuf>,
     /// Sample of an oedometer sweep (required) or a urc sweep (optional).
     pub sample: Option<PathBuf>,
-    /// "factorial" (default) or "zip".
+    /// "factorial" (default), "zip" or "one-at-a-time".
     pub combine: Combine,
     /// `--threads` of every run (default 1).
     pub threads_per_run: Option<usize>,

@@ -172,7 +172,7 @@ impl CsvSeries {
 pub mod compressed;
 pub use compressed::{read_compressed_or_json, write_compressed_atomic};
 pub mod recorder;
-pub use recorder::{Cadence, Recorder, Snapshots};
+pub use recorder::{Cadence, Periodic, Recorder, Snapshots};
 pub mod rows;
 pub use rows::{
     GradingRow, LinkStrengthRow, OedometerRow, OrientationRow, PredictionRow, Row,

@@ -1,7 +1,8 @@
 //! Periodic outputs. A [`Cadence`] says when an output is due, a [`Recorder`] what it writes of the
 //! engine (YADE's PeriodicEngine, a LAMMPS dump). Every protocol takes its periodic decisions (series
 //! rows, ParaView snapshots, status lines, checkpoints) through a cadence, and writes its ParaView
-//! series through the one recorder, [`Snapshots`].
+//! series through the one recorder, [`Snapshots`]; [`Periodic`] keeps the bookkeeping every periodic
+//! output shares (the single-shell load series is one too).
 
 use super::OutputError;
 use super::vtk::VtkSeries;
@@ -50,14 +51,53 @@ pub trait Recorder {
     }
 }
 
-/// The ParaView series of a run (DIR/NAME.pvd and DIR/vtk), or nothing when the run has no output
-/// directory or its `vtk_every` is 0.
-pub struct Snapshots {
-    series: Option<VtkSeries>,
+/// A periodic output's bookkeeping, shared by every kind of output: its writer (`None` when the run
+/// has no output directory or never writes it), its cadence, and the step it last wrote, so that the
+/// final write is not a second copy of a row or snapshot already written at that step.
+pub struct Periodic<W> {
+    writer: Option<W>,
     cadence: Cadence,
-    /// The step of the last snapshot written.
+    /// The step of the last write.
     last_step: Option<u64>,
 }
+
+impl<W> Periodic<W> {
+    /// An output that writes through `writer` (none: nothing is written) on `cadence`.
+    pub fn new(writer: Option<W>, cadence: Cadence) -> Self {
+        Self {
+            writer,
+            cadence,
+            last_step: None,
+        }
+    }
+
+    /// When it writes.
+    pub fn cadence(&self) -> Cadence {
+        self.cadence
+    }
+
+    /// Whether its last write was at `step`.
+    pub fn wrote_at(&self, step: u64) -> bool {
+        self.last_step == Some(step)
+    }
+
+    /// Writes with `write` (nothing without a writer) and records `step` as the last write.
+    pub fn write_with<E>(
+        &mut self,
+        step: u64,
+        write: impl FnOnce(&mut W) -> Result<(), E>,
+    ) -> Result<(), E> {
+        if let Some(w) = &mut self.writer {
+            write(w)?;
+        }
+        self.last_step = Some(step);
+        Ok(())
+    }
+}
+
+/// The ParaView series of a run (DIR/NAME.pvd and DIR/vtk), or nothing when the run has no output
+/// directory or its `vtk_every` is 0.
+pub type Snapshots = Periodic<VtkSeries>;
 
 impl Snapshots {
     /// The series `name` in `dir`, a snapshot every `every` steps. With `resume_at = Some(t)`, the
@@ -80,16 +120,12 @@ impl Snapshots {
             }
             _ => None,
         };
-        Ok(Self {
-            series,
-            cadence,
-            last_step: None,
-        })
+        Ok(Self::new(series, cadence))
     }
 
     /// Writes the final state, unless the snapshot of this step is already written.
     pub fn write_final(&mut self, engine: &Engine) -> Result<(), OutputError> {
-        if self.last_step != Some(engine.counters().steps) {
+        if !self.wrote_at(engine.counters().steps) {
             self.write(engine)?;
         }
         Ok(())
@@ -102,11 +138,7 @@ impl Recorder for Snapshots {
     }
 
     fn write(&mut self, engine: &Engine) -> Result<(), OutputError> {
-        if let Some(s) = &mut self.series {
-            s.snapshot(engine)?;
-            self.last_step = Some(engine.counters().steps);
-        }
-        Ok(())
+        self.write_with(engine.counters().steps, |s| s.snapshot(engine))
     }
 }
 
@@ -122,5 +154,30 @@ mod tests {
         let never = Cadence::every(0);
         assert!((0..10).all(|s| !never.due(s)));
         assert!(never.is_never() && !c.is_never());
+    }
+
+    #[test]
+    fn a_periodic_output_remembers_its_last_write_with_or_without_a_writer() {
+        let mut rows: Periodic<Vec<u64>> = Periodic::new(Some(Vec::new()), Cadence::every(2));
+        assert!(!rows.wrote_at(0));
+        for step in [0, 2, 3] {
+            rows.write_with(step, |w| {
+                w.push(step);
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+        }
+        assert!(rows.wrote_at(3) && !rows.wrote_at(2));
+        assert_eq!(rows.writer.as_deref(), Some(&[0, 2, 3][..]));
+        // A failed write is not recorded as written.
+        assert_eq!(rows.write_with(4, |_| Err("full")), Err("full"));
+        assert!(rows.wrote_at(3));
+        let mut none: Periodic<Vec<u64>> = Periodic::new(None, Cadence::every(0));
+        none.write_with(5, |w| {
+            w.push(5);
+            Ok::<(), ()>(())
+        })
+        .unwrap();
+        assert!(none.wrote_at(5) && none.cadence().is_never());
     }
 }

@@ -24,28 +24,9 @@ use std::path::Path;
 
 /// `[shear]` section: the test's stopping and output settings, with `velocity` the speed of the upper
 /// half-box and the displacements those of the halves relative to each other.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 #[serde(transparent)]
 pub struct ShearParams(pub TestControl);
-
-impl Default for ShearParams {
-    fn default() -> Self {
-        Self(default_control())
-    }
-}
-
-/// The shear test's stopping and output settings.
-pub fn default_control() -> TestControl {
-    TestControl {
-        velocity: 0.01,
-        max_displacement: 1.0e-3,
-        stop_fragments: 2,
-        collapse_force_fraction: 0.01,
-        collapse_window: 1e-4,
-        output_every: 100,
-        vtk_every: 0,
-    }
-}
 
 /// A shear run: the model and the `[shear]` section.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]

@@ -5,7 +5,7 @@ use crate::config::Model;
 use crate::engine::EngineParams;
 use crate::engine::{Engine, EngineState};
 use crate::io::{
-    Cadence, CsvSeries, Recorder, Row, SingleShellRow, Snapshots, StatusLine, ensure_dir,
+    Cadence, CsvSeries, Periodic, Recorder, Row, SingleShellRow, Snapshots, StatusLine, ensure_dir,
     write_json_atomic,
 };
 use crate::math::{DQuat, DVec3};
@@ -28,10 +28,7 @@ pub trait LoadFrame {
 /// velocity `plate_velocity`). A key a section lacks is the shear test's default, the one section
 /// read as this type.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(
-    deny_unknown_fields,
-    default = "crate::protocols::shear::default_control"
-)]
+#[serde(deny_unknown_fields, default)]
 pub struct TestControl {
     /// Driving velocity, m/s.
     pub velocity: f64,
@@ -47,6 +44,21 @@ pub struct TestControl {
     pub output_every: usize,
     /// Write a ParaView snapshot (DIR/{name}.pvd, DIR/vtk) every this many steps (0: none).
     pub vtk_every: u64,
+}
+
+/// The shear test's settings: `[shear]` is the one section read as this type (URC maps its own).
+impl Default for TestControl {
+    fn default() -> Self {
+        Self {
+            velocity: 0.01,
+            max_displacement: 1.0e-3,
+            stop_fragments: 2,
+            collapse_force_fraction: 0.01,
+            collapse_window: 1e-4,
+            output_every: 100,
+            vtk_every: 0,
+        }
+    }
 }
 
 /// One interface that broke during the test.
@@ -176,7 +188,7 @@ pub fn run_test(
     let link_k = params.link_law.k_normal;
     let kinds: Vec<InterfaceKind> = scene.interfaces.iter().map(|i| i.kind).collect();
     let mut engine = test_engine(params, scene, walls, grips, initial)?;
-    let mut series = LoadSeries::open(out, name, control.output_every as u64)?;
+    let mut series = open_load_series(out, name, control.output_every as u64)?;
     let total_steps = (control.max_displacement / (control.velocity * engine.dt())).ceil() as u64;
     let mut status = StatusLine::new(
         progress,
@@ -190,7 +202,7 @@ pub fn run_test(
     let mut broken: Vec<BrokenInterface> = Vec::new();
     let mut low_since: Option<f64> = None;
     let started = Instant::now();
-    series.write(&engine, frame, 0.0, 0)?;
+    write_load_row(&mut series, &engine, frame, 0.0, 0)?;
     let mut snapshots = Snapshots::open(out, name, control.vtk_every, None)?;
     snapshots.write(&engine)?;
     // Fragments change only when an interface breaks: count them then, not every step.
@@ -216,8 +228,8 @@ pub fn run_test(
         if !engine.broken_last_step().is_empty() {
             fragments = engine.fragments();
         }
-        if series.cadence.due(step) || !engine.broken_last_step().is_empty() {
-            series.write(&engine, frame, d, broken.len())?;
+        if series.cadence().due(step) || !engine.broken_last_step().is_empty() {
+            write_load_row(&mut series, &engine, frame, d, broken.len())?;
         }
         snapshots.observe(&engine)?;
         if STATUS_EVERY.due(step) {
@@ -234,8 +246,8 @@ pub fn run_test(
     status.finish();
     let wall_time = started.elapsed().as_secs_f64();
     let d_final = frame.displacement(&engine);
-    if series.last_step != Some(engine.counters().steps) {
-        series.write(&engine, frame, d_final, broken.len())?;
+    if !series.wrote_at(engine.counters().steps) {
+        write_load_row(&mut series, &engine, frame, d_final, broken.len())?;
     }
     let summary = TestSummary {
         test: name.to_string(),
@@ -266,53 +278,42 @@ pub fn run_test(
 
 /// The load series of a test (DIR/{name}.csv): a row every `output_every` steps, at every break and
 /// at the end; nothing without an output directory.
-struct LoadSeries {
-    csv: Option<CsvSeries>,
-    cadence: Cadence,
-    /// The step of the last row.
-    last_step: Option<u64>,
+type LoadSeries = Periodic<CsvSeries>;
+
+/// The load series `name` in `out`, a row every `every` steps.
+fn open_load_series(out: Option<&Path>, name: &str, every: u64) -> Result<LoadSeries, RunError> {
+    let csv = match out {
+        Some(dir) => {
+            ensure_dir(dir)?;
+            let path = dir.join(format!("{name}.csv"));
+            Some(CsvSeries::create(&path, SingleShellRow::COLUMNS)?)
+        }
+        None => None,
+    };
+    Ok(Periodic::new(csv, Cadence::every(every)))
 }
 
-impl LoadSeries {
-    fn open(out: Option<&Path>, name: &str, every: u64) -> Result<Self, RunError> {
-        let csv = match out {
-            Some(dir) => {
-                ensure_dir(dir)?;
-                let path = dir.join(format!("{name}.csv"));
-                Some(CsvSeries::create(&path, SingleShellRow::COLUMNS)?)
-            }
-            None => None,
+/// Writes the row of the engine's step at displacement `d` with `broken` interfaces broken.
+fn write_load_row(
+    series: &mut LoadSeries,
+    e: &Engine,
+    frame: &dyn LoadFrame,
+    d: f64,
+    broken: usize,
+) -> Result<(), RunError> {
+    series.write_with(e.counters().steps, |csv| {
+        let (ft, fb) = frame.forces(e);
+        let row = SingleShellRow {
+            time_s: e.time(),
+            displacement_m: d,
+            force_top_n: ft,
+            force_bottom_n: fb,
+            broken_interfaces: broken as f64,
+            kinetic_energy_j: e.kinetic_energy(),
         };
-        Ok(Self {
-            csv,
-            cadence: Cadence::every(every),
-            last_step: None,
-        })
-    }
-
-    /// The row of the engine's step at displacement `d` with `broken` interfaces broken.
-    fn write(
-        &mut self,
-        e: &Engine,
-        frame: &dyn LoadFrame,
-        d: f64,
-        broken: usize,
-    ) -> Result<(), RunError> {
-        if let Some(csv) = &mut self.csv {
-            let (ft, fb) = frame.forces(e);
-            let row = SingleShellRow {
-                time_s: e.time(),
-                displacement_m: d,
-                force_top_n: ft,
-                force_bottom_n: fb,
-                broken_interfaces: broken as f64,
-                kinetic_energy_j: e.kinetic_energy(),
-            };
-            csv.row(&row.values())?;
-        }
-        self.last_step = Some(e.counters().steps);
-        Ok(())
-    }
+        csv.row(&row.values())
+    })?;
+    Ok(())
 }
 
 /// The engine of a single-shell test: the scene between `walls`, from `initial` if given, with the

@@ -253,91 +253,104 @@ impl OedometerConfig {
             positive("oedometer.stress_levels", s, "Pa")?;
         }
         for (k, p) in o.phases.iter().enumerate() {
-            let name = |key: &str| format!("oedometer.phases[{k}].{key}");
-            match p {
-                Phase::Load {
-                    until_strain,
-                    until_stress,
-                } => {
-                    if until_strain.is_none() && until_stress.is_none() {
-                        return Err(format!(
-                            "oedometer.phases[{k}]: a load needs until_strain or until_stress"
-                        ));
-                    }
-                    if let Some(s) = until_strain {
-                        within(name("until_strain"), *s)?;
-                    }
-                    if let Some(s) = until_stress {
-                        positive(&name("until_stress"), *s, "Pa")?;
-                    }
+            p.validate(k, o, &within)?;
+        }
+        Ok(())
+    }
+}
+
+impl Phase {
+    /// Checks phase `k` of `o`'s programme; `within` checks a strain against the sample's limit.
+    fn validate(
+        &self,
+        k: usize,
+        o: &OedometerParams,
+        within: &dyn Fn(String, f64) -> Result<(), String>,
+    ) -> Result<(), String> {
+        let name = |key: &str| format!("oedometer.phases[{k}].{key}");
+        match self {
+            Phase::Load {
+                until_strain,
+                until_stress,
+            } => {
+                if until_strain.is_none() && until_stress.is_none() {
+                    return Err(format!(
+                        "oedometer.phases[{k}]: a load needs until_strain or until_stress"
+                    ));
                 }
-                Phase::Unload {
-                    until_stress,
-                    until_stress_fraction,
-                    until_strain,
-                } => {
-                    let given = [
-                        until_stress.is_some(),
-                        until_stress_fraction.is_some(),
-                        until_strain.is_some(),
-                    ];
-                    if given.iter().filter(|&&g| g).count() != 1 {
-                        return Err(format!(
-                            "oedometer.phases[{k}]: an unload needs exactly one of until_stress, until_stress_fraction, until_strain"
-                        ));
-                    }
-                    if let Some(s) = until_stress {
-                        non_negative(&name("until_stress"), *s, "Pa")?;
-                    }
-                    if let Some(f) = until_stress_fraction
-                        && !(0.0..1.0).contains(f)
-                    {
-                        return Err(format!(
-                            "{} = {f} must be in [0, 1)",
-                            name("until_stress_fraction")
-                        ));
-                    }
-                    if let Some(s) = until_strain {
-                        non_negative(&name("until_strain"), *s, "-")?;
-                    }
+                if let Some(s) = until_strain {
+                    within(name("until_strain"), *s)?;
                 }
-                Phase::Hold { stress, duration } => {
-                    positive(&name("stress"), *stress, "Pa")?;
-                    positive(&name("duration"), *duration, "s")?;
+                if let Some(s) = until_stress {
+                    positive(&name("until_stress"), *s, "Pa")?;
                 }
-                Phase::Seat { stress, approach } => {
-                    if k > 0 {
+            }
+            Phase::Unload {
+                until_stress,
+                until_stress_fraction,
+                until_strain,
+            } => {
+                let given = [
+                    until_stress.is_some(),
+                    until_stress_fraction.is_some(),
+                    until_strain.is_some(),
+                ];
+                if given.iter().filter(|&&g| g).count() != 1 {
+                    return Err(format!(
+                        "oedometer.phases[{k}]: an unload needs exactly one of until_stress, until_stress_fraction, until_strain"
+                    ));
+                }
+                if let Some(s) = until_stress {
+                    non_negative(&name("until_stress"), *s, "Pa")?;
+                }
+                if let Some(f) = until_stress_fraction
+                    && !(0.0..1.0).contains(f)
+                {
+                    return Err(format!(
+                        "{} = {f} must be in [0, 1)",
+                        name("until_stress_fraction")
+                    ));
+                }
+                if let Some(s) = until_strain {
+                    non_negative(&name("until_strain"), *s, "-")?;
+                }
+            }
+            Phase::Hold { stress, duration } => {
+                positive(&name("stress"), *stress, "Pa")?;
+                positive(&name("duration"), *duration, "s")?;
+            }
+            Phase::Seat { stress, approach } => {
+                if k > 0 {
+                    return Err(format!(
+                        "oedometer.phases[{k}] is a seat: only the first phase can seat the plate; move it first or drop it"
+                    ));
+                }
+                positive(&name("stress"), *stress, "Pa")?;
+                if let Some(a) = approach {
+                    positive(&name("approach.velocity"), a.velocity, "m/s")?;
+                    positive(&name("approach.until_stress"), a.until_stress, "Pa")?;
+                    if a.velocity > o.max_plate_velocity {
                         return Err(format!(
-                            "oedometer.phases[{k}] is a seat: only the first phase can seat the plate; move it first or drop it"
+                            "{} = {} m/s is above oedometer.max_plate_velocity = {} m/s, the bound of every plate speed; lower it or raise max_plate_velocity",
+                            name("approach.velocity"),
+                            a.velocity,
+                            o.max_plate_velocity
                         ));
                     }
-                    positive(&name("stress"), *stress, "Pa")?;
-                    if let Some(a) = approach {
-                        positive(&name("approach.velocity"), a.velocity, "m/s")?;
-                        positive(&name("approach.until_stress"), a.until_stress, "Pa")?;
-                        if a.velocity > o.max_plate_velocity {
-                            return Err(format!(
-                                "{} = {} m/s is above oedometer.max_plate_velocity = {} m/s, the bound of every plate speed; lower it or raise max_plate_velocity",
-                                name("approach.velocity"),
-                                a.velocity,
-                                o.max_plate_velocity
-                            ));
-                        }
-                        if a.velocity < o.plate_velocity {
-                            return Err(format!(
-                                "{} = {} m/s is slower than oedometer.plate_velocity = {} m/s: an approach is the faster part of the seat; raise it or drop the approach",
-                                name("approach.velocity"),
-                                a.velocity,
-                                o.plate_velocity
-                            ));
-                        }
-                        if a.until_stress >= *stress {
-                            return Err(format!(
-                                "{} = {:e} Pa is not below the seat's stress {stress:e} Pa: the approach must end before the seat does",
-                                name("approach.until_stress"),
-                                a.until_stress
-                            ));
-                        }
+                    if a.velocity < o.plate_velocity {
+                        return Err(format!(
+                            "{} = {} m/s is slower than oedometer.plate_velocity = {} m/s: an approach is the faster part of the seat; raise it or drop the approach",
+                            name("approach.velocity"),
+                            a.velocity,
+                            o.plate_velocity
+                        ));
+                    }
+                    if a.until_stress >= *stress {
+                        return Err(format!(
+                            "{} = {:e} Pa is not below the seat's stress {stress:e} Pa: the approach must end before the seat does",
+                            name("approach.until_stress"),
+                            a.until_stress
+                        ));
                     }
                 }
             }

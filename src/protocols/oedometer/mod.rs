@@ -110,7 +110,7 @@ pub fn run(
             AxisDrive::Velocity(vz),
         ];
         if !resumed_step {
-            if Cadence::every(cfg.oedometer.output_every).due(step) {
+            if test.rows.due(step) {
                 test.record_row(&obs, vz)?;
             }
             test.snapshot()?;
@@ -140,6 +140,10 @@ struct Test<'a> {
     tube_scale: TubeScale,
     progress: Progress,
     csv: CsvSeries,
+    /// When a row of oedometer.csv is due (`output_every`).
+    rows: Cadence,
+    /// When a regular checkpoint is due (`checkpoint_every`).
+    checkpoints: Cadence,
     /// The rows written, for the virgin modulus before an unload.
     history: Vec<OedometerRow>,
     snapshots: Snapshots,
@@ -252,6 +256,8 @@ impl<'a> Test<'a> {
             tube_scale,
             progress,
             csv,
+            rows: Cadence::every(o.output_every),
+            checkpoints: Cadence::every(o.checkpoint_every),
             history,
             snapshots,
             status: StatusLine::new(
@@ -438,7 +444,7 @@ impl<'a> Test<'a> {
     fn checkpoint_or_stop(&mut self, opts: &RunOptions, vz: f64) -> Result<bool, RunError> {
         let step = self.engine.counters().steps;
         // Step 0 has nothing to keep: the run starts from its sample.
-        let regular = step > 0 && Cadence::every(self.cfg.oedometer.checkpoint_every).due(step);
+        let regular = step > 0 && self.checkpoints.due(step);
         if regular {
             self.checkpoint(Some(vz))?;
         }
