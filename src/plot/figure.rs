@@ -98,6 +98,12 @@ fn plain(v: f64) -> String {
     }
 }
 
+/// A tick of a linear axis spanning `span`: [`plain`], with a tick that is zero but for the round-off
+/// of the mesh's steps (a 1.4e-17 seen on a strain axis from -0.1) written 0.
+fn linear_tick(v: f64, span: f64) -> String {
+    plain(if v.abs() <= 1e-9 * span.abs() { 0.0 } else { v })
+}
+
 static FONT: std::sync::Once = std::sync::Once::new();
 
 fn register_font() {
@@ -186,13 +192,14 @@ impl Figure {
         let xr = Self::range(all().map(|p| p.0));
         let yr = Self::range(all().map(|p| p.1));
         let (log_x, log_y) = (self.log_x, self.log_y);
-        let tick = |v: f64, log: bool| {
+        let tick = |v: f64, log: bool, span: f64| {
             if log {
                 two_significant(10f64.powf(v))
             } else {
-                plain(v)
+                linear_tick(v, span)
             }
         };
+        let (x_span, y_span) = (xr.end - xr.start, yr.end - yr.start);
         let mut chart = ChartBuilder::on(&root)
             .caption(&self.title, ("sans-serif", 22))
             .margin(18)
@@ -203,8 +210,8 @@ impl Figure {
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .x_label_formatter(&|v| tick(*v, log_x))
-            .y_label_formatter(&|v| tick(*v, log_y))
+            .x_label_formatter(&|v| tick(*v, log_x, x_span))
+            .y_label_formatter(&|v| tick(*v, log_y, y_span))
             .label_style(("sans-serif", 14))
             .draw()?;
         if let Some((label, xs)) = &self.markers {
@@ -275,5 +282,7 @@ mod tests {
         assert_eq!(plain(0.25), "0.25");
         assert_eq!(plain(-0.0), "0");
         assert_eq!(plain(2.0e-5), "2.0e-5");
+        assert_eq!(linear_tick(1.4e-17, 0.18), "0");
+        assert_eq!(linear_tick(2.0e-5, 0.18), "2.0e-5");
     }
 }
