@@ -546,7 +546,11 @@ fn a_one_at_a_time_batch_overlays_each_parameter_with_the_shared_base_run() {
     let ids: Vec<&str> = rows.iter().map(|r| r["run"].as_str()).collect();
     assert_eq!(
         ids,
-        ["r000-base", "r001-strength_normal-80.0", "r002-strength_ratio-1.0"]
+        [
+            "r000-base",
+            "r001-strength_normal-80.0",
+            "r002-strength_ratio-1.0"
+        ]
     );
     assert!(rows.iter().all(|r| r["status"] == "done"));
     for stem in [
