@@ -21,6 +21,9 @@ pub struct RunPlan {
     pub dir: PathBuf,
     /// Its stages, in order.
     pub stages: Vec<Stage>,
+    /// One at a time: the index (in the sweep's keys) of the parameter this run moves off its first
+    /// value. None for the base run, and for runs of the other combinations.
+    pub moved: Option<usize>,
 }
 
 /// The sweep, resolved.
@@ -126,6 +129,10 @@ impl Plan {
                 .zip(combo)
                 .map(|(s, &k)| (s.key.clone(), s.values[k].clone()))
                 .collect();
+            let moved = match file.combine {
+                Combine::OneAtATime => combo.iter().position(|&k| k > 0),
+                _ => None,
+            };
             // One at a time, a run is named by the parameter it moves off its first value.
             let named: Vec<Option<String>> = match file.combine {
                 Combine::OneAtATime => names
@@ -156,6 +163,7 @@ impl Plan {
                 parameters,
                 dir: run_dir,
                 stages,
+                moved,
             });
         }
         Ok(Plan {

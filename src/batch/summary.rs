@@ -294,18 +294,11 @@ pub fn write(plan: &Plan, states: &[RunState]) -> Result<Vec<PathBuf>, String> {
     written.extend(save_overlays(protocol, &done, &plan.out, None)?);
     if plan.combine == Combine::OneAtATime {
         // A figure per parameter: the base run and the runs that move that parameter alone.
-        let base = &plan.runs[0];
         for (i, key) in plan.keys.iter().enumerate() {
             let group: Vec<&RunPlan> = done
                 .iter()
                 .copied()
-                .filter(|r| {
-                    r.parameters
-                        .iter()
-                        .zip(&base.parameters)
-                        .enumerate()
-                        .all(|(j, (p, q))| j == i || p.1 == q.1)
-                })
+                .filter(|r| r.moved.is_none_or(|m| m == i))
                 .collect();
             if group.len() > 1 {
                 written.extend(save_overlays(protocol, &group, &plan.out, Some(key))?);

@@ -8,7 +8,7 @@
 
 use super::bodies::BodyStore;
 use super::contacts::SubContact;
-use super::implicit_damping::DampingMatrix;
+use super::implicit_damping::{DampingMatrix, KickBody, kick_forces};
 use super::links::Link;
 use super::wall_contacts::WallContact;
 use crate::math::{DVec3, Vec3};
@@ -17,6 +17,12 @@ use rayon::prelude::*;
 
 /// Bodies below this count are reduced on one thread.
 const PARALLEL_MIN: usize = 2048;
+
+/// Bodies reduced together: their kicks are then solved side by side.
+const GROUP: usize = 16;
+
+/// Damping-implicit kicks solved side by side (see [`kick_forces`]).
+const KICK_LANES: usize = 4;
 
 /// Entry tags: the top two bits say which list, the next bit that the body receives the opposite force.
 const KIND_SHIFT: u32 = 30;
@@ -153,11 +159,11 @@ impl Incidence {
             dt,
             walls,
         } = *env;
-        let one = |i: usize, f_out: &mut DVec3, t_out: &mut DVec3| {
+        // The resultant of body i with Cundall damping applied, and its dashpots.
+        let resultant = |i: usize, damping: &mut DampingMatrix| {
             let x = position[i];
             let mut f = gravity * mass[i];
             let mut t = DVec3::ZERO;
-            let mut damping = DampingMatrix::default();
             let entries = &self.entries[self.start[i] as usize..self.start[i + 1] as usize];
             // Links come first in the table, wall contacts last.
             let walls_from = entries.partition_point(|tag| tag >> KIND_SHIFT == LINK);
@@ -202,30 +208,71 @@ impl Incidence {
                     }
                 }
             }
-            if !driven[i] {
-                if cundall != 0.0 {
-                    f *= 1.0 - cundall * sign(f.dot(velocity[i]));
-                    t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
-                }
-                if !damping.is_zero() {
-                    (f, t) =
-                        damping.kick_force(dt, mass[i], orientation[i], principal_inertia[i], f, t);
+            if !driven[i] && cundall != 0.0 {
+                f *= 1.0 - cundall * sign(f.dot(velocity[i]));
+                t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
+            }
+            (f, t)
+        };
+        // The bodies from `first` on: resultants one by one, then the kicks of the free bodies with
+        // dashpots, KICK_LANES at a time.
+        let group = |first: usize, f_out: &mut [DVec3], t_out: &mut [DVec3]| {
+            let mut damping = [DampingMatrix::default(); GROUP];
+            let mut kicked = [0usize; GROUP];
+            let mut n_kicked = 0;
+            for (j, (f, t)) in f_out.iter_mut().zip(t_out.iter_mut()).enumerate() {
+                let i = first + j;
+                (*f, *t) = resultant(i, &mut damping[j]);
+                if !driven[i] && !damping[j].is_zero() {
+                    kicked[n_kicked] = j;
+                    n_kicked += 1;
                 }
             }
-            *f_out = f;
-            *t_out = t;
+            let body = |j: usize, f: DVec3, t: DVec3| KickBody {
+                mass: mass[first + j],
+                orientation: orientation[first + j],
+                inertia: principal_inertia[first + j],
+                force: f,
+                torque: t,
+            };
+            let mut lanes = kicked[..n_kicked].chunks_exact(KICK_LANES);
+            for js in lanes.by_ref() {
+                let kicks = kick_forces::<KICK_LANES>(
+                    std::array::from_fn(|n| &damping[js[n]]),
+                    dt,
+                    std::array::from_fn(|n| body(js[n], f_out[js[n]], t_out[js[n]])),
+                );
+                for (&j, kick) in js.iter().zip(kicks) {
+                    (f_out[j], t_out[j]) = kick;
+                }
+            }
+            for &j in lanes.remainder() {
+                let i = first + j;
+                (f_out[j], t_out[j]) = damping[j].kick_force(
+                    dt,
+                    mass[i],
+                    orientation[i],
+                    principal_inertia[i],
+                    f_out[j],
+                    t_out[j],
+                );
+            }
         };
         if force.len() < PARALLEL_MIN {
-            for (i, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                one(i, f, t);
+            for (g, (f, t)) in force
+                .chunks_mut(GROUP)
+                .zip(torque.chunks_mut(GROUP))
+                .enumerate()
+            {
+                group(g * GROUP, f, t);
             }
         } else {
             force
-                .par_iter_mut()
-                .zip(torque.par_iter_mut())
+                .par_chunks_mut(GROUP)
+                .zip(torque.par_chunks_mut(GROUP))
                 .enumerate()
-                .with_min_len(256)
-                .for_each(|(i, (f, t))| one(i, f, t));
+                .with_min_len(256 / GROUP)
+                .for_each(|(g, (f, t))| group(g * GROUP, f, t));
         }
     }
 }

@@ -70,55 +70,114 @@ impl DampingMatrix {
         force: DVec3,
         torque: DVec3,
     ) -> (DVec3, DVec3) {
-        let rot = DMat3::from_quat(orientation);
-        let inertia_world = rot * DMat3::from_diagonal(inertia) * rot.transpose();
-        let mut p = self.lower.map(|x| h * x);
-        for k in 0..3 {
-            p[packed(k, k)] += mass;
-            for c in 0..=k {
-                p[packed(3 + k, 3 + c)] += inertia_world.col(c)[k];
-            }
-        }
-        let x = solve_spd(
-            &mut p,
-            [force.x, force.y, force.z, torque.x, torque.y, torque.z],
+        let [kick] = kick_forces(
+            [self],
+            h,
+            [KickBody {
+                mass,
+                orientation,
+                inertia,
+                force,
+                torque,
+            }],
         );
-        let a = DVec3::new(x[0], x[1], x[2]);
-        let alpha = DVec3::new(x[3], x[4], x[5]);
-        (a * mass, inertia_world * alpha)
+        kick
     }
 }
 
-/// Solves A x = b for a symmetric positive definite 6x6 A given as its packed lower triangle (overwritten
-/// by its Cholesky factor).
-fn solve_spd(a: &mut [f64; 21], b: [f64; 6]) -> [f64; 6] {
-    for j in 0..6 {
-        let mut d = a[packed(j, j)];
-        for k in 0..j {
-            d -= a[packed(j, k)] * a[packed(j, k)];
-        }
-        let d = d.sqrt();
-        a[packed(j, j)] = d;
-        for i in j + 1..6 {
-            let mut s = a[packed(i, j)];
-            for k in 0..j {
-                s -= a[packed(i, k)] * a[packed(j, k)];
+/// One body's part of [`DampingMatrix::kick_force`].
+#[derive(Clone, Copy, Debug)]
+pub struct KickBody {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Turns the principal frame to the world.
+    pub orientation: DQuat,
+    /// Principal moments of inertia, kg m^2.
+    pub inertia: DVec3,
+    /// Explicit resultant force, N.
+    pub force: DVec3,
+    /// Explicit resultant torque, N m.
+    pub torque: DVec3,
+}
+
+/// [`DampingMatrix::kick_force`] of `N` bodies, solved side by side. Each body's Cholesky solve is a
+/// chain of dependent square roots and divisions; interleaving independent bodies keeps the core busy
+/// instead of waiting on their latency. Each body's arithmetic is that of the one-body call.
+#[inline(always)]
+pub fn kick_forces<const N: usize>(
+    damping: [&DampingMatrix; N],
+    h: f64,
+    bodies: [KickBody; N],
+) -> [(DVec3, DVec3); N] {
+    let inertia_world: [DMat3; N] = std::array::from_fn(|n| {
+        let rot = DMat3::from_quat(bodies[n].orientation);
+        rot * DMat3::from_diagonal(bodies[n].inertia) * rot.transpose()
+    });
+    let mut p: [[f64; 21]; N] = std::array::from_fn(|n| damping[n].lower.map(|x| h * x));
+    for n in 0..N {
+        for k in 0..3 {
+            p[n][packed(k, k)] += bodies[n].mass;
+            for c in 0..=k {
+                p[n][packed(3 + k, 3 + c)] += inertia_world[n].col(c)[k];
             }
-            a[packed(i, j)] = s / d;
+        }
+    }
+    let x = solve_spd(
+        &mut p,
+        std::array::from_fn(|n| {
+            let (f, t) = (bodies[n].force, bodies[n].torque);
+            [f.x, f.y, f.z, t.x, t.y, t.z]
+        }),
+    );
+    std::array::from_fn(|n| {
+        let a = DVec3::new(x[n][0], x[n][1], x[n][2]);
+        let alpha = DVec3::new(x[n][3], x[n][4], x[n][5]);
+        (a * bodies[n].mass, inertia_world[n] * alpha)
+    })
+}
+
+/// Solves A x = b for `N` symmetric positive definite 6x6 A, each given as its packed lower triangle
+/// (overwritten by its Cholesky factor), one operation of all `N` systems after another.
+#[inline(always)]
+fn solve_spd<const N: usize>(a: &mut [[f64; 21]; N], b: [[f64; 6]; N]) -> [[f64; 6]; N] {
+    for j in 0..6 {
+        let mut d = [0.0; N];
+        for n in 0..N {
+            let a = &mut a[n];
+            let mut dn = a[packed(j, j)];
+            for k in 0..j {
+                dn -= a[packed(j, k)] * a[packed(j, k)];
+            }
+            d[n] = dn.sqrt();
+            a[packed(j, j)] = d[n];
+        }
+        for i in j + 1..6 {
+            for n in 0..N {
+                let a = &mut a[n];
+                let mut s = a[packed(i, j)];
+                for k in 0..j {
+                    s -= a[packed(i, k)] * a[packed(j, k)];
+                }
+                a[packed(i, j)] = s / d[n];
+            }
         }
     }
     let mut y = b;
     for i in 0..6 {
-        for k in 0..i {
-            y[i] -= a[packed(i, k)] * y[k];
+        for n in 0..N {
+            for k in 0..i {
+                y[n][i] -= a[n][packed(i, k)] * y[n][k];
+            }
+            y[n][i] /= a[n][packed(i, i)];
         }
-        y[i] /= a[packed(i, i)];
     }
     for i in (0..6).rev() {
-        for k in i + 1..6 {
-            y[i] -= a[packed(k, i)] * y[k];
+        for n in 0..N {
+            for k in i + 1..6 {
+                y[n][i] -= a[n][packed(k, i)] * y[n][k];
+            }
+            y[n][i] /= a[n][packed(i, i)];
         }
-        y[i] /= a[packed(i, i)];
     }
     y
 }
@@ -149,6 +208,41 @@ mod tests {
         assert!((fe.x - 4.0 * 2e-3 / 2.3e-3).abs() < 1e-12, "{fe}");
         assert!((fe.y - 5.0).abs() < 1e-12 && (fe.z - 6.0).abs() < 1e-12);
         assert!(te.length() < 1e-18);
+    }
+
+    /// Bodies solved side by side get the same bits as each alone.
+    #[test]
+    fn side_by_side_kicks_equal_one_body_at_a_time() {
+        let h = 4e-7;
+        let setup = |n: usize| {
+            let f = n as f64;
+            let mut d = DampingMatrix::default();
+            for k in 0..=n {
+                let g = k as f64;
+                let normal = DVec3::new(1.0 + g, -0.5 * f, 0.3).normalize();
+                d.add(10.0 + g, normal, DVec3::new(4e-3, -2e-3 * g, 1e-3 * f));
+            }
+            let body = KickBody {
+                mass: 2e-3 * (1.0 + 0.1 * f),
+                orientation: DQuat::from_rotation_z(0.4 * f) * DQuat::from_rotation_x(1.0 - f),
+                inertia: DVec3::new(1e-7, 2e-7 + 1e-8 * f, 4e-7),
+                force: DVec3::new(0.3, -f, 2.0),
+                torque: DVec3::new(1e-3, -4e-3, 2e-3 * f),
+            };
+            (d, body)
+        };
+        let cases: [(DampingMatrix, KickBody); 4] = std::array::from_fn(setup);
+        let together = kick_forces(std::array::from_fn(|n| &cases[n].0), h, cases.map(|c| c.1));
+        let bits =
+            |(f, t): (DVec3, DVec3)| [f.to_array(), t.to_array()].map(|v| v.map(f64::to_bits));
+        for (n, (d, b)) in cases.iter().enumerate() {
+            let alone = d.kick_force(h, b.mass, b.orientation, b.inertia, b.force, b.torque);
+            assert_eq!(bits(together[n]), bits(alone), "body {n}");
+            assert_ne!(
+                alone.0, b.force,
+                "body {n}: the dashpots must change the kick"
+            );
+        }
     }
 
     /// A dashpot off the centre couples translation and rotation: the kick solves the full system.

@@ -17,12 +17,6 @@ type KickItem<'a> = (
     ((&'a mut DVec3, &'a mut DVec3), &'a bool),
     ((&'a DVec3, &'a DVec3), &'a f64),
 );
-/// Per-body items zipped for the drift: ((position, orientation), angular velocity), ((velocity, L), inertia).
-type DriftItem<'a> = (
-    ((&'a mut DVec3, &'a mut DQuat), &'a mut DVec3),
-    ((&'a DVec3, &'a DVec3), &'a DVec3),
-);
-
 /// Half kick: v += F/m dt/2, L += T dt/2 (driven bodies keep their imposed motion).
 pub fn half_kick(b: &mut BodyStore, dt: f64) {
     let h = 0.5 * dt;
@@ -103,37 +97,96 @@ pub fn closing_half_kick(b: &mut BodyStore, dt: f64) {
 
 /// Drift: x += v dt, and the exact-splitting free rotation over dt; refreshes the angular velocity.
 pub fn drift(b: &mut BodyStore, dt: f64) {
-    let step = |(((x, q), w), ((v, l), inertia)): DriftItem| {
-        *x += *v * dt;
-        let (rotated, l_body) = free_rotation_with_body_momentum(*q, *l, *inertia, dt);
-        *q = rotated;
-        *w = rotated * (l_body / *inertia);
-    };
-    if b.len() < PARALLEL_MIN {
-        b.position
-            .iter_mut()
-            .zip(b.orientation.iter_mut())
-            .zip(b.angular_velocity.iter_mut())
-            .zip(
-                b.velocity
-                    .iter()
-                    .zip(b.angular_momentum.iter())
-                    .zip(b.principal_inertia.iter()),
-            )
-            .for_each(step);
+    let BodyStore {
+        position,
+        orientation,
+        angular_velocity,
+        velocity,
+        angular_momentum,
+        principal_inertia,
+        ..
+    } = b;
+    if position.len() < PARALLEL_MIN {
+        drift_range(
+            DriftRange {
+                position,
+                orientation,
+                angular_velocity,
+            },
+            velocity,
+            angular_momentum,
+            principal_inertia,
+            dt,
+        );
     } else {
-        b.position
-            .par_iter_mut()
-            .zip(b.orientation.par_iter_mut())
-            .zip(b.angular_velocity.par_iter_mut())
+        const CHUNK: usize = 512;
+        position
+            .par_chunks_mut(CHUNK)
+            .zip(orientation.par_chunks_mut(CHUNK))
+            .zip(angular_velocity.par_chunks_mut(CHUNK))
             .zip(
-                b.velocity
-                    .par_iter()
-                    .zip(b.angular_momentum.par_iter())
-                    .zip(b.principal_inertia.par_iter()),
+                velocity
+                    .par_chunks(CHUNK)
+                    .zip(angular_momentum.par_chunks(CHUNK))
+                    .zip(principal_inertia.par_chunks(CHUNK)),
             )
-            .with_min_len(512)
-            .for_each(step);
+            .for_each(
+                |(((position, orientation), angular_velocity), ((v, l), inertia))| {
+                    drift_range(
+                        DriftRange {
+                            position,
+                            orientation,
+                            angular_velocity,
+                        },
+                        v,
+                        l,
+                        inertia,
+                        dt,
+                    )
+                },
+            );
+    }
+}
+
+/// What the drift writes for a range of bodies.
+struct DriftRange<'a> {
+    position: &'a mut [DVec3],
+    orientation: &'a mut [DQuat],
+    angular_velocity: &'a mut [DVec3],
+}
+
+/// Bodies rotated side by side in the drift. The five sub-steps of one body are a chain of dependent
+/// operations (each angle needs the momentum the previous sub-step turned), so one body at a time leaves
+/// the core waiting on latency; independent chains interleave. Each body's arithmetic is the same.
+const LANES: usize = 4;
+
+/// [`drift`] of a range of bodies, `LANES` at a time, then the rest one by one.
+fn drift_range(out: DriftRange, v: &[DVec3], l: &[DVec3], inertia: &[DVec3], dt: f64) {
+    let DriftRange {
+        position,
+        orientation,
+        angular_velocity,
+    } = out;
+    for (x, v) in position.iter_mut().zip(v) {
+        *x += *v * dt;
+    }
+    let full = orientation.len() - orientation.len() % LANES;
+    for s in (0..full).step_by(LANES) {
+        let (q, lb) = free_rotation_lanes::<LANES>(
+            std::array::from_fn(|j| orientation[s + j]),
+            std::array::from_fn(|j| l[s + j]),
+            std::array::from_fn(|j| inertia[s + j]),
+            dt,
+        );
+        for j in 0..LANES {
+            orientation[s + j] = q[j];
+            angular_velocity[s + j] = q[j] * (lb[j] / inertia[s + j]);
+        }
+    }
+    for i in full..orientation.len() {
+        let (q, lb) = free_rotation_with_body_momentum(orientation[i], l[i], inertia[i], dt);
+        orientation[i] = q;
+        angular_velocity[i] = q * (lb / inertia[i]);
     }
 }
 
@@ -185,26 +238,43 @@ pub fn free_rotation_with_body_momentum(
     inertia: DVec3,
     h: f64,
 ) -> (DQuat, DVec3) {
-    let mut w = q.w;
-    let mut v = DVec3::new(q.x, q.y, q.z);
-    let mut lb = q.inverse() * l_world;
+    let ([q], [lb]) = free_rotation_lanes([q], [l_world], [inertia], h);
+    (q, lb)
+}
+
+/// [`free_rotation_with_body_momentum`] of `N` bodies, interleaved sub-step by sub-step (see [`LANES`]).
+#[inline(always)]
+fn free_rotation_lanes<const N: usize>(
+    q: [DQuat; N],
+    l_world: [DVec3; N],
+    inertia: [DVec3; N],
+    h: f64,
+) -> ([DQuat; N], [DVec3; N]) {
+    let mut w: [f64; N] = std::array::from_fn(|j| q[j].w);
+    let mut v: [DVec3; N] = std::array::from_fn(|j| DVec3::new(q[j].x, q[j].y, q[j].z));
+    let mut lb: [DVec3; N] = std::array::from_fn(|j| q[j].inverse() * l_world[j]);
     // Divisions off the chain of dependent sub-steps.
-    let rate = DVec3::splat(h) / inertia;
+    let rate: [DVec3; N] = std::array::from_fn(|j| DVec3::splat(h) / inertia[j]);
     for (k, tau) in [(0usize, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)] {
-        let angle = tau * rate[k] * lb[k];
-        let (s, c) = sin_cos(0.5 * angle);
         let e = DVec3::AXES[k];
-        let w_next = w * c - s * v[k];
-        v = e * (w * s) + v * c + v.cross(e) * s;
-        w = w_next;
-        // Turn lb by -angle about e_k: sin(angle) = 2 s c, cos(angle) = 1 - 2 s^2.
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        let (sin_a, cos_a) = (2.0 * s * c, 1.0 - 2.0 * s * s);
-        let (li, lj) = (lb[i], lb[j]);
-        lb[i] = cos_a * li + sin_a * lj;
-        lb[j] = -sin_a * li + cos_a * lj;
+        for n in 0..N {
+            let angle = tau * rate[n][k] * lb[n][k];
+            let (s, c) = sin_cos(0.5 * angle);
+            let w_next = w[n] * c - s * v[n][k];
+            v[n] = e * (w[n] * s) + v[n] * c + v[n].cross(e) * s;
+            w[n] = w_next;
+            // Turn lb by -angle about e_k: sin(angle) = 2 s c, cos(angle) = 1 - 2 s^2.
+            let (sin_a, cos_a) = (2.0 * s * c, 1.0 - 2.0 * s * s);
+            let (li, lj) = (lb[n][i], lb[n][j]);
+            lb[n][i] = cos_a * li + sin_a * lj;
+            lb[n][j] = -sin_a * li + cos_a * lj;
+        }
     }
-    (DQuat::from_xyzw(v.x, v.y, v.z, w).normalize(), lb)
+    (
+        std::array::from_fn(|n| DQuat::from_xyzw(v[n].x, v[n].y, v[n].z, w[n]).normalize()),
+        lb,
+    )
 }
 
 /// sin and cos of x. Below |x| = 1e-3 (every sub-step of a DEM body: omega dt is about 1e-6) a short
@@ -237,6 +307,58 @@ mod tests {
                 "sin {x}"
             );
             assert!((c - x.cos()).abs() <= 2.0 * f64::EPSILON, "cos {x}");
+        }
+    }
+
+    /// Bodies rotated side by side (and the tail of a range, one by one) get the same bits as each alone,
+    /// for small angles (the series) and large ones (libm).
+    #[test]
+    fn interleaved_drift_equals_one_body_at_a_time() {
+        let n = 2 * LANES + 3;
+        let dt = 1e-6;
+        let body = |i: usize| {
+            let f = i as f64;
+            let q = DQuat::from_euler(glam::EulerRot::XYZ, 0.3 * f, -1.1 + 0.2 * f, 2.0 - f);
+            // Every third body spins fast enough for its sub-step angles to leave the series.
+            let spin = if i.is_multiple_of(3) { 1e4 } else { 1.0 };
+            let l = DVec3::new(1e-8, -3e-8 * f, 2e-8) * spin;
+            (q, l, DVec3::new(2e-9, 5e-9 + 1e-10 * f, 7e-9))
+        };
+        let (q0, l, inertia): (Vec<_>, Vec<_>, Vec<_>) = (0..n).map(body).fold(
+            (Vec::new(), Vec::new(), Vec::new()),
+            |(mut q, mut l, mut i), (a, b, c)| {
+                q.push(a);
+                l.push(b);
+                i.push(c);
+                (q, l, i)
+            },
+        );
+        let v: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64, 1.0, -2.0)).collect();
+        let (mut x, mut q, mut w) = (vec![DVec3::ONE; n], q0.clone(), vec![DVec3::ZERO; n]);
+        let range = DriftRange {
+            position: &mut x,
+            orientation: &mut q,
+            angular_velocity: &mut w,
+        };
+        drift_range(range, &v, &l, &inertia, dt);
+        let large = (0..n).filter(|&i| {
+            let lb = q0[i].inverse() * l[i];
+            (0..3).any(|k| (0.25 * dt * lb[k] / inertia[i][k]).abs() >= 1e-3)
+        });
+        assert!(
+            large.count() >= 2,
+            "some sub-steps must take the libm branch"
+        );
+        for i in 0..n {
+            let (qi, lb) = free_rotation_with_body_momentum(q0[i], l[i], inertia[i], dt);
+            let bits = |q: DQuat| q.to_array().map(f64::to_bits);
+            assert_eq!(bits(q[i]), bits(qi), "orientation of body {i}");
+            assert_eq!(
+                w[i].to_array().map(f64::to_bits),
+                (qi * (lb / inertia[i])).to_array().map(f64::to_bits),
+                "angular velocity of body {i}"
+            );
+            assert_eq!(x[i], DVec3::ONE + v[i] * dt);
         }
     }
 
