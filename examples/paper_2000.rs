@@ -5,7 +5,9 @@
 //!
 //! RUN_DIR holds what `shellcrush oedometer` wrote: summary.json, oedometer.csv, prediction.csv and the
 //! gsd_<stress>MPa.csv files. A run still in progress gives the rows it has reached ("not reached" for
-//! the rest). Every number of the table is read or computed from those files here.
+//! the rest); a quantity its later rows can still change (the slope of b before phase II ends, the
+//! maximum of e*, the inflexion) is shown "so far", without a verdict. Every number of the table is read
+//! or computed from those files here.
 
 use shellcrush::analysis::prediction::virgin_loading;
 use shellcrush::io::Table;
@@ -221,43 +223,71 @@ fn run() -> Result<(), String> {
         format!("from strain {}", f(onset3, 3)),
         "–".into(),
     );
-    let slope = s["breakage_slope"][0].as_f64();
-    let intercept = s["breakage_slope"][1].as_f64();
+    let in_progress = s["interrupted"].as_bool() == Some(true);
+    // A value the rest of a run in progress can still change (`settled` false): "so far", no verdict.
+    let judged = |settled: bool, v: Option<f64>, digits: usize, paper: f64, tol: f64| {
+        if in_progress && !settled && v.is_some() {
+            (
+                format!("{} (so far)", f(v, digits)),
+                "– (run in progress)".to_string(),
+            )
+        } else {
+            (f(v, digits), verdict(paper, v, tol, ""))
+        }
+    };
+    let phase_two_done = onset3.is_some();
+    let (slope, slope_verdict) = judged(
+        phase_two_done,
+        s["breakage_slope"][0].as_f64(),
+        3,
+        2.093,
+        0.1,
+    );
     row(
         "slope of b in phase II (least squares, with intercept)",
         "2.093 (Fig. 18)",
-        format!("{} (intercept {})", f(slope, 3), f(intercept, 3)),
-        verdict(2.093, slope, 0.1, ""),
+        format!(
+            "{slope} (intercept {})",
+            f(s["breakage_slope"][1].as_f64(), 3)
+        ),
+        slope_verdict,
     );
-    let origin = num("breakage_slope_through_origin");
+    let (origin, origin_verdict) = judged(
+        phase_two_done,
+        num("breakage_slope_through_origin"),
+        3,
+        2.0,
+        0.1,
+    );
     row(
         "slope of b through the origin (the model's form)",
         "2 (Eq. 18)",
-        f(origin, 3),
-        verdict(2.0, origin, 0.1, ""),
+        origin,
+        origin_verdict,
     );
     let peak = (
         s["max_modified_void_ratio"][0].as_f64(),
         s["max_modified_void_ratio"][1].as_f64(),
     );
+    let (peak_strain, peak_verdict) = judged(false, peak.0, 3, 0.42, 0.03);
     row(
         "strain of the maximum of e*",
         "≈ 0.42 (section 6.2)",
-        f(peak.0, 3),
-        verdict(0.42, peak.0, 0.03, ""),
+        peak_strain,
+        peak_verdict,
     );
     row(
         "maximum of e*",
         "not stated (Fig. 20)",
-        f(peak.1, 3),
+        judged(false, peak.1, 3, 0.0, 0.0).0,
         "–".into(),
     );
-    let infl = br.inflexion();
+    let (infl, infl_verdict) = judged(false, br.inflexion(), 2, 0.45, 0.03);
     row(
         "inflexion of the stress-strain curve (semi-log)",
         "≈ 0.45 DEM, ≈ 0.6 experiment (section 5.4)",
-        f(infl, 2),
-        verdict(0.45, infl, 0.03, ""),
+        infl,
+        infl_verdict,
     );
     let at07 = br.around(&br.stress, 0.685, 0.01);
     row(

@@ -63,7 +63,7 @@ enum Command {
     },
     /// Oedometric compression of a sample, with unload-reload and the paper's state variables.
     Oedometer {
-        /// TOML config; built-in defaults (the paper's Table 3) when omitted.
+        /// TOML config; built-in defaults (the paper's Table 2) when omitted.
         config: Option<PathBuf>,
         /// Sample file written by `deposit`. Without it the built-in deposit (2,000 tubes, the paper's cell)
         /// is made first into OUT/deposit (reused by --resume).
@@ -140,7 +140,7 @@ enum Command {
         /// laid over the built-in defaults.
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Export the oedometer test of the config (its defaults, Table 3, with the file laid over them):
+        /// Export the oedometer test of the config (its defaults, Table 2, with the file laid over them):
         /// the top plate driven at the programme's velocity to its final strain, both plates tracked.
         #[arg(long)]
         oedometer: bool,

@@ -30,7 +30,7 @@ pub struct LinkConfig {
     pub strength_normal: f64,
     /// f_II*, N (default 250 N, the paper's URC calibration); exclusive with `strength_ratio`.
     pub strength_tangential: Option<f64>,
-    /// Ratio f_I*/f_II*: each link's f_II* follows its own f_I* (Table 3: 0.34); exclusive with
+    /// Ratio f_I*/f_II*: each link's f_II* follows its own f_I* (Table 2: 0.34); exclusive with
     /// `strength_tangential`.
     pub strength_ratio: Option<f64>,
     /// Exponent q of the yield function.
@@ -209,7 +209,7 @@ impl Default for EngineConfig {
     }
 }
 
-/// The engine parameters of the built-in defaults: the paper's URC reference case (Table 3
+/// The engine parameters of the built-in defaults: the paper's URC reference case (Table 2
 /// stiffnesses at 12 sectors, e_n^2 = 0.1, no gravity, no Cundall damping), from the config sections'
 /// own defaults, the one place they are written.
 pub fn default_engine_params() -> EngineParams {

@@ -110,7 +110,7 @@ pub enum StrengthScatter {
 pub enum TangentialStrength {
     /// The same f_II* for every link, N.
     Fixed(f64),
-    /// f_II* = f_I* / ratio (the paper's Table 3: ratio f_I*/f_II* = 0.34).
+    /// f_II* = f_I* / ratio (the paper's Table 2: ratio f_I*/f_II* = 0.34).
     Ratio(f64),
 }
 

@@ -145,10 +145,15 @@ impl RunState {
 
     /// How the last attempt ended, for messages.
     pub fn last_exit(&self) -> &str {
-        self.attempts
-            .last()
-            .and_then(|a| a.exit.as_deref())
-            .unwrap_or("never started")
+        match self.attempts.last() {
+            None => "never started",
+            // `--summarize` beside the batch running it, or the batch was killed before it recorded
+            // the end (the next batch call finds out which).
+            Some(a) => a
+                .exit
+                .as_deref()
+                .unwrap_or("started, no end recorded: still running, or its batch was killed"),
+        }
     }
 }
 
@@ -184,5 +189,36 @@ impl BatchState<'_> {
         };
         crate::io::ensure_dir(&plan.out).map_err(|e| e.to_string())?;
         write_json_atomic(&plan.out.join("batch.json"), &s).map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn last_exit_tells_a_run_never_started_from_one_without_a_recorded_end() {
+        let mut state = RunState {
+            id: "r000-base".into(),
+            parameters: BTreeMap::new(),
+            sample: None,
+            status: Status::Pending,
+            stages_done: 0,
+            attempts: Vec::new(),
+            wall_time_s: 0.0,
+        };
+        assert_eq!(state.last_exit(), "never started");
+        state.status = Status::Running;
+        state.attempts.push(Attempt {
+            stage: "oedometer".into(),
+            resumed: false,
+            pid: 1,
+            started: "2026-12-23T20:00:00Z".into(),
+            wall_time_s: None,
+            exit: None,
+        });
+        assert!(state.last_exit().starts_with("started, no end recorded"));
+        state.attempts[0].exit = Some("exit code 1: boom".into());
+        assert_eq!(state.last_exit(), "exit code 1: boom");
     }
 }

@@ -162,7 +162,7 @@ impl Default for OedometerParams {
     }
 }
 
-/// An oedometer run (`shellcrush oedometer`). Defaults are the paper's final parameters (Table 3).
+/// An oedometer run (`shellcrush oedometer`). Defaults are the paper's final parameters (Table 2).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct OedometerConfig {
