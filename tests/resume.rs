@@ -29,7 +29,7 @@ fn sample() -> &'static Sample {
     })
 }
 
-/// Table 3 laws (Weibull strengths), a fast plate so that interfaces break within a few thousand steps
+/// Table 2 laws (Weibull strengths), a fast plate so that interfaces break within a few thousand steps
 /// (about 9,300 steps in all at the automatic step), and a load-unload-reload programme.
 fn programme() -> OedometerConfig {
     let mut cfg = OedometerConfig::default();
