@@ -224,16 +224,23 @@ fn run() -> Result<(), String> {
         "–".into(),
     );
     let in_progress = s["interrupted"].as_bool() == Some(true);
-    // A value the rest of a run in progress can still change (`settled` false): "so far", no verdict.
-    let judged = |settled: bool, v: Option<f64>, digits: usize, paper: f64, tol: f64| {
-        if in_progress && !settled && v.is_some() {
-            (
-                format!("{} (so far)", f(v, digits)),
-                "– (run in progress)".to_string(),
-            )
+    // A value the rest of a run in progress can still change (`settled` false) reads "so far" and gets
+    // no verdict.
+    let unsettled = |settled: bool, v: Option<f64>| in_progress && !settled && v.is_some();
+    let so_far = |settled: bool, v: Option<f64>, digits: usize| {
+        if unsettled(settled, v) {
+            format!("{} (so far)", f(v, digits))
         } else {
-            (f(v, digits), verdict(paper, v, tol, ""))
+            f(v, digits)
         }
+    };
+    let judged = |settled: bool, v: Option<f64>, digits: usize, paper: f64, tol: f64| {
+        let judgement = if unsettled(settled, v) {
+            "– (run in progress)".to_string()
+        } else {
+            verdict(paper, v, tol, "")
+        };
+        (so_far(settled, v, digits), judgement)
     };
     let phase_two_done = onset3.is_some();
     let (slope, slope_verdict) = judged(
@@ -279,7 +286,7 @@ fn run() -> Result<(), String> {
     row(
         "maximum of e*",
         "not stated (Fig. 20)",
-        judged(false, peak.1, 3, 0.0, 0.0).0,
+        so_far(false, peak.1, 3),
         "–".into(),
     );
     let (infl, infl_verdict) = judged(false, br.inflexion(), 2, 0.45, 0.03);

@@ -62,6 +62,9 @@ enum Command {
         out: PathBuf,
     },
     /// Oedometric compression of a sample, with unload-reload and the paper's state variables.
+    ///
+    /// Ctrl-C (SIGINT) or SIGTERM during the compression writes a checkpoint at the next step and ends
+    /// with status 130 or 143; --resume continues exactly. A second signal ends it at once.
     Oedometer {
         /// TOML config; built-in defaults (the paper's Table 2) when omitted.
         config: Option<PathBuf>,
@@ -361,10 +364,14 @@ fn run_command(cli: Cli) -> Result<(), String> {
                         .0
                 }
             };
+            // From here a signal stops the run at its next step, checkpointed (the deposit above has no
+            // checkpoints: a signal during it ends the process at once, as before).
+            let stop_flag = Some(crate::interrupt::install());
             let opts = oedometer::RunOptions {
                 resume,
                 stop_after_steps,
                 stop_at,
+                stop_flag,
                 progress,
             };
             let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {
@@ -422,6 +429,13 @@ fn run_command(cli: Cli) -> Result<(), String> {
                     .map_err(|e| format!("cannot remove {}: {e}", stale.display()))?;
             }
             draw_plots_recorded(&clock, &out, "oedometer", &cfg, s.steps)?;
+            if let Some((number, name)) = crate::interrupt::caught() {
+                eprintln!(
+                    "oedometer: stopped by {name} after writing its checkpoint at step {}; --resume continues",
+                    s.steps
+                );
+                std::process::exit(128 + number);
+            }
         }
         Command::Plot { dir } => draw_plots(&dir)?,
         Command::Bench {

@@ -6,7 +6,8 @@
 //! - [`engine`]: the DEM loop (links, contacts, walls, neighbour lists, integration);
 //! - [`protocols`]: single-shell tests that drive the engine's walls and observe its state;
 //! - [`calibrate`]: model parameters from measured single-shell tests; [`batch`]: parameter sweeps;
-//! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`].
+//! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`], with
+//!   [`interrupt`] (a long run stopped by a signal checkpoints first).
 
 // Validation writes `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -19,6 +20,7 @@ pub mod cli;
 pub mod config;
 pub mod engine;
 pub mod geometry;
+pub mod interrupt;
 pub mod io;
 pub mod math;
 pub mod model;

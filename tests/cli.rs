@@ -247,3 +247,84 @@ fn a_wall_time_limit_that_is_no_duration_is_rejected() {
         assert_one_line_error(&out, &["--stop-after-minutes"]);
     }
 }
+
+#[test]
+fn sigterm_checkpoints_the_oedometer_and_a_resume_writes_the_uninterrupted_rows() {
+    use shellcrush::config::load;
+    use shellcrush::protocols::deposit::{self, DepositConfig};
+    use std::process::Stdio;
+    let dir = scratch("sigterm");
+    let cfg: DepositConfig = load(Some(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml"),
+    ))
+    .unwrap();
+    deposit::run(&cfg, Some(&dir.join("deposit")), false).unwrap();
+    let sample = dir.join("deposit").join("sample.json");
+    // About 7,000 steps of 20 tubes, no regular checkpoint: only the signal writes one.
+    let config = dir.join("oedometer.toml");
+    std::fs::write(
+        &config,
+        "[oedometer]\ncontrol = \"constant\"\nplate_velocity = 0.5\nmax_plate_velocity = 0.5\n\
+         output_every = 100\ncheckpoint_every = 0\nstress_levels = [0.14e6]\n\
+         phases = [{ action = \"load\", until_strain = 0.045 }]\n",
+    )
+    .unwrap();
+    let oedometer = |out: &str| {
+        let mut c = bin();
+        c.arg("--quiet")
+            .arg("oedometer")
+            .arg(&config)
+            .arg("--sample")
+            .arg(&sample)
+            .arg("--out")
+            .arg(dir.join(out));
+        c
+    };
+    let straight = oedometer("straight").output().unwrap();
+    assert_success(&straight);
+
+    let child = oedometer("cut")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Signalled once it writes rows, at a step nobody chose.
+    let csv = dir.join("cut").join("oedometer.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(started.elapsed().as_secs() < 120, "no rows after 2 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // SAFETY: kill(2) on the child's pid, which has not been waited for.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let cut = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&cut.stderr);
+    assert_eq!(cut.status.code(), Some(143), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.contains("stopped by SIGTERM after writing its checkpoint at step"))
+        .unwrap_or_else(|| panic!("no stop line in: {err}"));
+    let step: u64 = line
+        .split("at step ")
+        .nth(1)
+        .and_then(|t| t.split(';').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no step in: {line}"));
+    let summary = std::fs::read_to_string(dir.join("straight").join("summary.json")).unwrap();
+    let total = serde_json::from_str::<serde_json::Value>(&summary).unwrap()["steps"].as_u64();
+    assert!(
+        step > 0 && Some(step) < total,
+        "stopped at {step} of {total:?}"
+    );
+    assert!(dir.join("cut").join("checkpoint.cbor.zst").exists());
+
+    let resumed = oedometer("cut").arg("--resume").output().unwrap();
+    assert_success(&resumed);
+    let bytes = |run: &str| std::fs::read(dir.join(run).join("oedometer.csv")).unwrap();
+    assert!(
+        bytes("straight") == bytes("cut"),
+        "rows after a SIGTERM at step {step} and a resume differ from the uninterrupted run"
+    );
+    let state = |run: &str| common::read_checkpoint(&dir.join(run))["state"].clone();
+    assert!(state("straight") == state("cut"), "final state differs");
+}

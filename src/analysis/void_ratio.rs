@@ -21,23 +21,49 @@ pub fn breakage_ratio(primarily_broken: usize, n_tubes: usize) -> f64 {
     primarily_broken as f64 / n_tubes as f64
 }
 
-/// The extremes of e*(strain) the paper discusses, from a curve in strain order: its minimum (the end
-/// of rearrangement) and the maximum after it (breakage opening the shells' inner voids faster than
-/// compression closes the voids between them), each as (strain, e*). The initial e* of a loose sample
-/// can exceed the later maximum, so the maximum is sought after the minimum only; it is (NaN, NaN)
-/// while e* has not risen after its minimum.
+/// The virgin loading curve of a test's (strain, value) points in time order: the points at a strain
+/// not reached before (the seat's rows, at negative strains, are left out). An unload and the reload
+/// back to its strain are left out too: there e* moves by the elastic rebound only, which the extremes
+/// must not take for the hump.
+pub fn virgin_loading(points: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
+    let mut reached = 0.0_f64;
+    points
+        .filter(|&(strain, _)| {
+            let virgin = strain >= reached;
+            reached = reached.max(strain);
+            virgin
+        })
+        .collect()
+}
+
+/// The extremes of e*(strain) the paper discusses, from the virgin loading curve in strain order: the
+/// largest rise of e* along it (breakage opening the shells' inner voids faster than compression closes
+/// the voids between them), as its start (the minimum: the end of rearrangement) and its top (the
+/// maximum), each (strain, e*). A rise, not the lowest and highest points: a loose sample's initial e*
+/// can exceed the later maximum, and a thick-walled sample's final e* (all tubes broken, e* = e) can
+/// fall below the earlier minimum. While e* has only fallen, the minimum is its lowest point and the
+/// maximum (NaN, NaN).
 pub fn modified_void_ratio_extremes(curve: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
     let none = (f64::NAN, f64::NAN);
-    let Some(imin) = (0..curve.len()).min_by(|&i, &j| curve[i].1.total_cmp(&curve[j].1)) else {
+    if curve.is_empty() {
         return (none, none);
-    };
-    let after = curve[imin + 1..]
-        .iter()
-        .copied()
-        .filter(|p| p.1 > curve[imin].1)
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or(none);
-    (curve[imin], after)
+    }
+    // The lowest point so far, and the largest rise above it: (start, top).
+    let mut low = 0;
+    let mut rise: Option<(usize, usize)> = None;
+    for i in 1..curve.len() {
+        if curve[i].1 < curve[low].1 {
+            low = i;
+        }
+        let height = curve[i].1 - curve[low].1;
+        if height > 0.0 && rise.is_none_or(|(s, t)| height > curve[t].1 - curve[s].1) {
+            rise = Some((low, i));
+        }
+    }
+    match rise {
+        Some((start, top)) => (curve[start], curve[top]),
+        None => (curve[low], none),
+    }
 }
 
 #[cfg(test)]
@@ -76,5 +102,55 @@ mod tests {
         let (min, max) = modified_void_ratio_extremes(&c[..3]);
         assert_eq!(min, (0.2, 0.7));
         assert!(max.0.is_nan() && max.1.is_nan());
+        // A thick wall: the hump (0.7 up to 0.8) ends lower than it started, e* = e at the end.
+        let thick = [
+            (0.0, 1.0),
+            (0.2, 0.75),
+            (0.3, 0.7),
+            (0.4, 0.8),
+            (0.6, 0.6),
+            (0.7, 0.5),
+        ];
+        assert_eq!(
+            modified_void_ratio_extremes(&thick),
+            ((0.3, 0.7), (0.4, 0.8))
+        );
+        // Of two rises the larger counts, even from a higher start: 0.9 -> 1.0 (0.1) against
+        // 0.95 -> 1.0 and 0.6 -> 0.65 (0.05).
+        let two = [
+            (0.0, 0.9),
+            (0.1, 1.0),
+            (0.2, 0.95),
+            (0.3, 1.0),
+            (0.4, 0.6),
+            (0.5, 0.65),
+        ];
+        assert_eq!(modified_void_ratio_extremes(&two), ((0.0, 0.9), (0.1, 1.0)));
+        assert!(modified_void_ratio_extremes(&[]).0.0.is_nan());
+    }
+
+    #[test]
+    fn the_virgin_curve_leaves_out_the_seat_and_the_cycle() {
+        // Seat rows, loading to 0.3, an unload (strain back to 0.28, e* up by the rebound), the reload
+        // back past 0.3.
+        let rows = [
+            (-0.01, 1.3),
+            (0.0, 1.2),
+            (0.1, 1.0),
+            (0.3, 0.9),
+            (0.29, 0.95),
+            (0.28, 0.97),
+            (0.29, 0.94),
+            (0.3, 0.9),
+            (0.31, 0.89),
+        ];
+        let v = virgin_loading(rows.into_iter());
+        assert_eq!(
+            v,
+            [(0.0, 1.2), (0.1, 1.0), (0.3, 0.9), (0.3, 0.9), (0.31, 0.89)]
+        );
+        // Without the rebound e* has only fallen: no maximum.
+        assert!(modified_void_ratio_extremes(&v).1.0.is_nan());
+        assert!(!modified_void_ratio_extremes(&rows).1.0.is_nan());
     }
 }

@@ -108,11 +108,9 @@ pub fn drift(b: &mut BodyStore, dt: f64) {
     } = b;
     if position.len() < PARALLEL_MIN {
         drift_range(
-            DriftRange {
-                position,
-                orientation,
-                angular_velocity,
-            },
+            position,
+            orientation,
+            angular_velocity,
             velocity,
             angular_momentum,
             principal_inertia,
@@ -130,29 +128,8 @@ pub fn drift(b: &mut BodyStore, dt: f64) {
                     .zip(angular_momentum.par_chunks(CHUNK))
                     .zip(principal_inertia.par_chunks(CHUNK)),
             )
-            .for_each(
-                |(((position, orientation), angular_velocity), ((v, l), inertia))| {
-                    drift_range(
-                        DriftRange {
-                            position,
-                            orientation,
-                            angular_velocity,
-                        },
-                        v,
-                        l,
-                        inertia,
-                        dt,
-                    )
-                },
-            );
+            .for_each(|(((x, q), w), ((v, l), inertia))| drift_range(x, q, w, v, l, inertia, dt));
     }
-}
-
-/// What the drift writes for a range of bodies.
-struct DriftRange<'a> {
-    position: &'a mut [DVec3],
-    orientation: &'a mut [DQuat],
-    angular_velocity: &'a mut [DVec3],
 }
 
 /// Bodies rotated side by side in the drift. The five sub-steps of one body are a chain of dependent
@@ -160,13 +137,17 @@ struct DriftRange<'a> {
 /// the core waiting on latency; independent chains interleave. Each body's arithmetic is the same.
 const LANES: usize = 4;
 
-/// [`drift`] of a range of bodies, `LANES` at a time, then the rest one by one.
-fn drift_range(out: DriftRange, v: &[DVec3], l: &[DVec3], inertia: &[DVec3], dt: f64) {
-    let DriftRange {
-        position,
-        orientation,
-        angular_velocity,
-    } = out;
+/// [`drift`] of a range of bodies (positions, orientations and angular velocities written; velocities,
+/// angular momenta and principal inertias read), `LANES` at a time, then the rest one by one.
+fn drift_range(
+    position: &mut [DVec3],
+    orientation: &mut [DQuat],
+    angular_velocity: &mut [DVec3],
+    v: &[DVec3],
+    l: &[DVec3],
+    inertia: &[DVec3],
+    dt: f64,
+) {
     for (x, v) in position.iter_mut().zip(v) {
         *x += *v * dt;
     }
@@ -335,12 +316,7 @@ mod tests {
         );
         let v: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64, 1.0, -2.0)).collect();
         let (mut x, mut q, mut w) = (vec![DVec3::ONE; n], q0.clone(), vec![DVec3::ZERO; n]);
-        let range = DriftRange {
-            position: &mut x,
-            orientation: &mut q,
-            angular_velocity: &mut w,
-        };
-        drift_range(range, &v, &l, &inertia, dt);
+        drift_range(&mut x, &mut q, &mut w, &v, &l, &inertia, dt);
         let large = (0..n).filter(|&i| {
             let lb = q0[i].inverse() * l[i];
             (0..3).any(|k| (0.25 * dt * lb[k] / inertia[i][k]).abs() >= 1e-3)

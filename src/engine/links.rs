@@ -23,8 +23,21 @@ impl Interface {
 }
 
 /// One link between vertex `va` of body `a` and vertex `vb` of body `b`.
+///
+/// The layout is fixed so that the fields the per-body reduction reads (`force` and `point`, with the
+/// other results of the last evaluation) fill the first 64-byte cache line and the inputs of the link
+/// law the second: the reduction then streams one line per link instead of two or three.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 pub struct Link {
+    /// Total force on b of the last evaluation, N.
+    pub force: DVec3,
+    /// Point of application (between the two sphere surfaces), m.
+    pub point: DVec3,
+    /// Normal force f_I of the last evaluation, N (negative in tension).
+    pub normal_force: f64,
+    /// Yield function of the last evaluation (>= 0: the interface breaks at the end of the step).
+    pub yield_value: f64,
     /// First body.
     pub a: u32,
     /// Second body.
@@ -41,15 +54,13 @@ pub struct Link {
     pub strength: LinkStrength,
     /// Tangential force f_II on b, carried between steps, N.
     pub tangential: DVec3,
-    /// Normal force f_I of the last evaluation, N (negative in tension).
-    pub normal_force: f64,
-    /// Total force on b of the last evaluation, N.
-    pub force: DVec3,
-    /// Point of application (between the two sphere surfaces), m.
-    pub point: DVec3,
-    /// Yield function of the last evaluation (>= 0: the interface breaks at the end of the step).
-    pub yield_value: f64,
 }
+
+// The split of the two cache lines described on [`Link`].
+const _: () = assert!(
+    std::mem::offset_of!(Link, a) == 64 && std::mem::size_of::<Link>() == 128,
+    "Link: the results of an evaluation must fill its first cache line"
+);
 
 impl Link {
     /// A link at rest.

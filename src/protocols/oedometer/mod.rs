@@ -35,7 +35,7 @@ pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
 use crate::analysis::inertial_number::{InertialNumber, TubeScale};
 use crate::analysis::packing::{TubeLayout, measure};
 use crate::analysis::prediction::{fit_breakage_slope, fit_breakage_slope_through_origin};
-use crate::analysis::void_ratio::modified_void_ratio_extremes;
+use crate::analysis::void_ratio::{modified_void_ratio_extremes, virgin_loading};
 use crate::engine::Engine;
 use crate::io::sample::CellGeometry;
 use crate::io::{Cadence, Recorder, Snapshots};
@@ -47,6 +47,7 @@ pub use checkpoint::{CHECKPOINT_FILE, checkpoint_in};
 use checkpoint::{Progress, read_checkpoint, write_checkpoint};
 use programme::{Control, Decision, Ended, Observation};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Options of one invocation.
@@ -61,6 +62,9 @@ pub struct RunOptions {
     /// and sample reading included); where it stops changes no output, since a resume continues
     /// exactly.
     pub stop_at: Option<Instant>,
+    /// Stop (after writing a checkpoint) at the first step once this flag is raised (by SIGINT or
+    /// SIGTERM, see [`crate::interrupt`]).
+    pub stop_flag: Option<&'static AtomicBool>,
     /// Show a progress bar.
     pub progress: bool,
 }
@@ -439,8 +443,8 @@ impl<'a> Test<'a> {
         )
     }
 
-    /// The regular checkpoint, and the stop asked for by `--stop-after-steps` or
-    /// `--stop-after-minutes` (true: stop here).
+    /// The regular checkpoint, and the stop asked for by `--stop-after-steps`, `--stop-after-minutes`
+    /// or a signal (true: stop here).
     fn checkpoint_or_stop(&mut self, opts: &RunOptions, vz: f64) -> Result<bool, RunError> {
         let step = self.engine.counters().steps;
         // Step 0 has nothing to keep: the run starts from its sample.
@@ -449,7 +453,8 @@ impl<'a> Test<'a> {
             self.checkpoint(Some(vz))?;
         }
         let stop = opts.stop_after_steps.is_some_and(|n| step >= n)
-            || opts.stop_at.is_some_and(|t| Instant::now() >= t);
+            || opts.stop_at.is_some_and(|t| Instant::now() >= t)
+            || opts.stop_flag.is_some_and(|f| f.load(Ordering::Relaxed));
         if stop && !regular {
             self.checkpoint(Some(vz))?;
         }
@@ -465,12 +470,7 @@ impl<'a> Test<'a> {
         let rows = read_series(&self.out.join("oedometer.csv"))?;
         let strains: Vec<f64> = rows.iter().map(|r| r.strain_axial).collect();
         let bs: Vec<f64> = rows.iter().map(|r| r.breakage_ratio).collect();
-        // The seating rows (negative strains) are not part of the test.
-        let curve: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| r.strain_axial >= 0.0)
-            .map(|r| (r.strain_axial, r.modified_void_ratio))
-            .collect();
+        let curve = virgin_loading(rows.iter().map(|r| (r.strain_axial, r.modified_void_ratio)));
         let (min_estar, max_estar) = modified_void_ratio_extremes(&curve);
         let top = self.engine.walls()[TOP].position.z;
         let final_state = measure(&self.engine, &self.layout, self.cell.volume_to(top));

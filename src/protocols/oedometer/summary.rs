@@ -86,10 +86,12 @@ pub struct OedometerSummary {
     pub breakage_slope: Option<(f64, f64)>,
     /// The same points fitted through the origin, b = slope strain: the form of the paper's Eq. 18.
     pub breakage_slope_through_origin: Option<f64>,
-    /// Strain at the minimum of e* (the end of rearrangement) and that minimum.
+    /// Strain at the minimum of e* (the end of rearrangement: where its largest rise on the virgin
+    /// loading curve starts, see
+    /// [`crate::analysis::void_ratio::modified_void_ratio_extremes`]) and that minimum.
     pub min_modified_void_ratio: (f64, f64),
-    /// Strain at the maximum of e* after its minimum (the paper's maximum of e*) and that maximum; null
-    /// while e* has not risen after its minimum.
+    /// Strain at the maximum of e* (the paper's maximum of e*: the top of that rise) and that maximum;
+    /// null while e* has only fallen.
     pub max_modified_void_ratio: (f64, f64),
     /// Unload phases with their moduli (unload secant vs virgin tangent).
     pub unloads: Vec<UnloadRecord>,
@@ -105,11 +107,13 @@ pub struct OedometerSummary {
     pub time_s: f64,
     /// Wall time of this invocation, s.
     pub wall_time_s: f64,
-    /// Milliseconds per engine stage.
+    /// Milliseconds per engine stage in this invocation (a resumed run's parts before it are not
+    /// counted: the checkpoint does not carry the counters).
     pub stage_ms: std::collections::BTreeMap<String, f64>,
-    /// Full neighbour-list rebuilds.
+    /// Full neighbour-list rebuilds in this invocation.
     pub neighbour_rebuilds: u64,
-    /// Refreshes of the neighbour lists of the bodies that moved (the others' lists kept).
+    /// Refreshes of the neighbour lists of the bodies that moved (the others' lists kept), in this
+    /// invocation.
     #[serde(default)]
     pub neighbour_refreshes: u64,
     /// Whether the run stopped early on request (`--stop-after-steps`).
