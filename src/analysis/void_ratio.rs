@@ -21,21 +21,6 @@ pub fn breakage_ratio(primarily_broken: usize, n_tubes: usize) -> f64 {
     primarily_broken as f64 / n_tubes as f64
 }
 
-/// The virgin loading curve of a test's (strain, value) points in time order: the points at a strain
-/// not reached before (the seat's rows, at negative strains, are left out). An unload and the reload
-/// back to its strain are left out too: there e* moves by the elastic rebound only, which the extremes
-/// must not take for the hump.
-pub fn virgin_loading(points: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
-    let mut reached = 0.0_f64;
-    points
-        .filter(|&(strain, _)| {
-            let virgin = strain >= reached;
-            reached = reached.max(strain);
-            virgin
-        })
-        .collect()
-}
-
 /// The extremes of e*(strain) the paper discusses, from the virgin loading curve in strain order: the
 /// largest rise of e* along it (breakage opening the shells' inner voids faster than compression closes
 /// the voids between them), as its start (the minimum: the end of rearrangement) and its top (the
@@ -144,7 +129,12 @@ mod tests {
             (0.3, 0.9),
             (0.31, 0.89),
         ];
-        let v = virgin_loading(rows.into_iter());
+        let strains: Vec<f64> = rows.iter().map(|r| r.0).collect();
+        let v: Vec<(f64, f64)> = crate::analysis::prediction::virgin_loading(&strains)
+            .into_iter()
+            .map(|k| rows[k])
+            .filter(|r| r.0 >= 0.0)
+            .collect();
         assert_eq!(
             v,
             [(0.0, 1.2), (0.1, 1.0), (0.3, 0.9), (0.3, 0.9), (0.31, 0.89)]

@@ -34,8 +34,9 @@ pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
 
 use crate::analysis::inertial_number::{InertialNumber, TubeScale};
 use crate::analysis::packing::{TubeLayout, measure};
+use crate::analysis::prediction::virgin_loading;
 use crate::analysis::prediction::{fit_breakage_slope, fit_breakage_slope_through_origin};
-use crate::analysis::void_ratio::{modified_void_ratio_extremes, virgin_loading};
+use crate::analysis::void_ratio::modified_void_ratio_extremes;
 use crate::engine::Engine;
 use crate::io::sample::CellGeometry;
 use crate::io::{Cadence, Recorder, Snapshots};
@@ -470,7 +471,13 @@ impl<'a> Test<'a> {
         let rows = read_series(&self.out.join("oedometer.csv"))?;
         let strains: Vec<f64> = rows.iter().map(|r| r.strain_axial).collect();
         let bs: Vec<f64> = rows.iter().map(|r| r.breakage_ratio).collect();
-        let curve = virgin_loading(rows.iter().map(|r| (r.strain_axial, r.modified_void_ratio)));
+        // The virgin loading curve of the test (the seat's rows have negative strains): an unload and
+        // the reload back to its strain are left out, where e* moves by the elastic rebound only.
+        let curve: Vec<(f64, f64)> = virgin_loading(&strains)
+            .into_iter()
+            .filter(|&k| strains[k] >= 0.0)
+            .map(|k| (strains[k], rows[k].modified_void_ratio))
+            .collect();
         let (min_estar, max_estar) = modified_void_ratio_extremes(&curve);
         let top = self.engine.walls()[TOP].position.z;
         let final_state = measure(&self.engine, &self.layout, self.cell.volume_to(top));
