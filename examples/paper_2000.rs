@@ -289,6 +289,25 @@ fn run() -> Result<(), String> {
         so_far(false, peak.1, 3),
         "–".into(),
     );
+    // The height of the rise says whether the maximum is a hump or a wiggle on a plateau (the 4.8 mm
+    // wall's 0.014).
+    let (min_strain, min_estar) = (
+        s["min_modified_void_ratio"][0].as_f64(),
+        s["min_modified_void_ratio"][1].as_f64(),
+    );
+    let rise = match (peak.1, min_estar, min_strain) {
+        (Some(top), Some(low), Some(at)) => format!(
+            "{} from {low:.3} at strain {at:.3}",
+            so_far(false, Some(top - low), 3)
+        ),
+        _ => so_far(false, None, 3),
+    };
+    row(
+        "rise of e* to its maximum (from its minimum)",
+        "not stated (Fig. 20)",
+        rise,
+        "–".into(),
+    );
     let (infl, infl_verdict) = judged(false, br.inflexion(), 2, 0.45, 0.03);
     row(
         "inflexion of the stress-strain curve (semi-log)",

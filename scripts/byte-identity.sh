@@ -43,14 +43,21 @@ cd "$work"
 n=0; bad=0
 while IFS= read -r f; do
   rel=${f#before/}
-  case "$rel" in */run.json|*/summary.json|*/plots/*) continue;; esac
+  case "$rel" in */run.json|*/summary.json|*/cost.json|*/plots/*) continue;; esac
   n=$((n+1))
   if ! cmp -s "before/$rel" "after/$rel"; then echo "DIFFERS: $rel"; bad=$((bad+1)); fi
 done < <(find before -type f | sort)
-# summary.json: identical once the wall time and stage timings are dropped.
-for s in $(cd before && find . -name summary.json | sort); do
+# summary.json and cost.json: identical once the wall time and stage timings are dropped (a before
+# without cost.json is older than it: nothing to compare).
+for s in $(cd before && find . -name summary.json -o -name cost.json | sort); do
   n=$((n+1))
-  strip() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); [d.pop(k,None) for k in ('wall_time_s','stage_ms','time_per_step_us')]; print(json.dumps(d,sort_keys=True))" "$1"; }
-  if [ "$(strip before/$s)" != "$(strip after/$s)" ]; then echo "DIFFERS: $s (beyond wall times)"; bad=$((bad+1)); fi
+  # Keys only the after has (new fields) are not compared.
+  if ! python3 -c "
+import json,sys
+a,b=(json.load(open(f)) for f in sys.argv[1:])
+skip={'wall_time_s','stage_ms','time_per_step_us'}
+sys.exit(any(a[k]!=b.get(k) for k in a if k not in skip))" "before/$s" "after/$s"; then
+    echo "DIFFERS: $s (beyond wall times)"; bad=$((bad+1))
+  fi
 done
 echo "$n files compared, $bad differ"

@@ -383,7 +383,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
             recorded(&clock, &out, "oedometer", &cfg, steps)?;
             let s = r?;
             println!(
-                "oedometer: {} tubes, e0 = {:.4}, strain {:.4}, max stress {:.4e} Pa, b = {:.3}, {} steps (dt {:.3e} s), {:.1} s wall{}",
+                "oedometer: {} tubes, e0 = {:.4}, strain {:.4}, max stress {:.4e} Pa, b = {:.3}, {} steps (dt {:.3e} s), {:.1} s wall{}{}",
                 s.n_tubes,
                 s.initial_void_ratio,
                 s.final_strain,
@@ -391,7 +391,11 @@ fn run_command(cli: Cli) -> Result<(), String> {
                 s.final_breakage_ratio,
                 s.steps,
                 s.dt_s,
-                s.wall_time_s,
+                s.cost.wall_time_s,
+                match s.cost.invocations {
+                    0 | 1 => String::new(),
+                    n => format!(" over {n} invocations"),
+                },
                 if s.interrupted {
                     " (stopped on request; --resume continues)"
                 } else {

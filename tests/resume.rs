@@ -97,6 +97,25 @@ fn assert_same(a: &Path, b: &Path, what: &str) {
     }
 }
 
+/// summary.json of a run split into `invocations` parts counts the work of the run done in one go: the
+/// same neighbour rebuilds and refreshes (a resumed engine keeps its lists), every part, and a wall time
+/// that is the parts' sum (more than the longest part, none of them lost).
+fn assert_same_work(
+    whole: &oedometer::OedometerSummary,
+    split: &oedometer::OedometerSummary,
+    invocations: usize,
+) {
+    let (w, s) = (&whole.cost, &split.cost);
+    assert_eq!(
+        (s.neighbour_rebuilds, s.neighbour_refreshes),
+        (w.neighbour_rebuilds, w.neighbour_refreshes),
+        "rebuilds and refreshes of {invocations} parts"
+    );
+    assert_eq!((s.from_step, s.invocations as usize), (0, invocations));
+    assert_eq!((w.from_step, w.invocations), (0, 1));
+    assert!(s.wall_time_s > 0.0 && s.stage_ms["links"] > 0.0, "{s:?}");
+}
+
 /// Steps at which interfaces broke in a finished run (from its final checkpoint).
 fn break_steps(dir: &Path) -> Vec<u64> {
     let cp = common::read_checkpoint(dir);
@@ -154,6 +173,7 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
             }
             let r = run(&cfg, &chain, true, None);
             assert_eq!(r.steps, total);
+            assert_same_work(&first, &r, splits.len() + 1);
         });
         assert_same(
             &straight,
@@ -164,7 +184,7 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
 
     // Parts of a quarter of the run's wall time each (--stop-after-minutes): they stop wherever the
     // clock says, and the outputs are the same.
-    let budget = std::time::Duration::from_secs_f64(first.wall_time_s / 4.0);
+    let budget = std::time::Duration::from_secs_f64(first.cost.wall_time_s / 4.0);
     let timed = scratch("timed");
     let parts = pool(2).install(|| {
         let mut parts = 0;
@@ -175,10 +195,9 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
                 ..RunOptions::default()
             };
             parts += 1;
-            if !oedometer::run(&cfg, sample(), &timed, &opts)
-                .unwrap()
-                .interrupted
-            {
+            let r = oedometer::run(&cfg, sample(), &timed, &opts).unwrap();
+            if !r.interrupted {
+                assert_same_work(&first, &r, parts);
                 break parts;
             }
             assert!(parts < 100, "no end after 100 parts of {budget:?}");

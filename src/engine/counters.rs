@@ -34,6 +34,25 @@ pub struct Counters {
 }
 
 impl Counters {
+    /// What was counted after `earlier` (these counters at an earlier time): the work of one part of
+    /// an engine's life, such as a resumed run's steps without the building of its engine.
+    pub fn since(&self, earlier: &Counters) -> Counters {
+        Counters {
+            steps: self.steps - earlier.steps,
+            rebuilds: self.rebuilds - earlier.rebuilds,
+            partial_rebuilds: self.partial_rebuilds - earlier.partial_rebuilds,
+            refreshed_bodies: self.refreshed_bodies - earlier.refreshed_bodies,
+            breaks: self.breaks - earlier.breaks,
+            rebuild: self.rebuild - earlier.rebuild,
+            neighbour_check: self.neighbour_check - earlier.neighbour_check,
+            links: self.links - earlier.links,
+            contacts: self.contacts - earlier.contacts,
+            walls: self.walls - earlier.walls,
+            scatter: self.scatter - earlier.scatter,
+            integration: self.integration - earlier.integration,
+        }
+    }
+
     /// Milliseconds spent per stage, by stage name.
     pub fn stage_ms(&self) -> BTreeMap<String, f64> {
         [
@@ -48,5 +67,31 @@ impl Counters {
         .into_iter()
         .map(|(k, d)| (k.to_string(), d.as_secs_f64() * 1e3))
         .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn since_counts_what_came_after() {
+        let earlier = Counters {
+            steps: 10,
+            rebuilds: 1,
+            links: Duration::from_millis(30),
+            ..Counters::default()
+        };
+        let now = Counters {
+            steps: 25,
+            rebuilds: 3,
+            partial_rebuilds: 4,
+            links: Duration::from_millis(100),
+            ..Counters::default()
+        };
+        let d = now.since(&earlier);
+        assert_eq!((d.steps, d.rebuilds, d.partial_rebuilds), (15, 2, 4));
+        assert_eq!(d.links, Duration::from_millis(70));
+        assert_eq!(d.stage_ms()["links"], 70.0);
     }
 }

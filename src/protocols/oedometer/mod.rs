@@ -23,12 +23,14 @@
 mod cell;
 mod checkpoint;
 mod config;
+mod cost;
 mod outputs;
 pub mod programme;
 mod summary;
 
 pub use cell::{BOTTOM, CellSetup, TOP, build_cell};
 pub use config::{Approach, OedometerConfig, OedometerParams, Phase, RateControl};
+pub use cost::RunCost;
 pub use outputs::read_series;
 pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
 
@@ -38,6 +40,7 @@ use crate::analysis::prediction::virgin_loading;
 use crate::analysis::prediction::{fit_breakage_slope, fit_breakage_slope_through_origin};
 use crate::analysis::void_ratio::modified_void_ratio_extremes;
 use crate::engine::Engine;
+use crate::engine::counters::Counters;
 use crate::io::sample::CellGeometry;
 use crate::io::{Cadence, Recorder, Snapshots};
 use crate::io::{CsvSeries, OedometerRow, Row, Sample, StatusLine, ensure_dir, write_json_atomic};
@@ -155,6 +158,15 @@ struct Test<'a> {
     status: StatusLine,
     fingerprint: String,
     resumed_at: Option<u64>,
+    /// What the invocations before this one cost (up to the checkpoint it resumed from).
+    cost_before: RunCost,
+    /// The engine's counters when this invocation's steps start: none for a new run (the first build of
+    /// its lists is the run's), the building of the engine for a resumed one (whose restored lists make
+    /// that build void).
+    counters_at_start: Counters,
+    /// The speed over the last minute or so for the status line: steps/s and the start of the next
+    /// measurement (time, step).
+    recent_rate: RecentRate,
     started: Instant,
     first_step: u64,
     target_strain: f64,
@@ -247,11 +259,22 @@ impl<'a> Test<'a> {
             })
             .fold(0.0, f64::max)
             .max(1e-9);
+        let cost_before = if opts.resume {
+            cost::read_cost(out, engine.counters().steps)?
+        } else {
+            RunCost::starting_at(0)
+        };
+        let engine_steps = engine.counters().steps;
+        let counters_at_start = if opts.resume {
+            engine.counters().clone()
+        } else {
+            Counters::default()
+        };
         Ok(Test {
             cfg,
             sample,
             out,
-            first_step: engine.counters().steps,
+            first_step: engine_steps,
             engine,
             layout,
             cell,
@@ -273,6 +296,9 @@ impl<'a> Test<'a> {
             ),
             fingerprint: sample.fingerprint(),
             resumed_at,
+            cost_before,
+            counters_at_start,
+            recent_rate: RecentRate::new(engine_steps),
             started: Instant::now(),
             target_strain,
         })
@@ -410,12 +436,15 @@ impl<'a> Test<'a> {
                 }
             }
         }
+        let mean_rate =
+            (step - self.first_step) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
         let line = format!(
-            "{}strain {strain:.4}/{}, stress {stress_top:.3e} Pa, b {:.3}, step {step}, {:.0} steps/s",
+            "{}strain {strain:.4}/{}, stress {stress_top:.3e} Pa, b {:.3}, step {step}, {:.0} steps/s now, {:.0} on average",
             if seating { "seating, " } else { "" },
             self.target_strain,
             state.breakage_ratio,
-            (step - self.first_step) as f64 / self.started.elapsed().as_secs_f64().max(1e-9)
+            self.recent_rate.at(step).unwrap_or(mean_rate),
+            mean_rate,
         );
         let fraction = (strain / self.target_strain).clamp(0.0, 1.0);
         self.status.update(line, Some((fraction * 1000.0) as u64));
@@ -441,6 +470,17 @@ impl<'a> Test<'a> {
             &self.fingerprint,
             &self.progress,
             self.engine.state(),
+        )?;
+        cost::write_cost(self.out, self.engine.counters().steps, &self.cost())
+    }
+
+    /// What the run has cost so far: the parts before this invocation and this one.
+    fn cost(&self) -> RunCost {
+        let counters = self.engine.counters().since(&self.counters_at_start);
+        self.cost_before.plus(
+            &counters,
+            counters.steps,
+            self.started.elapsed().as_secs_f64(),
         )
     }
 
@@ -492,6 +532,7 @@ impl<'a> Test<'a> {
                 .map(|x| *x.0)
                 .collect()
         };
+        let cost = self.cost();
         let counters = self.engine.counters();
         let summary = OedometerSummary {
             config: self.cfg.clone(),
@@ -519,14 +560,37 @@ impl<'a> Test<'a> {
             dt_s: self.engine.dt(),
             steps: counters.steps,
             time_s: self.engine.time(),
-            wall_time_s: self.started.elapsed().as_secs_f64(),
-            stage_ms: counters.stage_ms(),
-            neighbour_rebuilds: counters.rebuilds,
-            neighbour_refreshes: counters.partial_rebuilds,
+            cost,
             interrupted,
         };
         write_json_atomic(&self.out.join("summary.json"), &summary)?;
         Ok(summary)
+    }
+}
+
+/// The speed of the last minute or so, measured between status lines at least a minute apart: the mean
+/// since the start of a long invocation hides a slowdown (or a recovery after a build beside it).
+struct RecentRate {
+    mark: (Instant, u64),
+    rate: Option<f64>,
+}
+
+impl RecentRate {
+    fn new(step: u64) -> Self {
+        RecentRate {
+            mark: (Instant::now(), step),
+            rate: None,
+        }
+    }
+
+    /// Steps per second over the last completed minute at `step` (None during the first one).
+    fn at(&mut self, step: u64) -> Option<f64> {
+        let elapsed = self.mark.0.elapsed().as_secs_f64();
+        if elapsed >= 60.0 {
+            self.rate = Some((step - self.mark.1) as f64 / elapsed);
+            self.mark = (Instant::now(), step);
+        }
+        self.rate
     }
 }
 

@@ -1,6 +1,7 @@
 //! What an oedometer run produced: summary.json and its unload records.
 
 use super::config::OedometerConfig;
+use super::cost::RunCost;
 use crate::io::OedometerRow;
 use serde::{Deserialize, Serialize};
 
@@ -105,17 +106,11 @@ pub struct OedometerSummary {
     pub steps: u64,
     /// Simulated time, s.
     pub time_s: f64,
-    /// Wall time of this invocation, s.
-    pub wall_time_s: f64,
-    /// Milliseconds per engine stage in this invocation (a resumed run's parts before it are not
-    /// counted: the checkpoint does not carry the counters).
-    pub stage_ms: std::collections::BTreeMap<String, f64>,
-    /// Full neighbour-list rebuilds in this invocation.
-    pub neighbour_rebuilds: u64,
-    /// Refreshes of the neighbour lists of the bodies that moved (the others' lists kept), in this
-    /// invocation.
-    #[serde(default)]
-    pub neighbour_refreshes: u64,
+    /// The run's wall time and engine work over its invocations (`wall_time_s`, `stage_ms`,
+    /// `neighbour_rebuilds`, `neighbour_refreshes`, `invocations`, `cost_from_step`): the same counts
+    /// for a run split anywhere as for the run done in one go.
+    #[serde(flatten)]
+    pub cost: RunCost,
     /// Whether the run stopped early on request (`--stop-after-steps`).
     pub interrupted: bool,
 }
