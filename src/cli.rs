@@ -392,9 +392,10 @@ fn run_command(cli: Cli) -> Result<(), String> {
                 s.steps,
                 s.dt_s,
                 s.cost.wall_time_s,
-                match s.cost.invocations {
-                    0 | 1 => String::new(),
-                    n => format!(" over {n} invocations"),
+                match (s.cost.invocations, s.cost.from_step) {
+                    (0 | 1, 0) => String::new(),
+                    (n, 0) => format!(" over {n} invocations"),
+                    (n, step) => format!(" over {n} invocation(s) since step {step}"),
                 },
                 if s.interrupted {
                     " (stopped on request; --resume continues)"

@@ -163,6 +163,7 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
     for threads in [1, 2] {
         let chain = scratch(&format!("chain-{threads}"));
         pool(threads).install(|| {
+            let mut wall_time = 0.0;
             for (k, &s) in splits.iter().enumerate() {
                 let r = run(&cfg, &chain, k > 0, Some(s));
                 assert!(
@@ -170,6 +171,10 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
                     "stopped at {} for {s}",
                     r.steps
                 );
+                // Each part adds its time to the parts' before it.
+                assert!(r.cost.wall_time_s > wall_time, "part {k}: {:?}", r.cost);
+                assert_eq!(r.cost.invocations as usize, k + 1);
+                wall_time = r.cost.wall_time_s;
             }
             let r = run(&cfg, &chain, true, None);
             assert_eq!(r.steps, total);
@@ -231,11 +236,27 @@ fn split_resumed_and_extended_runs_write_the_uninterrupted_bytes() {
     let mut short = cfg.clone();
     short.oedometer.phases.pop();
     let extended = scratch("extended");
-    pool(2).install(|| {
+    let r = pool(2).install(|| {
         run(&short, &extended, false, None);
-        run(&cfg, &extended, true, None);
+        run(&cfg, &extended, true, None)
     });
     assert_same(&straight, &extended, "extended by a phase");
+    assert_same_work(&first, &r, 2);
+
+    // A finished run resumed as it is takes no step and adds no cost.
+    let again = pool(2).install(|| run(&cfg, &straight, true, None));
+    assert_eq!(again.cost, first.cost);
+
+    // Without the cost of the checkpoint's step on record (cost.json removed, as for a checkpoint
+    // written before it existed), the count starts there and says so.
+    let unknown = scratch("unknown-cost");
+    let r = pool(2).install(|| {
+        run(&cfg, &unknown, false, Some(total / 2));
+        std::fs::remove_file(unknown.join("cost.json")).unwrap();
+        run(&cfg, &unknown, true, None)
+    });
+    assert_eq!((r.cost.from_step, r.cost.invocations), (total / 2, 1));
+    assert!(r.cost.neighbour_rebuilds < first.cost.neighbour_rebuilds);
 }
 
 /// The rate control and the hold servo change the control state after a step's plate velocity is

@@ -30,6 +30,7 @@ mod summary;
 
 pub use cell::{BOTTOM, CellSetup, TOP, build_cell};
 pub use config::{Approach, OedometerConfig, OedometerParams, Phase, RateControl};
+use cost::CostRecord;
 pub use cost::RunCost;
 pub use outputs::read_series;
 pub use summary::{OedometerSummary, UnloadRecord, VIRGIN_MODULUS_SPAN};
@@ -158,6 +159,8 @@ struct Test<'a> {
     status: StatusLine,
     fingerprint: String,
     resumed_at: Option<u64>,
+    /// The run's cost.json.
+    cost_record: CostRecord,
     /// What the invocations before this one cost (up to the checkpoint it resumed from).
     cost_before: RunCost,
     /// The engine's counters when this invocation's steps start: none for a new run (the first build of
@@ -259,10 +262,10 @@ impl<'a> Test<'a> {
             })
             .fold(0.0, f64::max)
             .max(1e-9);
-        let cost_before = if opts.resume {
-            cost::read_cost(out, engine.counters().steps)?
+        let (cost_record, cost_before) = if opts.resume {
+            CostRecord::resume(out, engine.counters().steps)?
         } else {
-            RunCost::starting_at(0)
+            (CostRecord::create(out)?, RunCost::starting_at(0))
         };
         let engine_steps = engine.counters().steps;
         let counters_at_start = if opts.resume {
@@ -296,6 +299,7 @@ impl<'a> Test<'a> {
             ),
             fingerprint: sample.fingerprint(),
             resumed_at,
+            cost_record,
             cost_before,
             counters_at_start,
             recent_rate: RecentRate::new(engine_steps),
@@ -463,6 +467,8 @@ impl<'a> Test<'a> {
         self.progress.csv_bytes = self.csv.bytes()?;
         self.progress.observed = drive.is_some();
         self.progress.drive = drive;
+        let step = self.engine.counters().steps;
+        self.cost_record.before_checkpoint(step, self.cost())?;
         write_checkpoint(
             self.out,
             self.cfg,
@@ -470,8 +476,7 @@ impl<'a> Test<'a> {
             &self.fingerprint,
             &self.progress,
             self.engine.state(),
-        )?;
-        cost::write_cost(self.out, self.engine.counters().steps, &self.cost())
+        )
     }
 
     /// What the run has cost so far: the parts before this invocation and this one.
@@ -532,7 +537,13 @@ impl<'a> Test<'a> {
                 .map(|x| *x.0)
                 .collect()
         };
-        let cost = self.cost();
+        // The cost of the checkpoint just written (every run ends with one), so that a part's summary
+        // and the next part's start from the same count.
+        let cost = self
+            .cost_record
+            .last()
+            .cloned()
+            .unwrap_or_else(|| self.cost());
         let counters = self.engine.counters();
         let summary = OedometerSummary {
             config: self.cfg.clone(),

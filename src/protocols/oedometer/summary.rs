@@ -106,9 +106,9 @@ pub struct OedometerSummary {
     pub steps: u64,
     /// Simulated time, s.
     pub time_s: f64,
-    /// The run's wall time and engine work over its invocations (`wall_time_s`, `stage_ms`,
-    /// `neighbour_rebuilds`, `neighbour_refreshes`, `invocations`, `cost_from_step`): the same counts
-    /// for a run split anywhere as for the run done in one go.
+    /// The run's wall time and engine work over its invocations from `cost_from_step` on (`wall_time_s`,
+    /// `stage_ms`, `neighbour_rebuilds`, `neighbour_refreshes`, `invocations`, `cost_from_step`): from
+    /// step 0, the same counts for a run split anywhere as for the run done in one go.
     #[serde(flatten)]
     pub cost: RunCost,
     /// Whether the run stopped early on request (`--stop-after-steps`).

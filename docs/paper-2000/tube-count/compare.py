@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""The main job (2,000 tubes) against the same recipe on 200 tubes, on the virgin loading both have reached.
+
+    python3 docs/paper-2000/tube-count/compare.py docs/paper-2000/run docs/paper-2000/sensitivity/base-200 \
+        > docs/paper-2000/tube-count/2000-vs-200.md
+
+Reads each run's oedometer.csv (first loading, phase 1) and summary.json; prints markdown tables: the
+sample at H0, the state at given strains, mean top stress over strain windows, and the strains where b and
+the top stress first reach given values. Only strains the shorter run has reached are compared."""
+import csv
+import json
+import sys
+
+
+def load(run):
+    rows = [r for r in csv.DictReader(open(f"{run}/oedometer.csv")) if float(r["phase"]) == 1.0]
+    return [{k: float(v) for k, v in r.items()} for r in rows], json.load(open(f"{run}/summary.json"))
+
+
+def at(rows, strain, key):
+    below = [r for r in rows if r["strain_axial"] <= strain]
+    return below[-1][key] if below else None
+
+
+def mean(rows, a, b, key="stress_top_pa"):
+    v = [r[key] for r in rows if a <= r["strain_axial"] < b]
+    return sum(v) / len(v) if v else None
+
+
+def first(rows, key, value):
+    return next((r["strain_axial"] for r in rows if r[key] >= value), None)
+
+
+def fmt(x, spec):
+    return "–" if x is None else format(x, spec)
+
+
+def main(big, small):
+    (rb, sb), (rs, ss) = load(big), load(small)
+    reach = min(rb[-1]["strain_axial"], rs[-1]["strain_axial"])
+    name = lambda s: f"{s['n_tubes']:,} tubes"
+    print(f"# {name(sb)} ({big}) against {name(ss)} ({small})\n")
+    print(f"Virgin loading (phase 1) to strain {reach:.3f}, the shorter run's reach. Written by compare.py.\n")
+    print(f"| at H0 | {name(sb)} | {name(ss)} |\n|---|---|---|")
+    for label, key, spec in [
+        ("n(H0), 1/m^3", "number_density_per_m3", ",.0f"),
+        ("H0, m", "initial_height_m", ".4f"),
+        ("e0", "initial_void_ratio", ".4f"),
+    ]:
+        print(f"| {label} | {fmt(sb[key], spec)} | {fmt(ss[key], spec)} |")
+    print()
+    print(f"| strain | b ({name(sb)}) | b ({name(ss)}) | e | e | e* | e* | coordination | coordination |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for e in [0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]:
+        if e > reach:
+            break
+        cells = []
+        for key, spec in [("breakage_ratio", ".3f"), ("void_ratio", ".3f"), ("modified_void_ratio", ".3f"), ("coordination", ".2f")]:
+            cells += [fmt(at(rb, e, key), spec), fmt(at(rs, e, key), spec)]
+        print(f"| {e} | " + " | ".join(cells) + " |")
+    print()
+    print(f"| strain window | mean top stress, kPa ({name(sb)}) | ({name(ss)}) | ratio |\n|---|---|---|---|")
+    edges = [0.0, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
+    for a, b in zip(edges, edges[1:]):
+        if a >= reach:
+            break
+        b = min(b, reach)
+        mb, ms = mean(rb, a, b), mean(rs, a, b)
+        ratio = mb / ms if mb and ms else None
+        print(f"| {a:.2f}-{b:.3f} | {fmt(mb and mb / 1e3, '.0f')} | {fmt(ms and ms / 1e3, '.0f')} | {fmt(ratio, '.2f')} |")
+    print()
+    print(f"| first reached | strain ({name(sb)}) | strain ({name(ss)}) | shift |\n|---|---|---|---|")
+    for label, key, values in [
+        ("b", "breakage_ratio", [0.05, 0.1, 0.2, 0.25, 0.3, 0.5, 0.8]),
+        ("top stress, Pa", "stress_top_pa", [1e5, 1.4e5, 3e5, 4.2e5, 1e6, 2.8e6, 6.8e6]),
+    ]:
+        for v in values:
+            fb, fs = first(rb, key, v), first(rs, key, v)
+            if fb is None and fs is None:
+                continue
+            shift = fs - fb if fb is not None and fs is not None else None
+            print(f"| {label} >= {v:g} | {fmt(fb, '.3f')} | {fmt(fs, '.3f')} | {fmt(shift, '+.3f')} |")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    main(sys.argv[1], sys.argv[2])
