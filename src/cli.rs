@@ -7,7 +7,7 @@ use crate::io::check_output_dir;
 use crate::io::run_record::RunClock;
 use crate::io::status::{ProgressMode, set_progress_mode};
 use crate::protocols::single_shell::TestSummary;
-use crate::protocols::{deposit, oedometer, shear, urc};
+use crate::protocols::{RunOptions, deposit, oedometer, shear, urc};
 use crate::rockable;
 use clap::{Parser, Subcommand};
 use serde::Serialize;
@@ -54,17 +54,34 @@ enum Command {
         out: PathBuf,
     },
     /// Sample preparation: tubes fall under gravity into a cylindrical cell and settle.
+    ///
+    /// The DEM relaxation after the Rapier fall keeps a checkpoint in OUT (when the fall ends, every 10
+    /// minutes, and on a stop); Ctrl-C (SIGINT) or SIGTERM stops it after the current step (during the
+    /// fall: when the fall ends), with status 130 or 143, and --resume continues exactly. The
+    /// checkpoint is removed once sample.json is written.
     Deposit {
         /// TOML config; built-in defaults (2,000 tubes in the paper's 35 cm cell) when omitted.
         config: Option<PathBuf>,
         /// Output directory for sample.json and summary.json.
         #[arg(long, default_value = "out/deposit")]
         out: PathBuf,
+        /// Continue from OUT/checkpoint.cbor.zst (same config).
+        #[arg(long)]
+        resume: bool,
+        /// Stop after this many DEM steps in total, writing a checkpoint.
+        #[arg(long)]
+        stop_after_steps: Option<u64>,
+        /// Stop after this many minutes of wall time in this invocation, writing a checkpoint (the
+        /// sample does not depend on where it stops).
+        #[arg(long, value_name = "MINUTES")]
+        stop_after_minutes: Option<f64>,
     },
     /// Oedometric compression of a sample, with unload-reload and the paper's state variables.
     ///
     /// Ctrl-C (SIGINT) or SIGTERM during the compression writes a checkpoint at the next step and ends
-    /// with status 130 or 143; --resume continues exactly. A second signal ends it at once.
+    /// with status 130 or 143; --resume continues exactly. A second signal ends it at once. During the
+    /// built-in deposit (no --sample) the deposit stops as `deposit` does, and --resume continues it,
+    /// then starts the compression.
     Oedometer {
         /// TOML config; built-in defaults (the paper's Table 2) when omitted.
         config: Option<PathBuf>,
@@ -78,12 +95,13 @@ enum Command {
         /// Continue from OUT/checkpoint.cbor.zst (same config and sample).
         #[arg(long)]
         resume: bool,
-        /// Stop after this many steps in total, writing a checkpoint (to split a run; resume later).
+        /// Stop after this many steps of the compression in total, writing a checkpoint (to split a
+        /// run; resume later).
         #[arg(long)]
         stop_after_steps: Option<u64>,
         /// Stop after this many minutes of wall time in this invocation (counted from its start, the
-        /// deposit included), writing a checkpoint (for a session or a batch job with a time limit;
-        /// the outputs do not depend on where it stops).
+        /// deposit included, which stops too), writing a checkpoint (for a session or a batch job
+        /// with a time limit; the outputs do not depend on where it stops).
         #[arg(long, value_name = "MINUTES")]
         stop_after_minutes: Option<f64>,
     },
@@ -280,17 +298,37 @@ fn run_command(cli: Cli) -> Result<(), String> {
             print_summary(&s, &out, "f_II*");
             draw_plots_recorded(&clock, &out, "shear", &cfg, s.steps)?;
         }
-        Command::Deposit { config, out } => {
+        Command::Deposit {
+            config,
+            out,
+            resume,
+            stop_after_steps,
+            stop_after_minutes,
+        } => {
+            let stop_at = stop_instant(std::time::Instant::now(), stop_after_minutes)?;
             let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate().map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let r = deposit::run(&cfg, Some(&out), progress).map_err(|e| run_error(&config, e));
+            let opts = RunOptions {
+                resume,
+                stop_after_steps,
+                stop_at,
+                stop_flag: Some(crate::interrupt::install()),
+                progress,
+            };
+            let r = deposit::run_with(&cfg, Some(&out), &opts).map_err(|e| run_error(&config, e));
             let steps = r
                 .as_ref()
-                .map(|r| Some(r.1.dem_steps))
+                .map(|r| r.as_ref().map(|r| r.1.dem_steps))
                 .map_err(String::clone);
             recorded(&clock, &out, "deposit", &cfg, steps)?;
-            let (_, s) = r?;
+            let Some((_, s)) = r? else {
+                deposit_stopped("deposit", &out);
+                return Ok(());
+            };
+            if let Some((_, name)) = crate::interrupt::caught() {
+                eprintln!("deposit: {name} came as the deposit ended: its sample is written");
+            }
             println!(
                 "deposit ({:?}): {} tubes, height {:.4} m, n = {:.0} /m3, e = {:.4}, e* = {:.4}, coordination {:.2}, mean |cos alpha| {:.3}",
                 s.engine,
@@ -334,40 +372,69 @@ fn run_command(cli: Cli) -> Result<(), String> {
             stop_after_minutes,
         } => {
             // Counted from here: the deposit and the sample's reading are part of the invocation.
-            let started = std::time::Instant::now();
-            let stop_at = stop_after_minutes
-                .map(|m| {
-                    std::time::Duration::try_from_secs_f64(m * 60.0)
-                        .ok()
-                        .filter(|d| !d.is_zero())
-                        .and_then(|d| started.checked_add(d))
-                        .ok_or_else(|| {
-                            format!("--stop-after-minutes {m}: give a number of minutes > 0 (at most a few years)")
-                        })
-                })
-                .transpose()?;
+            let stop_at = stop_instant(std::time::Instant::now(), stop_after_minutes)?;
             let cfg: oedometer::OedometerConfig =
                 load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate(None).map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let sample = match sample {
-                Some(path) => Sample::read(&path)?,
-                None if resume => Sample::read(&out.join("deposit").join("sample.json"))?,
+            // From here a signal stops the run after its current step, checkpointed (the deposit's
+            // Rapier fall: when the fall ends).
+            let stop_flag = Some(crate::interrupt::install());
+            let deposit_dir = out.join("deposit");
+            let (sample, resume) = match sample {
+                Some(path) => (Sample::read(&path)?, resume),
+                None if resume && deposit_dir.join("sample.json").exists() => {
+                    // Killed after the deposit, before the compression's first checkpoint: the
+                    // compression starts again from step 0, which is where it would resume.
+                    let started = oedometer::checkpoint_in(&out).is_some();
+                    if !started {
+                        eprintln!(
+                            "no checkpoint of the compression in {}: starting it from the deposit in {}",
+                            out.display(),
+                            deposit_dir.display()
+                        );
+                    }
+                    (Sample::read(&deposit_dir.join("sample.json"))?, started)
+                }
+                None if resume
+                    && oedometer::checkpoint_in(&out).is_some()
+                    && !deposit_dir
+                        .join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE)
+                        .exists() =>
+                {
+                    return Err(format!(
+                        "{}: the compression there has a checkpoint but {} holds no deposit: it was started with --sample; resume it with the same --sample",
+                        out.display(),
+                        deposit_dir.display()
+                    ));
+                }
                 None => {
                     eprintln!(
-                        "no --sample: making the built-in deposit into {}",
-                        out.join("deposit").display()
+                        "no --sample: {} the built-in deposit in {}",
+                        if resume { "continuing" } else { "making" },
+                        deposit_dir.display()
                     );
+                    let deposit_opts = RunOptions {
+                        resume,
+                        stop_after_steps: None,
+                        stop_at,
+                        stop_flag,
+                        progress,
+                    };
                     let cfg = deposit::DepositConfig::default();
-                    deposit::run(&cfg, Some(&out.join("deposit")), progress)
+                    match deposit::run_with(&cfg, Some(&deposit_dir), &deposit_opts)
                         .map_err(|e| e.to_string())?
-                        .0
+                    {
+                        // The compression starts now, whether the deposit was resumed or not.
+                        Some((sample, _)) => (sample, false),
+                        None => {
+                            deposit_stopped("oedometer", &deposit_dir);
+                            return Ok(());
+                        }
+                    }
                 }
             };
-            // From here a signal stops the run at its next step, checkpointed (the deposit above has no
-            // checkpoints: a signal during it ends the process at once, as before).
-            let stop_flag = Some(crate::interrupt::install());
-            let opts = oedometer::RunOptions {
+            let opts = RunOptions {
                 resume,
                 stop_after_steps,
                 stop_at,
@@ -791,6 +858,42 @@ fn run_error(config: &Option<std::path::PathBuf>, e: crate::protocols::RunError)
     match e {
         RunError::Engine(_) | RunError::Config(_) => in_config(config, e.to_string()),
         other => other.to_string(),
+    }
+}
+
+/// The instant `--stop-after-minutes` stops at, counted from `started`.
+fn stop_instant(
+    started: std::time::Instant,
+    minutes: Option<f64>,
+) -> Result<Option<std::time::Instant>, String> {
+    minutes
+        .map(|m| {
+            std::time::Duration::try_from_secs_f64(m * 60.0)
+                .ok()
+                .filter(|d| !d.is_zero())
+                .and_then(|d| started.checked_add(d))
+                .ok_or_else(|| {
+                    format!(
+                        "--stop-after-minutes {m}: give a number of minutes > 0 (at most a few years)"
+                    )
+                })
+        })
+        .transpose()
+}
+
+/// Says that a deposit stopped with its checkpoint in `dir`, and ends the process with 128 + the
+/// signal's number if a signal stopped it (as a shell reports a killed command), else returns.
+fn deposit_stopped(command: &str, dir: &std::path::Path) {
+    let why = match crate::interrupt::caught() {
+        Some((_, name)) => format!("by {name}"),
+        None => "on request".to_string(),
+    };
+    eprintln!(
+        "{command}: the deposit stopped {why} after writing its checkpoint in {}; --resume continues",
+        dir.display()
+    );
+    if let Some((number, _)) = crate::interrupt::caught() {
+        std::process::exit(128 + number);
     }
 }
 

@@ -1,8 +1,9 @@
 //! Stopping a long run on SIGINT or SIGTERM without losing its work.
 //!
-//! An oedometer run checkpoints every `checkpoint_every` steps; killed between two checkpoints it loses
-//! the steps since the last one (tens of minutes on a large sample). With [`install`] in force, the first
-//! SIGINT (Ctrl-C) or SIGTERM only raises a flag; the run writes a checkpoint at its next step, its
+//! An oedometer run checkpoints every `checkpoint_every` steps, a deposit every 10 minutes; killed
+//! between two checkpoints a run loses the steps since the last one (tens of minutes on a large
+//! sample). With [`install`] in force, the first SIGINT (Ctrl-C) or SIGTERM only raises a flag; the run
+//! writes a checkpoint after its current step (a deposit's Rapier fall: when the fall ends), its
 //! summary, and ends with status 128 + the signal number, as a shell reports a killed command. A
 //! `--resume` then continues exactly (a checkpoint at any step is an exact restart point). A second
 //! signal ends the process at once.

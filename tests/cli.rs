@@ -327,4 +327,80 @@ fn sigterm_checkpoints_the_oedometer_and_a_resume_writes_the_uninterrupted_rows(
     );
     let state = |run: &str| common::read_checkpoint(&dir.join(run))["state"].clone();
     assert!(state("straight") == state("cut"), "final state differs");
+
+    // A run without --sample killed after its deposit, before the compression's first checkpoint:
+    // --resume starts the compression from OUT/deposit and writes the uninterrupted rows.
+    std::fs::create_dir_all(dir.join("builtin").join("deposit")).unwrap();
+    std::fs::copy(
+        &sample,
+        dir.join("builtin").join("deposit").join("sample.json"),
+    )
+    .unwrap();
+    let mut c = bin();
+    c.arg("--quiet")
+        .arg("oedometer")
+        .arg(&config)
+        .arg("--out")
+        .arg(dir.join("builtin"))
+        .arg("--resume");
+    let out = c.output().unwrap();
+    assert_success(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no checkpoint of the compression"), "{err}");
+    assert!(bytes("straight") == bytes("builtin"), "rows differ");
+}
+
+/// SIGTERM during a deposit's DEM relaxation stops it after its current step with its checkpoint and
+/// status 143; --resume then writes the sample of the deposit made without a stop.
+#[test]
+fn sigterm_stops_the_deposit_and_a_resume_writes_the_uninterrupted_sample() {
+    use std::process::Stdio;
+    let dir = scratch("deposit-sigterm");
+    let _ = std::fs::remove_dir_all(dir.join("cut"));
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
+    let deposit = |out: &str| {
+        let mut c = bin();
+        c.arg("--quiet")
+            .arg("deposit")
+            .arg(&config)
+            .arg("--out")
+            .arg(dir.join(out));
+        c
+    };
+    let child = deposit("cut")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The first checkpoint is written when the Rapier fall ends: signalled in the DEM relaxation.
+    let checkpoint = dir.join("cut").join("settle-checkpoint.cbor.zst");
+    let started = std::time::Instant::now();
+    while !checkpoint.exists() {
+        assert!(
+            started.elapsed().as_secs() < 300,
+            "no checkpoint after 5 minutes"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    // SAFETY: kill(2) on the child's pid, which has not been waited for.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let cut = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&cut.stderr);
+    assert_eq!(cut.status.code(), Some(143), "{err}");
+    assert!(
+        err.contains("the deposit stopped by SIGTERM after writing its checkpoint"),
+        "{err}"
+    );
+    assert!(checkpoint.exists() && !dir.join("cut").join("sample.json").exists());
+
+    let resumed = deposit("cut").arg("--resume").output().unwrap();
+    assert_success(&resumed);
+    let straight = deposit("straight").output().unwrap();
+    assert_success(&straight);
+    let bytes = |run: &str| std::fs::read(dir.join(run).join("sample.json")).unwrap();
+    assert!(
+        bytes("straight") == bytes("cut"),
+        "the sample after a SIGTERM and a resume differs from the uninterrupted deposit's"
+    );
+    assert!(!checkpoint.exists());
 }

@@ -326,3 +326,86 @@ fn an_inertial_run_split_at_output_steps_and_in_a_hold_writes_the_uninterrupted_
     });
     assert_same(&straight, &chain, &format!("inertial, split at {splits:?}"));
 }
+
+/// The shipped quick deposit (configs/deposit-20.toml).
+fn deposit20() -> DepositConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
+    load(Some(&path)).unwrap()
+}
+
+/// A deposit stopped right after its Rapier fall, then inside a criterion block, then across a check,
+/// and resumed each time writes the sample of the deposit made in one go, byte for byte, and removes its
+/// checkpoint at the end. Each resume goes on from its checkpoint (a restart would stop elsewhere).
+/// Its summary counts the DEM steps of the whole relaxation and the wall time of every part.
+#[test]
+fn a_deposit_split_and_resumed_writes_the_uninterrupted_sample() {
+    let cfg = deposit20();
+    let straight = scratch("deposit-straight");
+    sample().write(&straight.join("sample.json")).unwrap();
+    let dir = scratch("deposit-split");
+    let part = |resume: bool, stop: Option<u64>| {
+        let opts = RunOptions {
+            resume,
+            stop_after_steps: stop,
+            ..RunOptions::default()
+        };
+        deposit::run_with(&cfg, Some(&dir), &opts).unwrap()
+    };
+    let checkpoint = dir.join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE);
+    let in_checkpoint = || {
+        let cp: serde_json::Value = shellcrush::io::read_compressed_or_json(&checkpoint).unwrap();
+        (
+            cp["state"]["steps"].as_u64().unwrap(),
+            cp["wall_time_s"].as_f64().unwrap(),
+        )
+    };
+    // Stop at step 0: after the Rapier fall, before the first DEM step.
+    assert!(part(false, Some(0)).is_none());
+    assert_eq!(in_checkpoint().0, 0);
+    // Inside the first criterion block (about 5,100 steps), then across its check.
+    assert!(part(true, Some(1000)).is_none());
+    assert_eq!(in_checkpoint().0, 1000);
+    assert!(part(true, Some(7000)).is_none());
+    assert_eq!(in_checkpoint().0, 7000);
+    // Already past the stop: a resume takes one step (a restart would stop at step 1).
+    assert!(part(true, Some(1)).is_none());
+    let (steps, wall) = in_checkpoint();
+    assert_eq!(steps, 7001);
+    let (_, summary) = part(true, None).expect("the resumed deposit stopped again");
+    assert!(
+        bytes(&straight, "sample.json") == bytes(&dir, "sample.json"),
+        "the split deposit's sample differs from the deposit made in one go"
+    );
+    assert!(
+        !checkpoint.exists(),
+        "the checkpoint is left after the sample is written"
+    );
+    assert_eq!(summary.dem_steps, sample().state.steps);
+    assert!(summary.dem_steps > 7001, "{} steps", summary.dem_steps);
+    assert!(
+        summary.wall_time_s > wall,
+        "{} s after {wall} s",
+        summary.wall_time_s
+    );
+    assert!(summary.rapier.is_some_and(|r| r.settled));
+    // A finished deposit has nothing to resume.
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    let err = deposit::run_with(&cfg, Some(&dir), &resume)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("nothing to resume"), "{err}");
+    // A new deposit into the directory first removes the earlier one's sample: stopped before it
+    // finishes, it leaves no sample a resume could take for its own.
+    assert!(part(false, Some(0)).is_none());
+    assert!(!dir.join("sample.json").exists() && checkpoint.exists());
+    // A checkpoint of another config is refused, naming the key.
+    let mut changed = cfg.clone();
+    changed.packing.seed += 1;
+    let err = deposit::run_with(&changed, Some(&dir), &resume)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("config.packing.seed"), "{err}");
+}

@@ -1,7 +1,7 @@
 //! `shellcrush batch`: parameter sweeps (docs/batch.md). A sweep file names a base config and the
 //! parameters to vary; every run is resolved and checked before any starts, then runs as a child
 //! process of this program in OUT/runs/<id>, at most --jobs at a time. A run that fails or is killed is
-//! reported and taken up again by the next call (an oedometer from its checkpoint); finished runs are
+//! reported and taken up again by the next call (an oedometer or a deposit from its checkpoint); finished runs are
 //! never redone. OUT/summary.csv and overlay figures compare the runs; `--emit slurm` writes a job array
 //! doing the same on a cluster.
 
@@ -125,7 +125,7 @@ pub fn main(args: &BatchArgs) -> Result<(), String> {
         return Ok(());
     }
     Err(format!(
-        "{} of {} runs did not finish: {}; logs in {}/runs/<run>/stderr.log; the same command again takes them up (an oedometer from its checkpoint)",
+        "{} of {} runs did not finish: {}; logs in {}/runs/<run>/stderr.log; the same command again takes them up (an oedometer or a deposit from its checkpoint)",
         unfinished.len(),
         selection.len(),
         unfinished.join(", "),

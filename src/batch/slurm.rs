@@ -115,7 +115,7 @@ pub fn emit(plan: &Plan, exe: &Path, throttle: usize) -> Result<[PathBuf; 2], St
 # Submit it, then the summary once every task has ended:
 #   jid=$(sbatch --parsable {array}) && sbatch --dependency=afterany:$jid {summary}
 # A task that failed or hit its time limit is taken up again by submitting the array again: finished
-# runs are skipped, an oedometer run resumes from its checkpoint.
+# runs are skipped, an oedometer or deposit stage resumes from its checkpoint.
 #SBATCH --job-name={name}
 #SBATCH --array=0-{last}%{throttle}
 #SBATCH --ntasks=1

@@ -9,7 +9,7 @@ use std::process::Command;
 /// The command of a stage.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Protocol {
-    /// `shellcrush deposit`.
+    /// `shellcrush deposit` (resumable from its checkpoint).
     Deposit,
     /// `shellcrush oedometer` (resumable from its checkpoint).
     Oedometer,
@@ -88,10 +88,16 @@ impl Stage {
         self.dir.join(CONFIG_FILE)
     }
 
-    /// Whether starting the stage again continues it: an oedometer with a checkpoint.
+    /// Whether starting the stage again continues it: an oedometer or a deposit with a checkpoint.
     pub fn resumable(&self) -> bool {
-        self.protocol == Protocol::Oedometer
-            && crate::protocols::oedometer::checkpoint_in(&self.dir).is_some()
+        match self.protocol {
+            Protocol::Oedometer => crate::protocols::oedometer::checkpoint_in(&self.dir).is_some(),
+            Protocol::Deposit => self
+                .dir
+                .join(crate::protocols::deposit::checkpoint::SETTLE_CHECKPOINT_FILE)
+                .exists(),
+            _ => false,
+        }
     }
 
     /// The child process of the stage: `exe --threads T --verbose|--quiet COMMAND config.toml

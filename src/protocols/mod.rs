@@ -4,12 +4,15 @@
 //! its internals.
 
 pub mod deposit;
+pub mod difference;
 pub mod error;
 pub mod oedometer;
 pub mod packing;
 pub mod predict;
+pub mod run_options;
 pub mod shear;
 pub mod single_shell;
 pub mod urc;
 
 pub use error::RunError;
+pub use run_options::RunOptions;

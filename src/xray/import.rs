@@ -16,6 +16,7 @@ use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negativ
 use crate::geometry::TubeGeometry;
 use crate::io::{Sample, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3, median};
+use crate::protocols::RunOptions;
 use crate::protocols::deposit::rapier_settle::Cell;
 use crate::protocols::deposit::{
     DepositEngine, DepositParams, DepositSummary, SettleInput, oedometer_shell, settle_poses,
@@ -596,10 +597,14 @@ pub fn import_shells(
             }),
         },
         out,
-        progress,
+        &RunOptions {
+            progress,
+            ..RunOptions::default()
+        },
         started,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| e.to_string())?
+    .expect("a settling asked for no stop runs to its end");
     let sample = settled.sample;
     let after_sectors: Vec<(DVec3, DQuat)> = sample
         .state

@@ -8,13 +8,15 @@
 //! `kinetic_energy_ratio` and unbalanced force ratio (see [`Engine::unbalanced_force_ratio`]) below
 //! `unbalanced_force_ratio`.
 
+pub mod checkpoint;
 pub mod placement;
 pub mod rapier_settle;
 
+use self::checkpoint::SettleCheckpoint;
 use self::placement::{OrientationMode, cylindrical_grid, draw_orientation};
 use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
-use super::RunError;
 use super::packing::{PackingScene, tube_scene};
+use super::{RunError, RunOptions};
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
 use crate::config::{
@@ -34,6 +36,7 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 /// The shell of the paper's own oedometer run (../shared/rockable: 17 mm x 17 mm, wall 2.4 mm, r 0.5 mm).
@@ -253,7 +256,7 @@ impl DepositConfig {
 }
 
 /// How the Rapier settle went.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct RapierSummary {
     /// Simulated time, s.
     pub time_s: f64,
@@ -343,12 +346,27 @@ pub fn initial_poses(cfg: &DepositConfig) -> Result<(Vec<(DQuat, DVec3)>, f64), 
     Ok((poses, reach))
 }
 
-/// Runs a deposit; writes sample.json and summary.json into `out` when given.
+/// Runs a deposit to its end; writes sample.json and summary.json into `out` when given.
 pub fn run(
     cfg: &DepositConfig,
     out: Option<&Path>,
     progress: bool,
 ) -> Result<(Sample, DepositSummary), RunError> {
+    let opts = RunOptions {
+        progress,
+        ..RunOptions::default()
+    };
+    Ok(run_with(cfg, out, &opts)?.expect("a deposit asked for no stop runs to its end"))
+}
+
+/// Runs a deposit, or resumes it from the checkpoint in `out` with `opts.resume`; writes sample.json
+/// and summary.json into `out` when given. None: stopped as `opts` asked, after writing a checkpoint
+/// into `out` (see [`settle_poses`]).
+pub fn run_with(
+    cfg: &DepositConfig,
+    out: Option<&Path>,
+    opts: &RunOptions,
+) -> Result<Option<(Sample, DepositSummary)>, RunError> {
     let params = cfg.validate().map_err(RunError::Config)?;
     let started = Instant::now();
     let (poses, reach) = initial_poses(cfg)?;
@@ -381,15 +399,19 @@ pub fn run(
             provenance: serde_json::json!({ "command": "deposit", "config": cfg, "program_version": env!("CARGO_PKG_VERSION") }),
         },
         out,
-        progress,
+        opts,
         started,
     )?;
+    let Some(settled) = settled else {
+        return Ok(None);
+    };
     if let Some(dir) = out {
         ensure_dir(dir)?;
         settled.sample.write(&dir.join("sample.json"))?;
         write_json_atomic(&dir.join("summary.json"), &settled.summary)?;
+        SettleCheckpoint::remove(dir)?;
     }
-    Ok((settled.sample, settled.summary))
+    Ok(Some((settled.sample, settled.summary)))
 }
 
 /// Tubes at given poses to settle in a cell: the part of a deposit after the placement, shared by
@@ -432,12 +454,20 @@ pub struct Settled {
 /// unbreakable links until the equilibrium criterion holds. With zero gravity the kinetic energy scale
 /// uses g = 9.81 m/s^2 and the unbalanced force ratio is taken over the weight of a sector at that g
 /// (the interaction forces that normally scale it vanish when the tubes come apart).
+///
+/// When `opts` may stop it (or resumes it), it keeps a checkpoint in `out` (see [`checkpoint`]):
+/// written when the Rapier fall ends, every [`CHECKPOINT_INTERVAL`] of wall time at a criterion
+/// check, and when `opts` asks it to stop, which it does after the current DEM step (during the Rapier
+/// fall: when the fall ends) and returns None. A new settling that keeps checkpoints removes the
+/// sample.json and summary.json of an earlier one in `out` when it writes its first checkpoint. With
+/// `opts.resume` it goes on from the checkpoint exactly: the resumed run takes its criterion checks at
+/// the same steps. The caller removes the checkpoint once the sample is written.
 pub fn settle_poses(
     input: &SettleInput,
     out: Option<&Path>,
-    progress: bool,
+    opts: &RunOptions,
     started: Instant,
-) -> Result<Settled, RunError> {
+) -> Result<Option<Settled>, RunError> {
     let SettleInput {
         tube,
         params,
@@ -450,11 +480,43 @@ pub fn settle_poses(
     let lid = cell.lid;
     let gravity = params.gravity.length();
     let g_scale = if gravity > 0.0 { gravity } else { 9.81 };
-    let mut status = StatusLine::new(progress, None, "{spinner} {msg}", "");
-    let (poses, initial_velocity, rapier) = if d.engine == DepositEngine::Rapier {
-        rapier_fall(input, &mut status)?
-    } else {
-        (input.poses.clone(), input.velocities.clone(), None)
+    // Only a settling that may stop or resume keeps checkpoints.
+    let checkpoint_dir = match out {
+        _ if !(opts.resume || opts.may_stop()) => None,
+        Some(dir) => Some(dir),
+        None => {
+            return Err(RunError::Config(format!(
+                "{}: resuming or stopping a settling needs an output directory for its checkpoint",
+                input.section
+            )));
+        }
+    };
+    let resumed = match checkpoint_dir.filter(|_| opts.resume) {
+        Some(dir) => Some(SettleCheckpoint::read(
+            dir,
+            &input.provenance,
+            input.poses.len(),
+        )?),
+        None => None,
+    };
+    if let (Some(dir), false) = (checkpoint_dir, opts.resume) {
+        // What an earlier settling left here is not this one's: a resume must not take its sample for
+        // this settling's, finished, nor go on from its checkpoint.
+        SettleCheckpoint::remove_earlier(dir)?;
+    }
+    let mut status = StatusLine::new(opts.progress, None, "{spinner} {msg}", "");
+    let (poses, initial_velocity, rapier, wall_before) = match &resumed {
+        Some(cp) => (
+            cp.poses.clone(),
+            cp.velocities.clone(),
+            cp.rapier,
+            cp.wall_time_s,
+        ),
+        None if d.engine == DepositEngine::Rapier => {
+            let (poses, velocities, rapier) = rapier_fall(input, opts, &mut status)?;
+            (poses, velocities, rapier, 0.0)
+        }
+        None => (input.poses.clone(), input.velocities.clone(), None, 0.0),
     };
     // Links hold during the deposit.
     let mut unbreakable = StrengthModel::Uniform(LinkStrength {
@@ -478,19 +540,51 @@ pub fn settle_poses(
             .push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
     }
     let mut engine = Engine::new(scene, params.clone())?;
+    if let Some(cp) = &resumed {
+        engine.restore(&cp.state)?;
+    }
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
     let energy_scale = layout.n_tubes as f64 * tube_mass * g_scale * tube.outer_diameter;
     let sector_weight = tube_mass / n as f64 * g_scale;
-    let mut snapshots = Snapshots::open(out, input.section, d.vtk_every, None)?;
-    snapshots.write(&engine)?;
-    let (ke_ratio, ufr) = relax(
+    // Snapshots written after the checkpoint are written again by the resumed run.
+    let mut snapshots = Snapshots::open(
+        out,
+        input.section,
+        d.vtk_every,
+        resumed.as_ref().map(|_| engine.time()),
+    )?;
+    let mut checkpoints = Checkpoints {
+        dir: checkpoint_dir,
+        provenance: &input.provenance,
+        poses: &poses,
+        velocities: &initial_velocity,
+        rapier,
+        wall_before,
+        started,
+        last: Instant::now(),
+    };
+    if resumed.is_none() {
+        snapshots.write(&engine)?;
+        // The Rapier fall is done: a resume does not make it again.
+        checkpoints.write(&engine)?;
+        if opts.stop_now(0) {
+            status.finish();
+            return Ok(None);
+        }
+    }
+    let Some((ke_ratio, ufr)) = relax(
         &mut engine,
         input,
         &mut snapshots,
         &mut status,
-        energy_scale,
-        sector_weight,
-    )?;
+        (energy_scale, sector_weight),
+        opts,
+        &mut checkpoints,
+    )?
+    else {
+        status.finish();
+        return Ok(None);
+    };
     status.finish();
     snapshots.write_final(&engine)?;
     let b = engine.bodies();
@@ -536,15 +630,59 @@ pub fn settle_poses(
         dt_s: engine.dt(),
         kinetic_energy_ratio: ke_ratio,
         unbalanced_force_ratio: ufr,
-        wall_time_s: started.elapsed().as_secs_f64(),
+        wall_time_s: wall_before + started.elapsed().as_secs_f64(),
     };
-    Ok(Settled { sample, summary })
+    Ok(Some(Settled { sample, summary }))
+}
+
+/// Regular checkpoints of a settling: at most this much wall time of relaxation is lost to a kill.
+/// (Wall time, not steps: a checkpoint changes no output, and a 2,000-tube check block takes about
+/// half a minute.)
+pub const CHECKPOINT_INTERVAL: std::time::Duration = std::time::Duration::from_secs(600);
+
+/// Writes a settling's checkpoints (nothing without an output directory).
+struct Checkpoints<'a> {
+    dir: Option<&'a Path>,
+    provenance: &'a serde_json::Value,
+    poses: &'a [(DQuat, DVec3)],
+    velocities: &'a [DVec3],
+    rapier: Option<RapierSummary>,
+    /// Wall time of the invocations before this one, s.
+    wall_before: f64,
+    /// When this invocation started.
+    started: Instant,
+    /// When the last checkpoint was written.
+    last: Instant,
+}
+
+impl Checkpoints<'_> {
+    fn write(&mut self, engine: &Engine) -> Result<(), RunError> {
+        if let Some(dir) = self.dir {
+            ensure_dir(dir)?;
+            SettleCheckpoint::new(
+                self.provenance.clone(),
+                self.poses.to_vec(),
+                self.velocities.to_vec(),
+                self.rapier,
+                self.wall_before + self.started.elapsed().as_secs_f64(),
+                engine.state(),
+            )
+            .write(dir)?;
+        }
+        self.last = Instant::now();
+        Ok(())
+    }
+
+    fn due(&self) -> bool {
+        self.dir.is_some() && self.last.elapsed() >= CHECKPOINT_INTERVAL
+    }
 }
 
 /// The Rapier fall of the rigid tubes from their grid poses (the cell widened by the wall tolerance):
 /// the poses it ends in, zero velocities, and its summary.
 fn rapier_fall(
     input: &SettleInput,
+    opts: &RunOptions,
     status: &mut StatusLine,
 ) -> Result<(Vec<(DQuat, DVec3)>, Vec<DVec3>, Option<RapierSummary>), RunError> {
     let (d, cell) = (input.settle, input.cell);
@@ -577,7 +715,15 @@ fn rapier_fall(
         bottom: cell.bottom - tol,
         lid: cell.lid.map(|z| z + tol),
     };
+    let mut signalled = false;
     let report = rapier_settle::settle(&model, &widened, &initial, &rp, &mut |t, ke| {
+        if !signalled && opts.stop_flag.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            signalled = true;
+            eprintln!(
+                "{}: stopping when the Rapier fall ends (the fall has no checkpoint; a second signal ends the process at once)",
+                input.section
+            );
+        }
         status.update(
             format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
             None,
@@ -600,22 +746,31 @@ fn rapier_fall(
 
 /// The DEM relaxation: steps in blocks of `check_every` until the kinetic energy (over
 /// `energy_scale`) and the unbalanced force ratio (without gravity: the mean unbalanced force over
-/// `sector_weight`) are below their bounds; (KE ratio, unbalanced force ratio) at the end.
+/// `sector_weight`) are below their bounds; (KE ratio, unbalanced force ratio) at the end. None:
+/// stopped after a step as `opts` asked, after writing a checkpoint.
 fn relax(
     engine: &mut Engine,
     input: &SettleInput,
     snapshots: &mut Snapshots,
     status: &mut StatusLine,
-    energy_scale: f64,
-    sector_weight: f64,
-) -> Result<(f64, f64), RunError> {
+    (energy_scale, sector_weight): (f64, f64),
+    opts: &RunOptions,
+    checkpoints: &mut Checkpoints,
+) -> Result<Option<(f64, f64)>, RunError> {
     let d = input.settle;
     let gravity = input.params.gravity.length();
     let check_steps = ((d.check_every / engine.dt()).ceil() as u64).max(1);
     loop {
-        for _ in 0..check_steps {
+        // A run resumed from a stop between two checks finishes that block: the checks stay at the
+        // steps of the run done in one go.
+        let to_check = check_steps - engine.counters().steps % check_steps;
+        for _ in 0..to_check {
             engine.step();
             snapshots.observe(engine)?;
+            if opts.stop_now(engine.counters().steps) {
+                checkpoints.write(engine)?;
+                return Ok(None);
+            }
         }
         let ke = engine.kinetic_energy() / energy_scale;
         let ufr = if gravity > 0.0 {
@@ -631,7 +786,7 @@ fn relax(
             None,
         );
         if ke < d.kinetic_energy_ratio && ufr < d.unbalanced_force_ratio {
-            return Ok((ke, ufr));
+            return Ok(Some((ke, ufr)));
         }
         if engine.time() >= d.max_time {
             status.finish();
@@ -639,6 +794,9 @@ fn relax(
                 "the packing did not reach equilibrium within {}.max_time = {} s (KE ratio {ke:.2e}, unbalanced force ratio {ufr:.2e}): raise {0}.max_time or engine.cundall_damping",
                 input.section, d.max_time
             )));
+        }
+        if checkpoints.due() {
+            checkpoints.write(engine)?;
         }
     }
 }

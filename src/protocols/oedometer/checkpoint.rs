@@ -11,8 +11,8 @@ use crate::engine::state::EngineState;
 use crate::io::{OedometerRow, Row, Sample};
 use crate::io::{read_compressed_or_json, write_compressed_atomic};
 use crate::protocols::RunError;
+use crate::protocols::difference::first_difference;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// Protocol state carried by checkpoints: the programme's control state and what the outputs have
@@ -64,50 +64,9 @@ fn extends(cfg: &OedometerConfig, old: &OedometerConfig) -> bool {
 /// The first key at which the resolved config `now` differs from `then` (the checkpoint's), with what
 /// differs there, to name it in the refusal.
 fn config_difference(now: &OedometerConfig, then: &OedometerConfig) -> Option<(String, String)> {
-    fn walk(now: &Value, then: &Value, key: &str) -> Option<(String, String)> {
-        let sub = |k: &str| {
-            if key.is_empty() {
-                k.to_string()
-            } else {
-                format!("{key}.{k}")
-            }
-        };
-        match (now, then) {
-            (Value::Object(a), Value::Object(b)) => a
-                .iter()
-                .find_map(|(k, v)| match b.get(k) {
-                    Some(w) => walk(v, w, &sub(k)),
-                    None => Some((sub(k), "absent in the checkpoint's config".into())),
-                })
-                .or_else(|| {
-                    b.keys()
-                        .find(|k| !a.contains_key(*k))
-                        .map(|k| (sub(k), "set in the checkpoint's config, absent here".into()))
-                }),
-            (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
-                .iter()
-                .zip(b)
-                .enumerate()
-                .find_map(|(i, (v, w))| walk(v, w, &format!("{key}[{i}]"))),
-            (Value::Array(a), Value::Array(b)) => Some((
-                key.to_string(),
-                format!(
-                    "{} entries here, {} in the checkpoint's config",
-                    a.len(),
-                    b.len()
-                ),
-            )),
-            _ => (now != then).then(|| {
-                (
-                    key.to_string(),
-                    format!("{now} here, {then} in the checkpoint's config"),
-                )
-            }),
-        }
-    }
     let now = serde_json::to_value(now).ok()?;
     let then = serde_json::to_value(then).ok()?;
-    walk(&now, &then, "")
+    first_difference(&now, &then)
 }
 
 /// Checkpoint file: config, protocol state and engine state.

@@ -48,31 +48,12 @@ use crate::io::{CsvSeries, OedometerRow, Row, Sample, StatusLine, ensure_dir, wr
 use crate::math::DVec3;
 use crate::model::walls::AxisDrive;
 use crate::protocols::RunError;
+pub use crate::protocols::RunOptions;
 pub use checkpoint::{CHECKPOINT_FILE, checkpoint_in};
 use checkpoint::{Progress, read_checkpoint, write_checkpoint};
 use programme::{Control, Decision, Ended, Observation};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// Options of one invocation.
-#[derive(Clone, Debug, Default)]
-pub struct RunOptions {
-    /// Continue from DIR's checkpoint (see [`checkpoint_in`]).
-    pub resume: bool,
-    /// Stop (after writing a checkpoint) once this many steps have been taken in total, as if killed.
-    pub stop_after_steps: Option<u64>,
-    /// Stop (after writing a checkpoint) at the first step once the wall clock has passed this
-    /// instant (the CLI's `--stop-after-minutes` counts from the start of the invocation, deposit
-    /// and sample reading included); where it stops changes no output, since a resume continues
-    /// exactly.
-    pub stop_at: Option<Instant>,
-    /// Stop (after writing a checkpoint) at the first step once this flag is raised (by SIGINT or
-    /// SIGTERM, see [`crate::interrupt`]).
-    pub stop_flag: Option<&'static AtomicBool>,
-    /// Show a progress bar.
-    pub progress: bool,
-}
 
 /// Runs an oedometer test on `sample`, writing into `out`.
 pub fn run(
@@ -171,7 +152,6 @@ struct Test<'a> {
     /// measurement (time, step).
     recent_rate: RecentRate,
     started: Instant,
-    first_step: u64,
     target_strain: f64,
 }
 
@@ -267,7 +247,6 @@ impl<'a> Test<'a> {
         } else {
             (CostRecord::create(out)?, RunCost::starting_at(0))
         };
-        let engine_steps = engine.counters().steps;
         let counters_at_start = if opts.resume {
             engine.counters().clone()
         } else {
@@ -277,7 +256,7 @@ impl<'a> Test<'a> {
             cfg,
             sample,
             out,
-            first_step: engine_steps,
+            recent_rate: RecentRate::new(engine.counters().steps),
             engine,
             layout,
             cell,
@@ -302,7 +281,6 @@ impl<'a> Test<'a> {
             cost_record,
             cost_before,
             counters_at_start,
-            recent_rate: RecentRate::new(engine_steps),
             started: Instant::now(),
             target_strain,
         })
@@ -440,8 +418,8 @@ impl<'a> Test<'a> {
                 }
             }
         }
-        let mean_rate =
-            (step - self.first_step) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        let mean_rate = (step - self.counters_at_start.steps) as f64
+            / self.started.elapsed().as_secs_f64().max(1e-9);
         let line = format!(
             "{}strain {strain:.4}/{}, stress {stress_top:.3e} Pa, b {:.3}, step {step}, {:.0} steps/s now, {:.0} on average",
             if seating { "seating, " } else { "" },
@@ -498,9 +476,7 @@ impl<'a> Test<'a> {
         if regular {
             self.checkpoint(Some(vz))?;
         }
-        let stop = opts.stop_after_steps.is_some_and(|n| step >= n)
-            || opts.stop_at.is_some_and(|t| Instant::now() >= t)
-            || opts.stop_flag.is_some_and(|f| f.load(Ordering::Relaxed));
+        let stop = opts.stop_now(step);
         if stop && !regular {
             self.checkpoint(Some(vz))?;
         }
@@ -543,7 +519,7 @@ impl<'a> Test<'a> {
             .cost_record
             .last()
             .cloned()
-            .unwrap_or_else(|| self.cost());
+            .expect("every run ends with a checkpoint, and cost.json is written before it");
         let counters = self.engine.counters();
         let summary = OedometerSummary {
             config: self.cfg.clone(),
