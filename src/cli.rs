@@ -7,7 +7,7 @@ use crate::io::check_output_dir;
 use crate::io::run_record::RunClock;
 use crate::io::status::{ProgressMode, set_progress_mode};
 use crate::protocols::single_shell::TestSummary;
-use crate::protocols::{RunOptions, deposit, oedometer, shear, urc};
+use crate::protocols::{RunEnd, RunOptions, deposit, oedometer, shear, urc};
 use crate::rockable;
 use clap::{Parser, Subcommand};
 use serde::Serialize;
@@ -65,16 +65,8 @@ enum Command {
         /// Output directory for sample.json and summary.json.
         #[arg(long, default_value = "out/deposit")]
         out: PathBuf,
-        /// Continue from OUT/checkpoint.cbor.zst (same config).
-        #[arg(long)]
-        resume: bool,
-        /// Stop after this many DEM steps in total, writing a checkpoint.
-        #[arg(long)]
-        stop_after_steps: Option<u64>,
-        /// Stop after this many minutes of wall time in this invocation, writing a checkpoint (the
-        /// sample does not depend on where it stops).
-        #[arg(long, value_name = "MINUTES")]
-        stop_after_minutes: Option<f64>,
+        #[command(flatten)]
+        split: SplitArgs,
     },
     /// Oedometric compression of a sample, with unload-reload and the paper's state variables.
     ///
@@ -92,18 +84,8 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/oedometer")]
         out: PathBuf,
-        /// Continue from OUT/checkpoint.cbor.zst (same config and sample).
-        #[arg(long)]
-        resume: bool,
-        /// Stop after this many steps of the compression in total, writing a checkpoint (to split a
-        /// run; resume later).
-        #[arg(long)]
-        stop_after_steps: Option<u64>,
-        /// Stop after this many minutes of wall time in this invocation (counted from its start, the
-        /// deposit included, which stops too), writing a checkpoint (for a session or a batch job
-        /// with a time limit; the outputs do not depend on where it stops).
-        #[arg(long, value_name = "MINUTES")]
-        stop_after_minutes: Option<f64>,
+        #[command(flatten)]
+        split: SplitArgs,
     },
     /// Performance benchmark: median time per step of reproducible scenes on several thread counts, one
     /// line per measurement (deposits are made once and cached).
@@ -238,6 +220,37 @@ enum Command {
 /// More worker threads than this per core only slow a run down (and thousands exhaust the machine).
 const MAX_THREADS_PER_CORE: usize = 4;
 
+/// How a long run is split over invocations: the options `deposit` and `oedometer` share.
+#[derive(clap::Args, Debug)]
+struct SplitArgs {
+    /// Continue from OUT's checkpoint (same config; for the oedometer, the same sample).
+    #[arg(long)]
+    resume: bool,
+    /// Stop after this many steps in total, writing a checkpoint (the deposit counts its DEM steps,
+    /// the oedometer those of the compression; to split a run and resume it later).
+    #[arg(long)]
+    stop_after_steps: Option<u64>,
+    /// Stop after this many minutes of wall time in this invocation (counted from its start; the
+    /// oedometer's built-in deposit stops too), writing a checkpoint (for a session or a batch job
+    /// with a time limit; the outputs do not depend on where it stops).
+    #[arg(long, value_name = "MINUTES")]
+    stop_after_minutes: Option<f64>,
+}
+
+impl SplitArgs {
+    /// The options of an invocation started at `started`; installs the SIGINT/SIGTERM handler, from
+    /// which on a signal stops the run after its current step, checkpointed.
+    fn options(&self, started: std::time::Instant, progress: bool) -> Result<RunOptions, String> {
+        Ok(RunOptions {
+            resume: self.resume,
+            stop_after_steps: self.stop_after_steps,
+            stop_at: stop_instant(started, self.stop_after_minutes)?,
+            stop_flag: Some(crate::interrupt::install()),
+            progress,
+        })
+    }
+}
+
 /// Runs the CLI; returns the one-line error to print on failure.
 pub fn run() -> Result<(), String> {
     let cli = Cli::parse();
@@ -298,33 +311,20 @@ fn run_command(cli: Cli) -> Result<(), String> {
             print_summary(&s, &out, "f_II*");
             draw_plots_recorded(&clock, &out, "shear", &cfg, s.steps)?;
         }
-        Command::Deposit {
-            config,
-            out,
-            resume,
-            stop_after_steps,
-            stop_after_minutes,
-        } => {
-            let stop_at = stop_instant(std::time::Instant::now(), stop_after_minutes)?;
+        Command::Deposit { config, out, split } => {
+            let opts = split.options(std::time::Instant::now(), progress)?;
             let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate().map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let opts = RunOptions {
-                resume,
-                stop_after_steps,
-                stop_at,
-                stop_flag: Some(crate::interrupt::install()),
-                progress,
-            };
             let r = deposit::run_with(&cfg, Some(&out), &opts).map_err(|e| run_error(&config, e));
-            let steps = r
-                .as_ref()
-                .map(|r| r.as_ref().map(|r| r.1.dem_steps))
-                .map_err(String::clone);
+            let steps = r.as_ref().map(deposit_steps).map_err(String::clone);
             recorded(&clock, &out, "deposit", &cfg, steps)?;
-            let Some((_, s)) = r? else {
-                deposit_stopped("deposit", &out);
-                return Ok(());
+            let (_, s) = match r? {
+                RunEnd::Finished(done) => done,
+                RunEnd::Stopped { .. } => {
+                    deposit_stopped("deposit", &out);
+                    return Ok(());
+                }
             };
             if let Some((_, name)) = crate::interrupt::caught() {
                 eprintln!("deposit: {name} came as the deposit ended: its sample is written");
@@ -367,22 +367,20 @@ fn run_command(cli: Cli) -> Result<(), String> {
             config,
             sample,
             out,
-            resume,
-            stop_after_steps,
-            stop_after_minutes,
+            split,
         } => {
-            // Counted from here: the deposit and the sample's reading are part of the invocation.
-            let stop_at = stop_instant(std::time::Instant::now(), stop_after_minutes)?;
+            // Time counted from here: the deposit and the sample's reading are part of the
+            // invocation. A signal stops the run after its current step, checkpointed (the
+            // deposit's Rapier fall: when the fall ends).
+            let mut opts = split.options(std::time::Instant::now(), progress)?;
+            let resume = opts.resume;
             let cfg: oedometer::OedometerConfig =
                 load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate(None).map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            // From here a signal stops the run after its current step, checkpointed (the deposit's
-            // Rapier fall: when the fall ends).
-            let stop_flag = Some(crate::interrupt::install());
             let deposit_dir = out.join("deposit");
-            let (sample, resume) = match sample {
-                Some(path) => (Sample::read(&path)?, resume),
+            let sample = match sample {
+                Some(path) => Sample::read(&path)?,
                 None if resume && deposit_dir.join("sample.json").exists() => {
                     // Killed after the deposit, before the compression's first checkpoint: the
                     // compression starts again from step 0, which is where it would resume.
@@ -394,7 +392,8 @@ fn run_command(cli: Cli) -> Result<(), String> {
                             deposit_dir.display()
                         );
                     }
-                    (Sample::read(&deposit_dir.join("sample.json"))?, started)
+                    opts.resume = started;
+                    Sample::read(&deposit_dir.join("sample.json"))?
                 }
                 None if resume
                     && oedometer::checkpoint_in(&out).is_some()
@@ -414,32 +413,29 @@ fn run_command(cli: Cli) -> Result<(), String> {
                         if resume { "continuing" } else { "making" },
                         deposit_dir.display()
                     );
+                    // --stop-after-steps counts the compression's steps: the deposit ignores it.
                     let deposit_opts = RunOptions {
-                        resume,
                         stop_after_steps: None,
-                        stop_at,
-                        stop_flag,
-                        progress,
+                        ..opts.clone()
                     };
-                    let cfg = deposit::DepositConfig::default();
-                    match deposit::run_with(&cfg, Some(&deposit_dir), &deposit_opts)
-                        .map_err(|e| e.to_string())?
-                    {
+                    let deposit_cfg = deposit::DepositConfig::default();
+                    let r = deposit::run_with(&deposit_cfg, Some(&deposit_dir), &deposit_opts)
+                        .map_err(|e| e.to_string());
+                    // The deposit's own record, beside its sample or checkpoint.
+                    let steps = r.as_ref().map(deposit_steps).map_err(String::clone);
+                    recorded(&clock, &deposit_dir, "deposit", &deposit_cfg, steps)?;
+                    match r? {
                         // The compression starts now, whether the deposit was resumed or not.
-                        Some((sample, _)) => (sample, false),
-                        None => {
+                        RunEnd::Finished((sample, _)) => {
+                            opts.resume = false;
+                            sample
+                        }
+                        RunEnd::Stopped { .. } => {
                             deposit_stopped("oedometer", &deposit_dir);
                             return Ok(());
                         }
                     }
                 }
-            };
-            let opts = RunOptions {
-                resume,
-                stop_after_steps,
-                stop_at,
-                stop_flag,
-                progress,
             };
             let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {
                 // The time step (the config's) against the sample's sectors.
@@ -884,7 +880,8 @@ fn stop_instant(
 /// Says that a deposit stopped with its checkpoint in `dir`, and ends the process with 128 + the
 /// signal's number if a signal stopped it (as a shell reports a killed command), else returns.
 fn deposit_stopped(command: &str, dir: &std::path::Path) {
-    let why = match crate::interrupt::caught() {
+    let signal = crate::interrupt::caught();
+    let why = match signal {
         Some((_, name)) => format!("by {name}"),
         None => "on request".to_string(),
     };
@@ -892,9 +889,17 @@ fn deposit_stopped(command: &str, dir: &std::path::Path) {
         "{command}: the deposit stopped {why} after writing its checkpoint in {}; --resume continues",
         dir.display()
     );
-    if let Some((number, _)) = crate::interrupt::caught() {
+    if let Some((number, _)) = signal {
         std::process::exit(128 + number);
     }
+}
+
+/// The DEM steps a deposit took in total, finished or stopped (for its run.json).
+fn deposit_steps<T>(end: &RunEnd<(T, deposit::DepositSummary)>) -> Option<u64> {
+    Some(match end {
+        RunEnd::Finished((_, s)) => s.dem_steps,
+        RunEnd::Stopped { steps } => *steps,
+    })
 }
 
 fn recorded<C: Serialize>(

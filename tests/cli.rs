@@ -392,6 +392,16 @@ fn sigterm_stops_the_deposit_and_a_resume_writes_the_uninterrupted_sample() {
         "{err}"
     );
     assert!(checkpoint.exists() && !dir.join("cut").join("sample.json").exists());
+    // run.json records the step the deposit stopped at, the checkpoint's.
+    let json = |path: PathBuf| -> serde_json::Value {
+        shellcrush::io::read_compressed_or_json(&path).unwrap()
+    };
+    let stopped_at = json(checkpoint.clone())["state"]["steps"].as_u64();
+    assert!(stopped_at.is_some());
+    assert_eq!(
+        json(dir.join("cut").join("run.json"))["steps"].as_u64(),
+        stopped_at
+    );
 
     let resumed = deposit("cut").arg("--resume").output().unwrap();
     assert_success(&resumed);

@@ -7,6 +7,7 @@ mod common;
 
 use shellcrush::config::load;
 use shellcrush::io::Sample;
+use shellcrush::protocols::RunEnd;
 use shellcrush::protocols::deposit::{self, DepositConfig};
 use shellcrush::protocols::oedometer::{self, OedometerConfig, Phase, RateControl, RunOptions};
 use std::path::{Path, PathBuf};
@@ -359,19 +360,26 @@ fn a_deposit_split_and_resumed_writes_the_uninterrupted_sample() {
             cp["wall_time_s"].as_f64().unwrap(),
         )
     };
+    // The step a part stopped at.
+    let stop = |resume: bool, at: u64| match part(resume, Some(at)) {
+        RunEnd::Stopped { steps } => steps,
+        RunEnd::Finished(_) => panic!("asked to stop at step {at}, the deposit ran to its end"),
+    };
     // Stop at step 0: after the Rapier fall, before the first DEM step.
-    assert!(part(false, Some(0)).is_none());
+    assert_eq!(stop(false, 0), 0);
     assert_eq!(in_checkpoint().0, 0);
     // Inside the first criterion block (about 5,100 steps), then across its check.
-    assert!(part(true, Some(1000)).is_none());
+    assert_eq!(stop(true, 1000), 1000);
     assert_eq!(in_checkpoint().0, 1000);
-    assert!(part(true, Some(7000)).is_none());
+    assert_eq!(stop(true, 7000), 7000);
     assert_eq!(in_checkpoint().0, 7000);
     // Already past the stop: a resume takes one step (a restart would stop at step 1).
-    assert!(part(true, Some(1)).is_none());
+    assert_eq!(stop(true, 1), 7001);
     let (steps, wall) = in_checkpoint();
     assert_eq!(steps, 7001);
-    let (_, summary) = part(true, None).expect("the resumed deposit stopped again");
+    let RunEnd::Finished((_, summary)) = part(true, None) else {
+        panic!("the resumed deposit stopped again");
+    };
     assert!(
         bytes(&straight, "sample.json") == bytes(&dir, "sample.json"),
         "the split deposit's sample differs from the deposit made in one go"
@@ -399,7 +407,7 @@ fn a_deposit_split_and_resumed_writes_the_uninterrupted_sample() {
     assert!(err.contains("nothing to resume"), "{err}");
     // A new deposit into the directory first removes the earlier one's sample: stopped before it
     // finishes, it leaves no sample a resume could take for its own.
-    assert!(part(false, Some(0)).is_none());
+    assert_eq!(stop(false, 0), 0);
     assert!(!dir.join("sample.json").exists() && checkpoint.exists());
     // A checkpoint of another config is refused, naming the key.
     let mut changed = cfg.clone();

@@ -15,4 +15,4 @@ pub mod single_shell;
 pub mod urc;
 
 pub use error::RunError;
-pub use run_options::RunOptions;
+pub use run_options::{RunEnd, RunOptions};

@@ -36,3 +36,29 @@ impl RunOptions {
         self.stop_after_steps.is_some() || self.stop_at.is_some() || self.stop_flag.is_some()
     }
 }
+
+/// How a run that may stop ended: it ran to its end, or it stopped as its [`RunOptions`] asked after
+/// writing a checkpoint.
+#[derive(Clone, Debug)]
+pub enum RunEnd<T> {
+    /// Ran to its end with this result.
+    Finished(T),
+    /// Stopped, its checkpoint written, after this many steps in total (the resumed run's first step
+    /// is the next one).
+    Stopped {
+        /// Steps taken in total, over every invocation.
+        steps: u64,
+    },
+}
+
+impl<T> RunEnd<T> {
+    /// The result of a run asked for no stop, which runs to its end.
+    pub fn finished(self, what: &str) -> T {
+        match self {
+            Self::Finished(t) => t,
+            Self::Stopped { steps } => {
+                panic!("{what} asked for no stop stopped at step {steps}")
+            }
+        }
+    }
+}

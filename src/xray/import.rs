@@ -604,7 +604,7 @@ pub fn import_shells(
         started,
     )
     .map_err(|e| e.to_string())?
-    .expect("a settling asked for no stop runs to its end");
+    .finished("a settling");
     let sample = settled.sample;
     let after_sectors: Vec<(DVec3, DQuat)> = sample
         .state

@@ -16,7 +16,7 @@ use self::checkpoint::SettleCheckpoint;
 use self::placement::{OrientationMode, cylindrical_grid, draw_orientation};
 use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
 use super::packing::{PackingScene, tube_scene};
-use super::{RunError, RunOptions};
+use super::{RunEnd, RunError, RunOptions};
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
 use crate::config::{
@@ -356,17 +356,17 @@ pub fn run(
         progress,
         ..RunOptions::default()
     };
-    Ok(run_with(cfg, out, &opts)?.expect("a deposit asked for no stop runs to its end"))
+    Ok(run_with(cfg, out, &opts)?.finished("a deposit"))
 }
 
 /// Runs a deposit, or resumes it from the checkpoint in `out` with `opts.resume`; writes sample.json
-/// and summary.json into `out` when given. None: stopped as `opts` asked, after writing a checkpoint
-/// into `out` (see [`settle_poses`]).
+/// and summary.json into `out` when given, or stops as `opts` asks after writing a checkpoint into
+/// `out` (see [`settle_poses`]).
 pub fn run_with(
     cfg: &DepositConfig,
     out: Option<&Path>,
     opts: &RunOptions,
-) -> Result<Option<(Sample, DepositSummary)>, RunError> {
+) -> Result<RunEnd<(Sample, DepositSummary)>, RunError> {
     let params = cfg.validate().map_err(RunError::Config)?;
     let started = Instant::now();
     let (poses, reach) = initial_poses(cfg)?;
@@ -402,8 +402,9 @@ pub fn run_with(
         opts,
         started,
     )?;
-    let Some(settled) = settled else {
-        return Ok(None);
+    let settled = match settled {
+        RunEnd::Finished(settled) => settled,
+        RunEnd::Stopped { steps } => return Ok(RunEnd::Stopped { steps }),
     };
     if let Some(dir) = out {
         ensure_dir(dir)?;
@@ -411,7 +412,7 @@ pub fn run_with(
         write_json_atomic(&dir.join("summary.json"), &settled.summary)?;
         SettleCheckpoint::remove(dir)?;
     }
-    Ok(Some((settled.sample, settled.summary)))
+    Ok(RunEnd::Finished((settled.sample, settled.summary)))
 }
 
 /// Tubes at given poses to settle in a cell: the part of a deposit after the placement, shared by
@@ -458,7 +459,7 @@ pub struct Settled {
 /// When `opts` may stop it (or resumes it), it keeps a checkpoint in `out` (see [`checkpoint`]):
 /// written when the Rapier fall ends, every [`CHECKPOINT_INTERVAL`] of wall time at a criterion
 /// check, and when `opts` asks it to stop, which it does after the current DEM step (during the Rapier
-/// fall: when the fall ends) and returns None. A new settling that keeps checkpoints removes the
+/// fall: when the fall ends) and returns [`RunEnd::Stopped`]. A new settling that keeps checkpoints removes the
 /// sample.json and summary.json of an earlier one in `out` when it writes its first checkpoint. With
 /// `opts.resume` it goes on from the checkpoint exactly: the resumed run takes its criterion checks at
 /// the same steps. The caller removes the checkpoint once the sample is written.
@@ -467,7 +468,7 @@ pub fn settle_poses(
     out: Option<&Path>,
     opts: &RunOptions,
     started: Instant,
-) -> Result<Option<Settled>, RunError> {
+) -> Result<RunEnd<Settled>, RunError> {
     let SettleInput {
         tube,
         params,
@@ -569,7 +570,7 @@ pub fn settle_poses(
         checkpoints.write(&engine)?;
         if opts.stop_now(0) {
             status.finish();
-            return Ok(None);
+            return Ok(RunEnd::Stopped { steps: 0 });
         }
     }
     let Some((ke_ratio, ufr)) = relax(
@@ -583,7 +584,9 @@ pub fn settle_poses(
     )?
     else {
         status.finish();
-        return Ok(None);
+        return Ok(RunEnd::Stopped {
+            steps: engine.counters().steps,
+        });
     };
     status.finish();
     snapshots.write_final(&engine)?;
@@ -632,7 +635,7 @@ pub fn settle_poses(
         unbalanced_force_ratio: ufr,
         wall_time_s: wall_before + started.elapsed().as_secs_f64(),
     };
-    Ok(Some(Settled { sample, summary }))
+    Ok(RunEnd::Finished(Settled { sample, summary }))
 }
 
 /// Regular checkpoints of a settling: at most this much wall time of relaxation is lost to a kill.
