@@ -4,7 +4,8 @@
     python3 docs/paper-2000/tube-count/compare.py docs/paper-2000/run docs/paper-2000/sensitivity/base-200 \
         > docs/paper-2000/tube-count/2000-vs-200.md
 
-Reads each run's oedometer.csv (first loading, phase 1) and summary.json; prints markdown tables: the
+Reads each run's oedometer.csv (the virgin envelope: the first loading, then the reload past the
+unload's strain) and summary.json; prints markdown tables: the
 sample at H0, the state at given strains, mean top stress over strain windows, and the strains where b and
 the top stress first reach given values. Only strains the shorter run has reached are compared."""
 import csv
@@ -13,8 +14,15 @@ import sys
 
 
 def load(run):
-    rows = [r for r in csv.DictReader(open(f"{run}/oedometer.csv")) if float(r["phase"]) == 1.0]
-    return [{k: float(v) for k, v in r.items()} for r in rows], json.load(open(f"{run}/summary.json"))
+    """The virgin envelope: the first loading, then the reload's rows past the largest strain before
+    them (an unload-reload cycle retraces strains the first loading reached)."""
+    rows, reached = [], 0.0
+    for r in csv.DictReader(open(f"{run}/oedometer.csv")):
+        r = {k: float(v) for k, v in r.items()}
+        if r["phase"] in (1.0, 3.0) and r["strain_axial"] > reached:
+            rows.append(r)
+        reached = max(reached, r["strain_axial"])
+    return rows, json.load(open(f"{run}/summary.json"))
 
 
 def at(rows, strain, key):
@@ -40,7 +48,7 @@ def main(big, small):
     reach = min(rb[-1]["strain_axial"], rs[-1]["strain_axial"])
     name = lambda s: f"{s['n_tubes']:,} tubes"
     print(f"# {name(sb)} ({big}) against {name(ss)} ({small})\n")
-    print(f"Virgin loading (phase 1) to strain {reach:.3f}, the shorter run's reach. Written by compare.py.\n")
+    print(f"Virgin loading (the first loading, then the reload past the unload's strain) to strain {reach:.3f}, the shorter run's reach. Written by compare.py.\n")
     print(f"| at H0 | {name(sb)} | {name(ss)} |\n|---|---|---|")
     for label, key, spec in [
         ("n(H0), 1/m^3", "number_density_per_m3", ",.0f"),
