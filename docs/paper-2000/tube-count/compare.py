@@ -77,6 +77,24 @@ def main(big, small):
         ratio = mb / ms if mb and ms else None
         print(f"| {a:.2f}-{b:.3f} | {fmt(mb and mb / 1e3, '.0f')} | {fmt(ms and ms / 1e3, '.0f')} | {fmt(ratio, '.2f')} |")
     print()
+    print("At equal void ratio (the same density, whatever the H0 each was seated at), over the void ratios both have passed:\n")
+    print(f"| e window | mean top stress, kPa ({name(sb)}) | ({name(ss)}) | ratio | mean b ({name(sb)}) | ({name(ss)}) |")
+    print("|---|---|---|---|---|---|")
+    low = max(rb[-1]["void_ratio"], rs[-1]["void_ratio"])
+    for k in range(16):
+        hi, lo = 3.2 - 0.2 * k, max(3.0 - 0.2 * k, low)
+        if hi <= low:
+            break
+        inside = lambda rows: [r for r in rows if lo < r["void_ratio"] <= hi]
+        ib, is_ = inside(rb), inside(rs)
+        if not ib or not is_:
+            continue
+        mb = sum(r["stress_top_pa"] for r in ib) / len(ib)
+        ms = sum(r["stress_top_pa"] for r in is_) / len(is_)
+        bb = sum(r["breakage_ratio"] for r in ib) / len(ib)
+        bs = sum(r["breakage_ratio"] for r in is_) / len(is_)
+        print(f"| {hi:.1f}-{lo:.2f} | {mb / 1e3:.0f} | {ms / 1e3:.0f} | {mb / ms:.2f} | {bb:.2f} | {bs:.2f} |")
+    print()
     print(f"| first reached | strain ({name(sb)}) | strain ({name(ss)}) | shift |\n|---|---|---|---|")
     for label, key, values in [
         ("b", "breakage_ratio", [0.05, 0.1, 0.2, 0.25, 0.3, 0.5, 0.8]),
