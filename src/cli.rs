@@ -373,7 +373,9 @@ fn run_command(cli: Cli) -> Result<(), String> {
             // invocation. A signal stops the run after its current step, checkpointed (the
             // deposit's Rapier fall: when the fall ends).
             let mut opts = split.options(std::time::Instant::now(), progress)?;
-            let resume = opts.resume;
+            // As asked; `opts.resume` becomes what takes effect (false for a compression that starts
+            // from a deposit finished in or before this invocation).
+            let resume_asked = opts.resume;
             let cfg: oedometer::OedometerConfig =
                 load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate(None).map_err(|e| in_config(&config, e))?;
@@ -381,7 +383,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
             let deposit_dir = out.join("deposit");
             let sample = match sample {
                 Some(path) => Sample::read(&path)?,
-                None if resume && deposit_dir.join("sample.json").exists() => {
+                None if resume_asked && deposit_dir.join("sample.json").exists() => {
                     // Killed after the deposit, before the compression's first checkpoint: the
                     // compression starts again from step 0, which is where it would resume.
                     let started = oedometer::checkpoint_in(&out).is_some();
@@ -395,7 +397,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
                     opts.resume = started;
                     Sample::read(&deposit_dir.join("sample.json"))?
                 }
-                None if resume
+                None if resume_asked
                     && oedometer::checkpoint_in(&out).is_some()
                     && !deposit_dir
                         .join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE)
@@ -410,7 +412,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
                 None => {
                     eprintln!(
                         "no --sample: {} the built-in deposit in {}",
-                        if resume { "continuing" } else { "making" },
+                        if resume_asked { "continuing" } else { "making" },
                         deposit_dir.display()
                     );
                     // --stop-after-steps counts the compression's steps: the deposit ignores it.

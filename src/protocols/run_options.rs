@@ -39,6 +39,10 @@ impl RunOptions {
 
 /// How a run that may stop ended: it ran to its end, or it stopped as its [`RunOptions`] asked after
 /// writing a checkpoint.
+///
+/// The deposit returns it: a stopped deposit has no sample to give. The oedometer test does not: a
+/// stopped test still has a summary of the run so far (summary.json and the plots are written at
+/// every stop), so it returns that summary with `interrupted` set.
 #[derive(Clone, Debug)]
 pub enum RunEnd<T> {
     /// Ran to its end with this result.

@@ -8,21 +8,15 @@ top stress and b per void-ratio window, of the loading rows (phases 1 and 3) of 
 The first run is the reference of the ratio rows. Comparing at equal void ratio sets aside what a run's
 seat changed in H0: two samples seated to different densities are at different e at the same strain.
 Prints markdown."""
-import csv
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from oedometer_rows import loading_rows, mean, void_window_means  # noqa: E402
 
 STRAINS = [(0.01, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.3), (0.3, 0.4), (0.4, 0.5), (0.5, 0.6), (0.6, 0.7)]
 AT = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
 VOIDS = [(3.2 - 0.2 * k, 3.0 - 0.2 * k) for k in range(12)]
-
-
-def loading(run):
-    rows = csv.DictReader(open(f"{run}/oedometer.csv"))
-    return [{k: float(v) for k, v in r.items()} for r in rows if float(r["phase"]) in (1.0, 3.0)]
-
-
-def mean(values):
-    return sum(values) / len(values) if values else None
 
 
 def kpa(x):
@@ -46,7 +40,7 @@ def table(header, labels, runs, cells, ratios=True):
 
 
 def main(dirs):
-    runs = [(d.rstrip("/").split("/")[-1], loading(d)) for d in dirs]
+    runs = [(d.rstrip("/").split("/")[-1], loading_rows(d)) for d in dirs]
     print("Mean top stress, kPa, per strain window:\n")
     table("strain", [f"{a:g}-{b:g}" for a, b in STRAINS], runs,
           lambda rows: [mean([r["stress_top_pa"] for r in rows if a <= r["strain_axial"] < b]) for a, b in STRAINS])
@@ -65,9 +59,8 @@ def main(dirs):
     def by_void(rows):
         out = []
         for hi, lo in VOIDS:
-            inside = [r for r in rows if lo < r["void_ratio"] <= hi]
-            s = mean([r["stress_top_pa"] for r in inside])
-            out.append("–" if s is None else f"{s / 1e3:,.0f} (b {mean([r['breakage_ratio'] for r in inside]):.2f})")
+            s, b = void_window_means(rows, hi, lo)
+            out.append("–" if s is None else f"{s / 1e3:,.0f} (b {b:.2f})")
         return out
 
     table("e", [f"{hi:.1f}-{lo:.1f}" for hi, lo in VOIDS], runs, by_void, ratios=False)

@@ -8,21 +8,17 @@ Reads each run's oedometer.csv (the virgin envelope: the first loading, then the
 unload's strain) and summary.json; prints markdown tables: the
 sample at H0, the state at given strains, mean top stress over strain windows, and the strains where b and
 the top stress first reach given values. Only strains the shorter run has reached are compared."""
-import csv
 import json
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from oedometer_rows import all_rows, mean, virgin_envelope, void_window_means  # noqa: E402
 
 
 def load(run):
-    """The virgin envelope: the first loading, then the reload's rows past the largest strain before
-    them (an unload-reload cycle retraces strains the first loading reached)."""
-    rows, reached = [], 0.0
-    for r in csv.DictReader(open(f"{run}/oedometer.csv")):
-        r = {k: float(v) for k, v in r.items()}
-        if r["phase"] in (1.0, 3.0) and r["strain_axial"] > reached:
-            rows.append(r)
-        reached = max(reached, r["strain_axial"])
-    return rows, json.load(open(f"{run}/summary.json"))
+    """The virgin envelope of the run and its summary."""
+    return virgin_envelope(all_rows(run)), json.load(open(f"{run}/summary.json"))
 
 
 def at(rows, strain, key):
@@ -30,9 +26,8 @@ def at(rows, strain, key):
     return below[-1][key] if below else None
 
 
-def mean(rows, a, b, key="stress_top_pa"):
-    v = [r[key] for r in rows if a <= r["strain_axial"] < b]
-    return sum(v) / len(v) if v else None
+def strain_mean(rows, a, b, key="stress_top_pa"):
+    return mean([r[key] for r in rows if a <= r["strain_axial"] < b])
 
 
 def first(rows, key, value):
@@ -73,7 +68,7 @@ def main(big, small):
         if a >= reach:
             break
         b = min(b, reach)
-        mb, ms = mean(rb, a, b), mean(rs, a, b)
+        mb, ms = strain_mean(rb, a, b), strain_mean(rs, a, b)
         ratio = mb / ms if mb and ms else None
         print(f"| {a:.2f}-{b:.3f} | {fmt(mb and mb / 1e3, '.0f')} | {fmt(ms and ms / 1e3, '.0f')} | {fmt(ratio, '.2f')} |")
     print()
@@ -85,14 +80,9 @@ def main(big, small):
         hi, lo = 3.2 - 0.2 * k, max(3.0 - 0.2 * k, low)
         if hi <= low:
             break
-        inside = lambda rows: [r for r in rows if lo < r["void_ratio"] <= hi]
-        ib, is_ = inside(rb), inside(rs)
-        if not ib or not is_:
+        (mb, bb), (ms, bs) = void_window_means(rb, hi, lo), void_window_means(rs, hi, lo)
+        if mb is None or ms is None:
             continue
-        mb = sum(r["stress_top_pa"] for r in ib) / len(ib)
-        ms = sum(r["stress_top_pa"] for r in is_) / len(is_)
-        bb = sum(r["breakage_ratio"] for r in ib) / len(ib)
-        bs = sum(r["breakage_ratio"] for r in is_) / len(is_)
         print(f"| {hi:.1f}-{lo:.2f} | {mb / 1e3:.0f} | {ms / 1e3:.0f} | {mb / ms:.2f} | {bb:.2f} | {bs:.2f} |")
     print()
     print(f"| first reached | strain ({name(sb)}) | strain ({name(ss)}) | shift |\n|---|---|---|---|")

@@ -568,9 +568,11 @@ pub fn settle_poses(
         snapshots.write(&engine)?;
         // The Rapier fall is done: a resume does not make it again.
         checkpoints.write(&engine)?;
-        if opts.stop_now(0) {
+        if opts.stop_now(engine.counters().steps) {
             status.finish();
-            return Ok(RunEnd::Stopped { steps: 0 });
+            return Ok(RunEnd::Stopped {
+                steps: engine.counters().steps,
+            });
         }
     }
     let Some((ke_ratio, ufr)) = relax(

@@ -111,7 +111,8 @@ pub struct OedometerSummary {
     /// step 0, the same counts for a run split anywhere as for the run done in one go.
     #[serde(flatten)]
     pub cost: RunCost,
-    /// Whether the run stopped early on request (`--stop-after-steps`).
+    /// Whether the run stopped early on request (`--stop-after-steps`, `--stop-after-minutes`, SIGINT
+    /// or SIGTERM), its checkpoint written: the summary is then that of the run so far.
     pub interrupted: bool,
 }
 
