@@ -9,8 +9,7 @@ LOADING_PHASES = (1.0, 3.0)
 
 def loading_rows(run):
     """Every loading row (phases 1 and 3) of `run`/oedometer.csv, as floats."""
-    rows = csv.DictReader(open(f"{run}/oedometer.csv"))
-    return [{k: float(v) for k, v in r.items()} for r in rows if float(r["phase"]) in LOADING_PHASES]
+    return [r for r in all_rows(run) if r["phase"] in LOADING_PHASES]
 
 
 def virgin_envelope(rows):
@@ -31,6 +30,11 @@ def all_rows(run):
 
 def mean(values):
     return sum(values) / len(values) if values else None
+
+
+def strain_window_mean(rows, a, b, key="stress_top_pa"):
+    """Mean of `key` over the rows with a <= strain < b; None if there are none."""
+    return mean([r[key] for r in rows if a <= r["strain_axial"] < b])
 
 
 def void_window_means(rows, hi, lo):

@@ -12,7 +12,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from oedometer_rows import loading_rows, mean, void_window_means  # noqa: E402
+from oedometer_rows import loading_rows, strain_window_mean, void_window_means  # noqa: E402
 
 STRAINS = [(0.01, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.3), (0.3, 0.4), (0.4, 0.5), (0.5, 0.6), (0.6, 0.7)]
 AT = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
@@ -43,7 +43,7 @@ def main(dirs):
     runs = [(d.rstrip("/").split("/")[-1], loading_rows(d)) for d in dirs]
     print("Mean top stress, kPa, per strain window:\n")
     table("strain", [f"{a:g}-{b:g}" for a, b in STRAINS], runs,
-          lambda rows: [mean([r["stress_top_pa"] for r in rows if a <= r["strain_axial"] < b]) for a, b in STRAINS])
+          lambda rows: [strain_window_mean(rows, a, b) for a, b in STRAINS])
     print("b at the strains (the last loading row at or below each):\n")
 
     def b_at(rows):

@@ -13,7 +13,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from oedometer_rows import all_rows, mean, virgin_envelope, void_window_means  # noqa: E402
+from oedometer_rows import all_rows, strain_window_mean, virgin_envelope, void_window_means  # noqa: E402
 
 
 def load(run):
@@ -24,10 +24,6 @@ def load(run):
 def at(rows, strain, key):
     below = [r for r in rows if r["strain_axial"] <= strain]
     return below[-1][key] if below else None
-
-
-def strain_mean(rows, a, b, key="stress_top_pa"):
-    return mean([r[key] for r in rows if a <= r["strain_axial"] < b])
 
 
 def first(rows, key, value):
@@ -68,7 +64,7 @@ def main(big, small):
         if a >= reach:
             break
         b = min(b, reach)
-        mb, ms = strain_mean(rb, a, b), strain_mean(rs, a, b)
+        mb, ms = strain_window_mean(rb, a, b), strain_window_mean(rs, a, b)
         ratio = mb / ms if mb and ms else None
         print(f"| {a:.2f}-{b:.3f} | {fmt(mb and mb / 1e3, '.0f')} | {fmt(ms and ms / 1e3, '.0f')} | {fmt(ratio, '.2f')} |")
     print()
