@@ -2,12 +2,15 @@
 """The main job (2,000 tubes) against the same recipe on 200 tubes, on the virgin loading both have reached.
 
     python3 docs/paper-2000/tube-count/compare.py docs/paper-2000/run docs/paper-2000/sensitivity/base-200 \
-        > docs/paper-2000/tube-count/2000-vs-200.md
+        docs/paper-2000/sensitivity/seed-2 > docs/paper-2000/tube-count/2000-vs-200.md
 
 Reads each run's oedometer.csv (the virgin envelope: the first loading, then the reload past the
 unload's strain) and summary.json; prints markdown tables: the
 sample at H0, the state at given strains, mean top stress over strain windows, and the strains where b and
-the top stress first reach given values. Only strains the shorter run has reached are compared."""
+the top stress first reach given values. Only strains the shorter run has reached are compared.
+
+Runs after the second (the same 200-tube recipe on other deposit seeds) are the 200-tube scatter: the
+equal-void-ratio table gives their stress too, so a ratio of the first two can be read against it."""
 import json
 import os
 import sys
@@ -34,8 +37,9 @@ def fmt(x, spec):
     return "–" if x is None else format(x, spec)
 
 
-def main(big, small):
+def main(big, small, scatter):
     (rb, sb), (rs, ss) = load(big), load(small)
+    others = [(run.rstrip("/").split("/")[-1], load(run)[0]) for run in scatter]
     reach = min(rb[-1]["strain_axial"], rs[-1]["strain_axial"])
     name = lambda s: f"{s['n_tubes']:,} tubes"
     print(f"# {name(sb)} ({big}) against {name(ss)} ({small})\n")
@@ -69,8 +73,9 @@ def main(big, small):
         print(f"| {a:.2f}-{b:.3f} | {fmt(mb and mb / 1e3, '.0f')} | {fmt(ms and ms / 1e3, '.0f')} | {fmt(ratio, '.2f')} |")
     print()
     print("At equal void ratio (the same density, whatever the H0 each was seated at), over the void ratios both have passed:\n")
-    print(f"| e window | mean top stress, kPa ({name(sb)}) | ({name(ss)}) | ratio | mean b ({name(sb)}) | ({name(ss)}) |")
-    print("|---|---|---|---|---|---|")
+    extra = "".join(f" {n}: kPa | ratio |" for n, _ in others)
+    print(f"| e window | mean top stress, kPa ({name(sb)}) | ({name(ss)}) | ratio | mean b ({name(sb)}) | ({name(ss)}) |{extra}")
+    print("|---" * (6 + 2 * len(others)) + "|")
     low = max(rb[-1]["void_ratio"], rs[-1]["void_ratio"])
     for k in range(16):
         hi, lo = 3.2 - 0.2 * k, max(3.0 - 0.2 * k, low)
@@ -79,7 +84,12 @@ def main(big, small):
         (mb, bb), (ms, bs) = void_window_means(rb, hi, lo), void_window_means(rs, hi, lo)
         if mb is None or ms is None:
             continue
-        print(f"| {hi:.1f}-{lo:.2f} | {mb / 1e3:.0f} | {ms / 1e3:.0f} | {mb / ms:.2f} | {bb:.2f} | {bs:.2f} |")
+        cells = []
+        for _, ro in others:
+            mo = void_window_means(ro, hi, lo)[0]
+            cells += [fmt(mo and mo / 1e3, ".0f"), fmt(mo and mb / mo, ".2f")]
+        extra = "".join(f" {c} |" for c in cells)
+        print(f"| {hi:.1f}-{lo:.2f} | {mb / 1e3:.0f} | {ms / 1e3:.0f} | {mb / ms:.2f} | {bb:.2f} | {bs:.2f} |{extra}")
     print()
     print(f"| first reached | strain ({name(sb)}) | strain ({name(ss)}) | shift |\n|---|---|---|---|")
     for label, key, values in [
@@ -95,6 +105,6 @@ def main(big, small):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
+    if len(sys.argv) < 3:
         sys.exit(__doc__)
-    main(sys.argv[1], sys.argv[2])
+    main(sys.argv[1], sys.argv[2], sys.argv[3:])

@@ -568,11 +568,10 @@ pub fn settle_poses(
         snapshots.write(&engine)?;
         // The Rapier fall is done: a resume does not make it again.
         checkpoints.write(&engine)?;
-        if opts.stop_now(engine.counters().steps) {
+        let steps = engine.counters().steps;
+        if opts.stop_now(steps) {
             status.finish();
-            return Ok(RunEnd::Stopped {
-                steps: engine.counters().steps,
-            });
+            return Ok(RunEnd::Stopped { steps });
         }
     }
     let Some((ke_ratio, ufr)) = relax(
