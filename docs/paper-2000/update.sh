@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Copies what the main job wrote (RUN: a run directory, e.g. one unpacked by
 # scripts/paper-2000-state.sh) into docs/paper-2000/run, without the checkpoint and the 5 MB
-# link_strengths.csv, draws its figures and writes table.md from those files.
+# link_strengths.csv, draws its figures and writes table.md from those files, then sets the run beside
+# the 200-tube runs of the same recipe (tube-count/2000-vs-200.md; python3, standard library only).
 #   docs/paper-2000/update.sh RUN
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -14,3 +15,5 @@ for f in oedometer.csv summary.json run.json prediction.csv gsd_*MPa.csv orienta
 done
 cargo run --quiet --release -- plot "$dest"
 cargo run --quiet --release --example paper_2000 -- "$dest" docs/paper-2000/table.md
+python3 docs/paper-2000/tube-count/compare.py "$dest" docs/paper-2000/sensitivity/base-200 \
+  docs/paper-2000/sensitivity/seed-2 > docs/paper-2000/tube-count/2000-vs-200.md
