@@ -28,6 +28,12 @@ def all_rows(run):
     return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(f"{run}/oedometer.csv"))]
 
 
+def last_row_at(rows, strain):
+    """The last of `rows` at or below `strain`; None if there is none."""
+    below = [r for r in rows if r["strain_axial"] <= strain]
+    return below[-1] if below else None
+
+
 def mean(values):
     return sum(values) / len(values) if values else None
 

@@ -2,7 +2,8 @@
 # Copies what the main job wrote (RUN: a run directory, e.g. one unpacked by
 # scripts/paper-2000-state.sh) into docs/paper-2000/run, without the checkpoint and the 5 MB
 # link_strengths.csv, draws its figures and writes table.md from those files, then sets the run beside
-# the 200-tube runs of the same recipe (tube-count/2000-vs-200.md; python3, standard library only).
+# the 200-tube runs of the same recipe (tube-count/2000-vs-200.md, tube-count/fine-windows.md) and
+# reads its maximum of e* as a rate of breakage (estar-max/rate.md); python3, standard library only.
 #   docs/paper-2000/update.sh RUN
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -17,3 +18,6 @@ cargo run --quiet --release -- plot "$dest"
 cargo run --quiet --release --example paper_2000 -- "$dest" docs/paper-2000/table.md
 python3 docs/paper-2000/tube-count/compare.py "$dest" docs/paper-2000/sensitivity/base-200 \
   docs/paper-2000/sensitivity/seed-2 > docs/paper-2000/tube-count/2000-vs-200.md
+python3 docs/paper-2000/tube-count/fine_windows.py "$dest" docs/paper-2000/sensitivity/base-200 \
+  docs/paper-2000/sensitivity/seed-2 > docs/paper-2000/tube-count/fine-windows.md
+python3 docs/paper-2000/estar-max/estar_max.py "$dest" > docs/paper-2000/estar-max/rate.md

@@ -18,15 +18,10 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from oedometer_rows import all_rows, virgin_envelope  # noqa: E402
+from oedometer_rows import all_rows, last_row_at, virgin_envelope  # noqa: E402
 
 HALF_WIDTH = 0.01
 STEP = 0.005
-
-
-def last_at(rows, strain):
-    """The last row at or below `strain`."""
-    return [r for r in rows if r["strain_axial"] <= strain][-1]
 
 
 def main():
@@ -49,7 +44,7 @@ def main():
     k = 0
     while lo + k * STEP <= hi + 1e-9:
         s = lo + k * STEP
-        a, b, m = last_at(rows, s - HALF_WIDTH), last_at(rows, s + HALF_WIDTH), last_at(rows, s)
+        a, b, m = (last_row_at(rows, x) for x in (s - HALF_WIDTH, s + HALF_WIDTH, s))
         rate = (b["breakage_ratio"] - a["breakage_ratio"]) / (b["strain_axial"] - a["strain_axial"])
         threshold = 1 + 1 / e0_tube - m["breakage_ratio"]
         print(f"| {s:.3f} | {m['breakage_ratio']:.3f} | {rate:.2f} | {threshold:.2f} | "

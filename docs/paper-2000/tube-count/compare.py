@@ -16,7 +16,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from oedometer_rows import all_rows, strain_window_mean, virgin_envelope, void_window_means  # noqa: E402
+from oedometer_rows import all_rows, last_row_at, strain_window_mean, virgin_envelope, void_window_means  # noqa: E402
 
 
 def load(run):
@@ -25,8 +25,8 @@ def load(run):
 
 
 def at(rows, strain, key):
-    below = [r for r in rows if r["strain_axial"] <= strain]
-    return below[-1][key] if below else None
+    row = last_row_at(rows, strain)
+    return row[key] if row else None
 
 
 def first(rows, key, value):
