@@ -373,71 +373,16 @@ fn run_command(cli: Cli) -> Result<(), String> {
             // invocation. A signal stops the run after its current step, checkpointed (the
             // deposit's Rapier fall: when the fall ends).
             let mut opts = split.options(std::time::Instant::now(), progress)?;
-            // As asked; `opts.resume` becomes what takes effect (false for a compression that starts
-            // from a deposit finished in or before this invocation).
-            let resume_asked = opts.resume;
             let cfg: oedometer::OedometerConfig =
                 load(config.as_deref()).map_err(|e| e.to_string())?;
             cfg.validate(None).map_err(|e| in_config(&config, e))?;
             check_output_dir(&out).map_err(|e| e.to_string())?;
-            let deposit_dir = out.join("deposit");
-            let sample = match sample {
-                Some(path) => Sample::read(&path)?,
-                None if resume_asked && deposit_dir.join("sample.json").exists() => {
-                    // Killed after the deposit, before the compression's first checkpoint: the
-                    // compression starts again from step 0, which is where it would resume.
-                    let started = oedometer::checkpoint_in(&out).is_some();
-                    if !started {
-                        eprintln!(
-                            "no checkpoint of the compression in {}: starting it from the deposit in {}",
-                            out.display(),
-                            deposit_dir.display()
-                        );
-                    }
-                    opts.resume = started;
-                    Sample::read(&deposit_dir.join("sample.json"))?
-                }
-                None if resume_asked
-                    && oedometer::checkpoint_in(&out).is_some()
-                    && !deposit_dir
-                        .join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE)
-                        .exists() =>
-                {
-                    return Err(format!(
-                        "{}: the compression there has a checkpoint but {} holds no deposit: it was started with --sample; resume it with the same --sample",
-                        out.display(),
-                        deposit_dir.display()
-                    ));
-                }
-                None => {
-                    eprintln!(
-                        "no --sample: {} the built-in deposit in {}",
-                        if resume_asked { "continuing" } else { "making" },
-                        deposit_dir.display()
-                    );
-                    // --stop-after-steps counts the compression's steps: the deposit ignores it.
-                    let deposit_opts = RunOptions {
-                        stop_after_steps: None,
-                        ..opts.clone()
-                    };
-                    let deposit_cfg = deposit::DepositConfig::default();
-                    let r = deposit::run_with(&deposit_cfg, Some(&deposit_dir), &deposit_opts)
-                        .map_err(|e| e.to_string());
-                    // The deposit's own record, beside its sample or checkpoint.
-                    let steps = r.as_ref().map(deposit_steps).map_err(String::clone);
-                    recorded(&clock, &deposit_dir, "deposit", &deposit_cfg, steps)?;
-                    match r? {
-                        // The compression starts now, whether the deposit was resumed or not.
-                        RunEnd::Finished((sample, _)) => {
-                            opts.resume = false;
-                            sample
-                        }
-                        RunEnd::Stopped { .. } => {
-                            deposit_stopped("oedometer", &deposit_dir);
-                            return Ok(());
-                        }
-                    }
-                }
+            let deposit_cfg = deposit::DepositConfig::default();
+            let Some(sample) =
+                oedometer_sample(sample.as_deref(), &out, &deposit_cfg, &mut opts, &clock)?
+            else {
+                deposit_stopped("oedometer", &out.join("deposit"));
+                return Ok(());
             };
             let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {
                 // The time step (the config's) against the sample's sectors.
@@ -879,6 +824,76 @@ fn stop_instant(
         .transpose()
 }
 
+/// The sample `oedometer` compresses: the file of `--sample`, or without it the built-in deposit
+/// (`deposit_cfg`) made in, continued in or read from OUT/deposit, its run.json written there. None
+/// when that deposit stopped before its end (its checkpoint written: `--resume` continues it). On
+/// return `opts.resume` says whether the compression itself resumes: not when it starts from a
+/// deposit finished in this invocation or finished before its first checkpoint.
+fn oedometer_sample(
+    sample: Option<&std::path::Path>,
+    out: &std::path::Path,
+    deposit_cfg: &deposit::DepositConfig,
+    opts: &mut RunOptions,
+    clock: &RunClock,
+) -> Result<Option<Sample>, String> {
+    let resume_asked = opts.resume;
+    let deposit_dir = out.join("deposit");
+    Ok(Some(match sample {
+        Some(path) => Sample::read(path)?,
+        None if resume_asked && deposit_dir.join("sample.json").exists() => {
+            // Killed after the deposit, before the compression's first checkpoint: the
+            // compression starts again from step 0, which is where it would resume.
+            let started = oedometer::checkpoint_in(out).is_some();
+            if !started {
+                eprintln!(
+                    "no checkpoint of the compression in {}: starting it from the deposit in {}",
+                    out.display(),
+                    deposit_dir.display()
+                );
+            }
+            opts.resume = started;
+            Sample::read(&deposit_dir.join("sample.json"))?
+        }
+        None if resume_asked
+            && oedometer::checkpoint_in(out).is_some()
+            && !deposit_dir
+                .join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE)
+                .exists() =>
+        {
+            return Err(format!(
+                "{}: the compression there has a checkpoint but {} holds no deposit: it was started with --sample; resume it with the same --sample",
+                out.display(),
+                deposit_dir.display()
+            ));
+        }
+        None => {
+            eprintln!(
+                "no --sample: {} the built-in deposit in {}",
+                if resume_asked { "continuing" } else { "making" },
+                deposit_dir.display()
+            );
+            // --stop-after-steps counts the compression's steps: the deposit ignores it.
+            let deposit_opts = RunOptions {
+                stop_after_steps: None,
+                ..opts.clone()
+            };
+            let r = deposit::run_with(deposit_cfg, Some(&deposit_dir), &deposit_opts)
+                .map_err(|e| e.to_string());
+            // The deposit's own record, beside its sample or checkpoint.
+            let steps = r.as_ref().map(deposit_steps).map_err(String::clone);
+            recorded(clock, &deposit_dir, "deposit", deposit_cfg, steps)?;
+            match r? {
+                // The compression starts now, whether the deposit was resumed or not.
+                RunEnd::Finished((sample, _)) => {
+                    opts.resume = false;
+                    sample
+                }
+                RunEnd::Stopped { .. } => return Ok(None),
+            }
+        }
+    }))
+}
+
 /// Says that a deposit stopped with its checkpoint in `dir`, and ends the process with 128 + the
 /// signal's number if a signal stopped it (as a shell reports a killed command), else returns.
 fn deposit_stopped(command: &str, dir: &std::path::Path) {
@@ -919,7 +934,6 @@ fn recorded<C: Serialize>(
     result.map(|_| ())
 }
 
-/// Draws the run's figures and says where they are.
 /// Draws a run's figures once its run.json is written; a failure (a full disk) is recorded there as
 /// the run's error, so that run.json never says `ok` for a run whose figures are missing.
 fn draw_plots_recorded<C: Serialize>(
@@ -936,6 +950,7 @@ fn draw_plots_recorded<C: Serialize>(
     drawn
 }
 
+/// Draws the run's figures and says where they are.
 fn draw_plots(dir: &std::path::Path) -> Result<(), String> {
     let (files, notes) = crate::plot::plot_run(dir)?;
     for n in notes {
@@ -947,4 +962,98 @@ fn draw_plots(dir: &std::path::Path) -> Result<(), String> {
         dir.join("plots").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+    use std::sync::atomic::AtomicBool;
+
+    /// The shipped quick deposit (configs/deposit-20.toml), in place of the built-in 2,000 tubes.
+    fn deposit20() -> deposit::DepositConfig {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
+        load(Some(&path)).unwrap()
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("shellcrush-cli-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn record(dir: &Path) -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap()
+    }
+
+    /// `oedometer` without --sample: a deposit stopped by a signal leaves its checkpoint and its
+    /// run.json and no sample; --resume continues it to its sample and starts the compression from
+    /// step 0; resumed again before the compression's first checkpoint it starts from that sample
+    /// again, and after it resumes the compression; a compression's checkpoint beside no deposit is
+    /// refused, naming --sample.
+    #[test]
+    fn oedometer_without_sample_stops_and_continues_its_deposit() {
+        static RAISED: AtomicBool = AtomicBool::new(true);
+        let cfg = deposit20();
+        let clock = RunClock::start();
+        let out = scratch("built-in-deposit");
+        let dir = out.join("deposit");
+        let mut signalled = RunOptions {
+            stop_flag: Some(&RAISED),
+            ..RunOptions::default()
+        };
+        let stopped = oedometer_sample(None, &out, &cfg, &mut signalled, &clock).unwrap();
+        assert!(stopped.is_none(), "the signalled deposit ran to its end");
+        assert!(
+            dir.join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE)
+                .exists()
+        );
+        assert!(!dir.join("sample.json").exists());
+        let stopped_at = record(&dir)["steps"].as_u64().unwrap();
+        assert_eq!(record(&dir)["command"], "deposit");
+        assert_eq!(record(&dir)["exit_status"], "ok");
+        assert_eq!(record(&dir)["config"]["packing"]["tubes"], 20);
+
+        let resumed = |out: &Path| {
+            let mut opts = RunOptions {
+                resume: true,
+                ..RunOptions::default()
+            };
+            let sample = oedometer_sample(None, out, &cfg, &mut opts, &clock);
+            (sample, opts.resume)
+        };
+        let (sample, compression_resumes) = resumed(&out);
+        let sample = sample.unwrap().expect("the resumed deposit stopped again");
+        assert!(
+            !compression_resumes,
+            "a compression with no checkpoint resumes"
+        );
+        assert_eq!(sample.n_tubes, 20);
+        let finished_at = record(&dir)["steps"].as_u64().unwrap();
+        assert!(
+            finished_at > stopped_at,
+            "run.json counts {finished_at} steps after {stopped_at}"
+        );
+        let written = std::fs::read(dir.join("sample.json")).unwrap();
+
+        // Killed before the compression's first checkpoint: it starts again from the deposit's sample.
+        let (again, compression_resumes) = resumed(&out);
+        assert_eq!(again.unwrap().unwrap().state.steps, sample.state.steps);
+        assert!(!compression_resumes);
+        assert_eq!(std::fs::read(dir.join("sample.json")).unwrap(), written);
+        // Once the compression has a checkpoint, it resumes (the checkpoint's content is read later).
+        std::fs::write(out.join(oedometer::CHECKPOINT_FILE), b"").unwrap();
+        let (_, compression_resumes) = resumed(&out);
+        assert!(compression_resumes);
+
+        let other = scratch("checkpoint-without-deposit");
+        std::fs::write(other.join(oedometer::CHECKPOINT_FILE), b"").unwrap();
+        let err = resumed(&other).0.unwrap_err();
+        assert!(err.contains("--sample"), "{err}");
+        for d in [out, other] {
+            std::fs::remove_dir_all(d).unwrap();
+        }
+    }
 }

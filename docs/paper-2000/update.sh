@@ -3,7 +3,8 @@
 # scripts/paper-2000-state.sh) into docs/paper-2000/run, without the checkpoint and the 5 MB
 # link_strengths.csv, draws its figures and writes table.md from those files, then sets the run beside
 # the 200-tube runs of the same recipe (tube-count/2000-vs-200.md, tube-count/fine-windows.md) and
-# reads its maximum of e* as a rate of breakage (estar-max/rate.md); python3, standard library only.
+# reads its maximum of e* as a rate of breakage (estar-max/rate.md) and its semi-log curve around the
+# inflexion (inflexion/semilog.md); python3, standard library only.
 #   docs/paper-2000/update.sh RUN
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -21,3 +22,4 @@ python3 docs/paper-2000/tube-count/compare.py "$dest" docs/paper-2000/sensitivit
 python3 docs/paper-2000/tube-count/fine_windows.py "$dest" docs/paper-2000/sensitivity/base-200 \
   docs/paper-2000/sensitivity/seed-2 > docs/paper-2000/tube-count/fine-windows.md
 python3 docs/paper-2000/estar-max/estar_max.py "$dest" > docs/paper-2000/estar-max/rate.md
+python3 docs/paper-2000/inflexion/semilog.py "$dest" > docs/paper-2000/inflexion/semilog.md
