@@ -989,8 +989,8 @@ mod tests {
     }
 
     /// `oedometer` without --sample: a deposit stopped by a signal leaves its checkpoint and its
-    /// run.json and no sample; --resume continues it to its sample and starts the compression from
-    /// step 0; resumed again before the compression's first checkpoint it starts from that sample
+    /// run.json and no sample; --resume continues it from that checkpoint (past --stop-after-steps,
+    /// which counts the compression's steps) to its sample and starts the compression from step 0; resumed again before the compression's first checkpoint it starts from that sample
     /// again, and after it resumes the compression; a compression's checkpoint beside no deposit is
     /// refused, naming --sample.
     #[test]
@@ -1016,14 +1016,22 @@ mod tests {
         assert_eq!(record(&dir)["exit_status"], "ok");
         assert_eq!(record(&dir)["config"]["packing"]["tubes"], 20);
 
-        let resumed = |out: &Path| {
+        // --stop-after-steps counts the compression's steps: the deposit goes on past it.
+        let resumed_with = |out: &Path, cfg: &deposit::DepositConfig| {
             let mut opts = RunOptions {
                 resume: true,
+                stop_after_steps: Some(1),
                 ..RunOptions::default()
             };
-            let sample = oedometer_sample(None, out, &cfg, &mut opts, &clock);
+            let sample = oedometer_sample(None, out, cfg, &mut opts, &clock);
             (sample, opts.resume)
         };
+        let resumed = |out: &Path| resumed_with(out, &cfg);
+        // The deposit resumes from its checkpoint (a restart would not read it).
+        let mut other_seed = cfg.clone();
+        other_seed.packing.seed += 1;
+        let err = resumed_with(&out, &other_seed).0.unwrap_err();
+        assert!(err.contains("written by another settling"), "{err}");
         let (sample, compression_resumes) = resumed(&out);
         let sample = sample.unwrap().expect("the resumed deposit stopped again");
         assert!(
@@ -1051,7 +1059,7 @@ mod tests {
         let other = scratch("checkpoint-without-deposit");
         std::fs::write(other.join(oedometer::CHECKPOINT_FILE), b"").unwrap();
         let err = resumed(&other).0.unwrap_err();
-        assert!(err.contains("--sample"), "{err}");
+        assert!(err.contains("holds no deposit"), "{err}");
         for d in [out, other] {
             std::fs::remove_dir_all(d).unwrap();
         }

@@ -7,11 +7,14 @@ The paper (section 5.4) says the DEM curve "presents an inflexion point" at stra
 the experiment's and after which "the oedometric modulus rises (sigma_a rises up faster)"; up to there an
 exponential law describes it. The table's row (examples/paper_2000.rs) takes the strain where the slope
 of log10(stress) is smallest. This script shows the curve that number comes from, along the virgin
-envelope of RUN/oedometer.csv: per 0.02 of strain the mean stress, b, the slope of the bin means of
-log10(stress) from the bin before, and the oedometric modulus d(stress)/d(strain) from the bin before;
+envelope of RUN/oedometer.csv: per complete 0.02 of strain (from 0.005; a last partial bin is left
+out) the mean stress, b, the slope of the bin means of log10(stress) from the bin before, and the
+oedometric modulus d(stress)/d(strain) from the bin before, each bin placed at its rows' mean strain;
 then a least-squares slope of log10(stress) against strain over each of the table's three phases
-(phase I ends at the first b >= 0.05, phase III starts at the first b >= 0.8), which says whether the
-stress rises faster past b = 0.8 than along phase II, as the paper's does past 0.45."""
+(phase I ends at the first b >= 0.05, phase III starts at the first b >= 0.8; a phase the run is still
+in is marked "so far"), which says whether the stress rises faster past b = 0.8 than along phase II,
+as the paper's does past 0.45. The slopes here are neither smoothed nor placed between bins, as the
+table's are, so their smallest need not fall at the table's inflexion."""
 import math
 import os
 import sys
@@ -50,11 +53,13 @@ def main():
         sys.exit("usage: semilog.py RUN")
     run = sys.argv[1]
     rows = [r for r in virgin_envelope(all_rows(run)) if r["strain_axial"] >= FIRST_STRAIN]
+    if not rows:
+        sys.exit(f"semilog.py: {run} has no loading row at strain >= {FIRST_STRAIN} yet")
     last = rows[-1]["strain_axial"]
     print(f"# The stress-strain curve around its inflexion ({run})\n")
     print(f"Written by semilog.py, virgin envelope to strain {last:.4f} (step {rows[-1]['step']:.0f}). "
           "Slopes and moduli are taken from the bin before.\n")
-    print("| strain (bin centre) | stress, kPa (bin mean) | b | d log10(stress) / d strain | "
+    print("| strain (bin mean) | stress, kPa (bin mean) | b | d log10(stress) / d strain | "
           "d stress / d strain, MPa |")
     print("|---|---|---|---|---|")
     prev = None
@@ -64,7 +69,7 @@ def main():
         k += 1
         if not inside:
             continue
-        centre = (k - 0.5) * BIN
+        centre = sum(r["strain_axial"] for r in inside) / len(inside)
         stress = sum(r["stress_top_pa"] for r in inside) / len(inside)
         logs = sum(log_stress(r) for r in inside) / len(inside)
         b = sum(r["breakage_ratio"] for r in inside) / len(inside)
@@ -73,23 +78,26 @@ def main():
         else:
             slope = f"{(logs - prev[1]) / (centre - prev[0]):.2f}"
             modulus = f"{(stress - prev[2]) / (centre - prev[0]) / 1e6:.2f}"
-        print(f"| {centre:.2f} | {stress / 1e3:.0f} | {b:.3f} | {slope} | {modulus} |")
+        print(f"| {centre:.3f} | {stress / 1e3:.0f} | {b:.3f} | {slope} | {modulus} |")
         prev = (centre, logs, stress)
     end_i = first_strain(rows, PHASE_I_END_B)
     start_iii = first_strain(rows, PHASE_III_START_B)
     print("\n| phase | strains | least-squares d log10(stress) / d strain |")
     print("|---|---|---|")
+    # Each phase from its first row to the next phase's first row (excluded); one the run has not
+    # left yet ends at its last row.
     for name, lo, hi in [
         (f"I (b < {PHASE_I_END_B})", FIRST_STRAIN, end_i),
         ("II", end_i, start_iii),
-        (f"III (b >= {PHASE_III_START_B})", start_iii, last),
+        (f"III (b >= {PHASE_III_START_B})", start_iii, None),
     ]:
-        if lo is None or hi is None:
+        if lo is None:
             print(f"| {name} | not reached | – |")
             continue
-        inside = [r for r in rows if lo <= r["strain_axial"] <= hi]
+        inside = [r for r in rows if lo <= r["strain_axial"] and (hi is None or r["strain_axial"] < hi)]
         slope = f"{log_slope(inside):.2f}" if len(inside) > 1 else "–"
-        print(f"| {name} | {lo:.3f} to {hi:.3f} | {slope} |")
+        span = f"{lo:.3f} to {hi:.3f}" if hi is not None else f"{lo:.3f} to {last:.3f} (so far)"
+        print(f"| {name} | {span} | {slope} |")
 
 
 if __name__ == "__main__":
