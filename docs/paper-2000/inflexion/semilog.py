@@ -20,7 +20,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from oedometer_rows import all_rows, virgin_envelope  # noqa: E402
+from oedometer_rows import all_rows, mean, virgin_envelope  # noqa: E402
 
 BIN = 0.02
 # Phase I's first rows carry the plate's first contacts (stress of a few kPa); the table's inflexion
@@ -38,7 +38,7 @@ def log_slope(rows):
     """Least-squares slope of log10(stress) against strain over `rows` (at least two)."""
     xs = [r["strain_axial"] for r in rows]
     ys = [log_stress(r) for r in rows]
-    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    mx, my = mean(xs), mean(ys)
     sxx = sum((x - mx) ** 2 for x in xs)
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
 
@@ -69,10 +69,10 @@ def main():
         k += 1
         if not inside:
             continue
-        centre = sum(r["strain_axial"] for r in inside) / len(inside)
-        stress = sum(r["stress_top_pa"] for r in inside) / len(inside)
-        logs = sum(log_stress(r) for r in inside) / len(inside)
-        b = sum(r["breakage_ratio"] for r in inside) / len(inside)
+        centre, stress, b = (
+            mean([r[key] for r in inside]) for key in ("strain_axial", "stress_top_pa", "breakage_ratio")
+        )
+        logs = mean([log_stress(r) for r in inside])
         if prev is None:
             slope = modulus = "–"
         else:
