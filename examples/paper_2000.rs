@@ -9,6 +9,7 @@
 //! maximum of e*, the inflexion) is shown "so far", without a verdict. Every number of the table is read
 //! or computed from those files here.
 
+use shellcrush::analysis::fit;
 use shellcrush::analysis::prediction::virgin_loading;
 use shellcrush::io::Table;
 use std::fmt::Write;
@@ -71,6 +72,19 @@ impl Branch {
             .map(|k| y[k])
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// Least-squares slope of the stress against the strain over the rows with strain in [a, b] (the
+    /// oedometric tangent modulus, Pa); None until the run has passed `b`.
+    fn tangent_modulus(&self, a: f64, b: f64) -> Option<f64> {
+        if *self.strain.last()? < b {
+            return None;
+        }
+        let points: Vec<(f64, f64)> = (0..self.strain.len())
+            .filter(|&k| self.strain[k] >= a && self.strain[k] <= b)
+            .map(|k| (self.strain[k], self.stress[k]))
+            .collect();
+        fit::line(&points).map(|(slope, _)| slope)
     }
 
     /// The inflexion of log10(stress) vs strain, where its slope is smallest (the plateau of phase II
@@ -320,8 +334,9 @@ fn run() -> Result<(), String> {
         "limit strain",
         "≈ 0.7 (section 5.4: the model 'limits' the strain)",
         format!(
-            "stress {} MPa at strain 0.675-0.695",
-            f(at07.map(|v| v / 1e6), 2)
+            "stress {} MPa at strain 0.675-0.695; tangent modulus {} MPa over 0.65-0.695",
+            f(at07.map(|v| v / 1e6), 2),
+            f(br.tangent_modulus(0.65, 0.695).map(|v| v / 1e6), 0)
         ),
         "–".into(),
     );

@@ -11,10 +11,11 @@ envelope of RUN/oedometer.csv: per complete 0.02 of strain (from 0.005; a last p
 out) the mean stress, b, the slope of the bin means of log10(stress) from the bin before, and the
 oedometric modulus d(stress)/d(strain) from the bin before, each bin placed at its rows' mean strain;
 then a least-squares slope of log10(stress) against strain over each of the table's three phases
-(phase I ends at the first b >= 0.05, phase III starts at the first b >= 0.8; a phase the run is still
-in is marked "so far"), which says whether the stress rises faster past b = 0.8 than along phase II,
-as the paper's does past 0.45. The slopes here are neither smoothed nor placed between bins, as the
+(phase I ends at the first b >= 0.05, phase III starts at the first b >= 0.8; the phase a run is still
+in is marked "so far" while RUN/summary.json says the run was interrupted), which says whether the
+stress rises faster past b = 0.8 than along phase II, as the paper's does past 0.45. The slopes here are neither smoothed nor placed between bins, as the
 table's are, so their smallest need not fall at the table's inflexion."""
+import json
 import math
 import os
 import sys
@@ -56,6 +57,9 @@ def main():
     if not rows:
         sys.exit(f"semilog.py: {run} has no loading row at strain >= {FIRST_STRAIN} yet")
     last = rows[-1]["strain_axial"]
+    # A run stopped with a checkpoint (interrupted) can still extend its last phase; a finished one cannot.
+    with open(os.path.join(run, "summary.json")) as f:
+        in_progress = json.load(f)["interrupted"]
     print(f"# The stress-strain curve around its inflexion ({run})\n")
     print(f"Written by semilog.py, virgin envelope to strain {last:.4f} (step {rows[-1]['step']:.0f}). "
           "Slopes and moduli are taken from the bin before.\n")
@@ -96,7 +100,10 @@ def main():
             continue
         inside = [r for r in rows if lo <= r["strain_axial"] and (hi is None or r["strain_axial"] < hi)]
         slope = f"{log_slope(inside):.2f}" if len(inside) > 1 else "–"
-        span = f"{lo:.3f} to {hi:.3f}" if hi is not None else f"{lo:.3f} to {last:.3f} (so far)"
+        if hi is not None:
+            span = f"{lo:.3f} to {hi:.3f}"
+        else:
+            span = f"{lo:.3f} to {last:.3f}" + (" (so far)" if in_progress else "")
         print(f"| {name} | {span} | {slope} |")
 
 
