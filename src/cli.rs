@@ -990,10 +990,11 @@ mod tests {
 
     /// `oedometer` without --sample: a deposit stopped by a signal leaves its checkpoint and its
     /// run.json and no sample; a resume with another seed fails and is recorded in run.json as an
-    /// error; --resume continues it from that checkpoint (past --stop-after-steps,
-    /// which counts the compression's steps) to its sample and starts the compression from step 0; resumed again before the compression's first checkpoint it starts from that sample
-    /// again, and after it resumes the compression; a compression's checkpoint beside no deposit is
-    /// refused, naming --sample.
+    /// error; --resume continues it from that checkpoint (past --stop-after-steps, which counts the
+    /// compression's steps) to its sample and starts the compression from step 0; resumed again
+    /// before the compression's first checkpoint it starts from that sample again, and after it
+    /// resumes the compression; a compression's checkpoint beside no deposit is refused, naming
+    /// --sample.
     #[test]
     fn oedometer_without_sample_stops_and_continues_its_deposit() {
         static RAISED: AtomicBool = AtomicBool::new(true);
@@ -1034,12 +1035,10 @@ mod tests {
         let err = resumed_with(&out, &other_seed).0.unwrap_err();
         assert!(err.contains("written by another settling"), "{err}");
         // The failed deposit is recorded as an error beside its checkpoint, with its seed.
-        assert_eq!(record(&dir)["exit_status"], "error");
-        assert_eq!(record(&dir)["error"].as_str(), Some(err.as_str()));
-        assert_eq!(
-            record(&dir)["config"]["packing"]["seed"],
-            other_seed.packing.seed
-        );
+        let failed = record(&dir);
+        assert_eq!(failed["exit_status"], "error");
+        assert_eq!(failed["error"].as_str(), Some(err.as_str()));
+        assert_eq!(failed["config"]["packing"]["seed"], other_seed.packing.seed);
         let (sample, compression_resumes) = resumed(&out);
         let sample = sample.unwrap().expect("the resumed deposit stopped again");
         assert!(

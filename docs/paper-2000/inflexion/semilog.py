@@ -13,8 +13,9 @@ oedometric modulus d(stress)/d(strain) from the bin before, each bin placed at i
 then a least-squares slope of log10(stress) against strain over each of the table's three phases
 (phase I ends at the first b >= 0.05, phase III starts at the first b >= 0.8; the phase a run is still
 in is marked "so far" while RUN/summary.json says the run was interrupted), which says whether the
-stress rises faster past b = 0.8 than along phase II, as the paper's does past 0.45. The slopes here are neither smoothed nor placed between bins, as the
-table's are, so their smallest need not fall at the table's inflexion."""
+stress rises faster past b = 0.8 than along phase II, as the paper's does past 0.45. The slopes here
+are neither smoothed nor placed between bins, as the table's are, so their smallest need not fall at
+the table's inflexion."""
 import json
 import math
 import os
