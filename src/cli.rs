@@ -99,12 +99,20 @@ enum Command {
         /// Thread counts to time (default: 1 and all cores).
         #[arg(long, value_delimiter = ',')]
         thread_counts: Vec<usize>,
-        /// Steps per timed repeat (default: per scene, about a second of one core).
+        /// Steps per timed repeat (default: per scene, about a second of one core; 1,500 for a state).
         #[arg(long)]
         steps: Option<u64>,
-        /// Timed repeats (the median is reported).
-        #[arg(long, default_value_t = 3)]
-        repeats: usize,
+        /// Timed repeats (the median is reported; default 3 for scenes, 1 for states).
+        #[arg(long)]
+        repeats: Option<usize>,
+        /// Times a real oedometer run's state instead of the scenes: resumes the run directory
+        /// (unpacked, or packed with its sample as deposit/sample.json.zst) from its checkpoint in a
+        /// scratch copy and takes --steps steps of its programme. Repeat the flag for several states.
+        #[arg(long = "state", value_name = "RUN_DIR")]
+        states: Vec<PathBuf>,
+        /// The sample the --state runs started from (default: RUN_DIR/deposit/sample.json[.zst]).
+        #[arg(long, requires = "states")]
+        sample: Option<PathBuf>,
         /// Untimed steps before the timing.
         #[arg(long, default_value_t = 200)]
         warmup: u64,
@@ -459,6 +467,8 @@ fn run_command(cli: Cli) -> Result<(), String> {
             thread_counts,
             steps,
             repeats,
+            states,
+            sample,
             warmup,
             cache,
             json,
@@ -474,16 +484,26 @@ fn run_command(cli: Cli) -> Result<(), String> {
             if threads.contains(&0) {
                 return Err("--thread-counts: a thread count must be >= 1".into());
             }
-            let opts = bench::BenchOptions {
-                scenes,
-                bonds,
-                threads,
-                steps,
-                repeats,
-                warmup,
-                cache,
-            };
-            let report = bench::run(&opts).map_err(|e| e.to_string())?;
+            let report = if states.is_empty() {
+                bench::run(&bench::BenchOptions {
+                    scenes,
+                    bonds,
+                    threads,
+                    steps,
+                    repeats: repeats.unwrap_or(3),
+                    warmup,
+                    cache,
+                })
+            } else {
+                bench::run_states(&bench::StateBenchOptions {
+                    runs: states,
+                    sample,
+                    threads,
+                    steps: steps.unwrap_or(1500),
+                    repeats: repeats.unwrap_or(1),
+                })
+            }
+            .map_err(|e| e.to_string())?;
             if let Some(path) = json {
                 crate::io::write_json_atomic(&path, &report).map_err(|e| e.to_string())?;
             }

@@ -6,10 +6,13 @@
 //! performance line. The step is the oedometer's (or the URC's): the top plate keeps moving down.
 
 pub mod scenes;
+pub mod state;
 
 pub use scenes::{Bonds, PreparedScene, SceneKind};
+pub use state::{StateBenchOptions, run_states};
 
 use crate::engine::Engine;
+use crate::engine::counters::Counters;
 use crate::protocols::RunError;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -37,10 +40,12 @@ pub struct BenchOptions {
 /// One measurement: a scene, a link state, a thread count.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchRecord {
-    /// Scene name.
-    pub scene: &'static str,
-    /// Links intact or broken.
-    pub bonds: Bonds,
+    /// Scene name, or the run directory of a real state.
+    pub scene: String,
+    /// Links intact or broken (a scene's; a real state has its own mix).
+    pub bonds: Option<Bonds>,
+    /// The run state resumed, for a record of `bench --state`.
+    pub state: Option<state::StateOf>,
     /// Worker threads.
     pub threads: usize,
     /// Rigid bodies (sectors).
@@ -82,6 +87,8 @@ pub struct BenchRecord {
     pub rebuilds: u64,
     /// Refreshes of the lists of the bodies that moved, in the median repeat.
     pub partial_rebuilds: u64,
+    /// Refreshes of the wall contacts after a wall moved, in the median repeat.
+    pub wall_refreshes: u64,
     /// Milliseconds per step and stage in the median repeat.
     pub stage_ms_per_step: std::collections::BTreeMap<String, f64>,
     /// Heap bytes of the engine (state and lists).
@@ -92,6 +99,8 @@ pub struct BenchRecord {
     pub speedup: Option<f64>,
     /// Parallel efficiency, speed-up over threads.
     pub parallel_efficiency: Option<f64>,
+    /// Parallel efficiency per stage: its 1-thread time over this record's, over threads.
+    pub stage_parallel_efficiency: Option<std::collections::BTreeMap<String, f64>>,
 }
 
 /// The machine the benchmark ran on.
@@ -147,23 +156,74 @@ pub fn measure(
     threads: usize,
     opts: &BenchOptions,
 ) -> Result<BenchRecord, RunError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| RunError::Config(format!("cannot start {threads} threads: {e}")))?;
-    pool.install(|| {
+    pool_of(threads)?.install(|| {
         let mut engine = scene.engine()?;
         for _ in 0..opts.warmup {
             engine.step();
         }
         let steps = opts.steps.unwrap_or(scene.kind.default_steps()).max(1);
-        let mut repeats: Vec<Repeat> = (0..opts.repeats.max(1))
+        let repeats: Vec<Repeat> = (0..opts.repeats.max(1))
             .map(|_| Repeat::time(&mut engine, steps))
             .collect();
+        let mut r = BenchRecord::of(&engine, threads, steps, repeats);
+        r.scene = scene.kind.name().to_string();
+        r.bonds = Some(scene.bonds);
+        Ok(r)
+    })
+}
+
+/// A pool of `threads` worker threads.
+fn pool_of(threads: usize) -> Result<rayon::ThreadPool, RunError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RunError::Config(format!("cannot start {threads} threads: {e}")))
+}
+
+#[derive(Clone)]
+struct Repeat {
+    wall_s: f64,
+    rebuild_s: f64,
+    rebuilds: u64,
+    partial_rebuilds: u64,
+    wall_refreshes: u64,
+    stage_ms: std::collections::BTreeMap<String, f64>,
+}
+
+impl Repeat {
+    fn time(engine: &mut Engine, steps: u64) -> Self {
+        let before = engine.counters().clone();
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            engine.step();
+        }
+        Self::of(
+            &engine.counters().since(&before),
+            t0.elapsed().as_secs_f64(),
+        )
+    }
+
+    /// The repeat whose engine counted `counters` in `wall_s` seconds.
+    fn of(counters: &Counters, wall_s: f64) -> Self {
+        Self {
+            wall_s,
+            rebuild_s: counters.rebuild.as_secs_f64(),
+            rebuilds: counters.rebuilds,
+            partial_rebuilds: counters.partial_rebuilds,
+            wall_refreshes: counters.wall_refreshes,
+            stage_ms: counters.stage_ms(),
+        }
+    }
+}
+
+impl BenchRecord {
+    /// The record of `repeats` (at least one) of `steps` steps each on `threads` threads, whose engine
+    /// is now `engine`; the median repeat is reported. Scene and link state are left blank.
+    fn of(engine: &Engine, threads: usize, steps: u64, mut repeats: Vec<Repeat>) -> Self {
         repeats.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
         let median = repeats[repeats.len() / 2].clone();
         let per_step = |s: f64| s / steps as f64;
-        let entries = engine.contacts().len() + engine.wall_contacts().len();
+        let entries = engine.listed_contacts() + engine.wall_contacts().len();
         let active = engine.contacts().iter().filter(|c| c.overlap > 0.0).count()
             + engine
                 .wall_contacts()
@@ -173,9 +233,10 @@ pub fn measure(
         let bodies = engine.bodies().len();
         let rate = steps as f64 / median.wall_s;
         let bytes = engine.memory_bytes();
-        Ok(BenchRecord {
-            scene: scene.kind.name(),
-            bonds: scene.bonds,
+        BenchRecord {
+            scene: String::new(),
+            bonds: None,
+            state: None,
             threads,
             bodies,
             links: engine.links().len(),
@@ -199,6 +260,7 @@ pub fn measure(
             rebuild_share: median.rebuild_s / median.wall_s,
             rebuilds: median.rebuilds,
             partial_rebuilds: median.partial_rebuilds,
+            wall_refreshes: median.wall_refreshes,
             stage_ms_per_step: median
                 .stage_ms
                 .iter()
@@ -208,48 +270,37 @@ pub fn measure(
             bytes_per_body: bytes as f64 / bodies as f64,
             speedup: None,
             parallel_efficiency: None,
-        })
-    })
-}
-
-#[derive(Clone)]
-struct Repeat {
-    wall_s: f64,
-    rebuild_s: f64,
-    rebuilds: u64,
-    partial_rebuilds: u64,
-    stage_ms: std::collections::BTreeMap<String, f64>,
-}
-
-impl Repeat {
-    fn time(engine: &mut Engine, steps: u64) -> Self {
-        let before = engine.counters().clone();
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            engine.step();
-        }
-        let wall_s = t0.elapsed().as_secs_f64();
-        let after = engine.counters();
-        let (b, a) = (before.stage_ms(), after.stage_ms());
-        Self {
-            wall_s,
-            rebuild_s: (after.rebuild - before.rebuild).as_secs_f64(),
-            rebuilds: after.rebuilds - before.rebuilds,
-            partial_rebuilds: after.partial_rebuilds - before.partial_rebuilds,
-            stage_ms: a.iter().map(|(k, v)| (k.clone(), v - b[k])).collect(),
+            stage_parallel_efficiency: None,
         }
     }
-}
 
-impl BenchRecord {
+    /// Fills the speed-up and the parallel efficiencies (whole step and per stage) against `one_thread`,
+    /// the 1-thread record of the same scene or state.
+    fn compare_with(&mut self, one_thread: &BenchRecord) {
+        let threads = self.threads as f64;
+        self.speedup = Some(one_thread.ms_per_step / self.ms_per_step);
+        self.parallel_efficiency = Some(one_thread.ms_per_step / self.ms_per_step / threads);
+        self.stage_parallel_efficiency = Some(
+            self.stage_ms_per_step
+                .iter()
+                .filter(|(_, ms)| **ms > 0.0)
+                .filter_map(|(k, ms)| {
+                    let t1 = one_thread.stage_ms_per_step.get(k)?;
+                    Some((k.clone(), t1 / ms / threads))
+                })
+                .collect(),
+        );
+    }
+
     /// The performance line.
     pub fn line(&self) -> String {
         let mut s = format!(
-            "{} {} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds, {} refreshes) | {:.0} B/body",
+            "{}{} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds, {} refreshes, {} wall refreshes) | {:.0} B/body",
             self.scene,
             match self.bonds {
-                Bonds::Intact => "intact",
-                Bonds::Broken => "broken",
+                Some(Bonds::Intact) => " intact",
+                Some(Bonds::Broken) => " broken",
+                None => "",
             },
             self.threads,
             self.bodies,
@@ -272,6 +323,7 @@ impl BenchRecord {
             self.rebuild_share * 100.0,
             self.rebuilds,
             self.partial_rebuilds,
+            self.wall_refreshes,
             self.bytes_per_body,
         );
         if let (Some(x), Some(e)) = (self.speedup, self.parallel_efficiency) {
@@ -280,14 +332,29 @@ impl BenchRecord {
         s
     }
 
-    /// Stage breakdown, ms per step.
+    /// Stage breakdown, ms per step (with each stage's parallel efficiency when known).
     pub fn stages(&self) -> String {
         let parts: Vec<String> = self
             .stage_ms_per_step
             .iter()
-            .map(|(k, v)| format!("{k} {v:.3}"))
+            .map(|(k, v)| {
+                match self
+                    .stage_parallel_efficiency
+                    .as_ref()
+                    .and_then(|e| e.get(k))
+                {
+                    Some(e) => format!("{k} {v:.3} ({:.0} %)", e * 100.0),
+                    None => format!("{k} {v:.3}"),
+                }
+            })
             .collect();
         format!("    ms/step by stage: {}", parts.join(", "))
+    }
+
+    /// Prints the record's lines.
+    fn print(&self) {
+        println!("{}", self.line());
+        println!("{}", self.stages());
     }
 }
 
@@ -302,10 +369,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, RunError> {
     let most = opts.threads.iter().copied().max().unwrap_or(1);
     for &kind in &opts.scenes {
         for &bonds in &opts.bonds {
-            let prepare_pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(most)
-                .build()
-                .map_err(|e| RunError::Config(format!("cannot start {most} threads: {e}")))?;
+            let prepare_pool = pool_of(most)?;
             let t0 = Instant::now();
             let scene =
                 prepare_pool.install(|| PreparedScene::prepare(kind, bonds, &opts.cache))?;
@@ -315,23 +379,33 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, RunError> {
                 bonds,
                 t0.elapsed().as_secs_f64()
             );
-            let mut one_thread: Option<f64> = None;
-            for &threads in &opts.threads {
-                let mut r = measure(&scene, threads, opts)?;
-                if threads == 1 {
-                    one_thread = Some(r.ms_per_step);
-                } else if let Some(t1) = one_thread {
-                    r.speedup = Some(t1 / r.ms_per_step);
-                    r.parallel_efficiency = Some(t1 / r.ms_per_step / threads as f64);
-                }
-                println!("{}", r.line());
-                println!("{}", r.stages());
-                records.push(r);
-            }
+            records.extend(over_threads(&opts.threads, |threads| {
+                measure(&scene, threads, opts)
+            })?);
         }
     }
     Ok(BenchReport {
         machine: Machine::here(),
         records,
     })
+}
+
+/// The records of `measure` on each of `threads`, printed as they come, each compared with the
+/// 1-thread record when one came before it.
+fn over_threads(
+    threads: &[usize],
+    mut measure: impl FnMut(usize) -> Result<BenchRecord, RunError>,
+) -> Result<Vec<BenchRecord>, RunError> {
+    let mut records: Vec<BenchRecord> = Vec::new();
+    for &n in threads {
+        let mut r = measure(n)?;
+        if let Some(t1) = records.iter().find(|r| r.threads == 1) {
+            if n != 1 {
+                r.compare_with(t1);
+            }
+        }
+        r.print();
+        records.push(r);
+    }
+    Ok(records)
 }

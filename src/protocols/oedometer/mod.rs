@@ -63,55 +63,64 @@ pub fn run(
     opts: &RunOptions,
 ) -> Result<OedometerSummary, RunError> {
     let mut test = Test::open(cfg, sample, out, opts)?;
-    let phases = cfg.oedometer.phases.len();
-    let mut interrupted = false;
-    while test.progress.control.phase < phases {
-        let obs = test.observe();
-        let step = test.engine.counters().steps;
-        // A resumed run's first step is the checkpoint's: its outputs are written, and it is driven as
-        // the run that wrote it drove it (the control state has moved on since that decision: the rate
-        // control's speed, the stress filters).
-        let resumed_step = test.resumed_at == Some(step);
-        let vz = match test.progress.drive.filter(|_| resumed_step) {
-            Some(vz) => vz,
-            None => {
-                let decision = programme::decide(
-                    &mut test.progress.control,
-                    &cfg.oedometer,
-                    test.progress.initial_height,
-                    test.deposit_height,
-                    &obs,
-                )
-                .map_err(|e| {
-                    RunError::Runtime(format!("{e}; outputs so far are in {}", out.display()))
-                })?;
-                match decision {
-                    Decision::Ended(ended) => {
-                        test.phase_ended(ended, &obs)?;
-                        continue;
-                    }
-                    Decision::Drive(vz) => vz,
-                }
-            }
-        };
-        test.engine.wall_mut(TOP).drive = [
-            AxisDrive::Velocity(0.0),
-            AxisDrive::Velocity(0.0),
-            AxisDrive::Velocity(vz),
-        ];
-        if !resumed_step {
-            if test.rows.due(step) {
-                test.record_row(&obs, vz)?;
-            }
-            test.snapshot()?;
-            if test.checkpoint_or_stop(opts, vz)? {
-                interrupted = true;
-                break;
-            }
-        }
-        test.engine.step();
-    }
+    let interrupted = test.drive(opts)?;
     test.finish(interrupted)
+}
+
+/// What [`resume_steps`] measured: the engine's counters over the steps it took and their wall time.
+pub struct ResumedSteps {
+    /// The step the run resumed from.
+    pub from_step: u64,
+    /// The engine's counters over the steps taken (timings, rebuilds, refreshes).
+    pub counters: Counters,
+    /// Wall time of those steps, protocol included (rows, plate control), s.
+    pub wall_time_s: f64,
+    /// The engine after those steps, for its list sizes and memory.
+    pub engine: Engine,
+}
+
+/// The config a run directory's checkpoint was written with (what a resume of it must be given).
+pub fn checkpoint_config(dir: &Path) -> Result<OedometerConfig, RunError> {
+    let path = checkpoint_in(dir).ok_or_else(|| {
+        RunError::input(
+            dir.join(CHECKPOINT_FILE),
+            "no checkpoint: this is not a run directory that can be resumed",
+        )
+    })?;
+    Ok(read_checkpoint(&path)?.config)
+}
+
+/// Resumes the run in `dir` from its checkpoint, as `--resume` does, and takes at most `steps` steps
+/// of its programme without writing a checkpoint or a summary: the bench's view of a real run state.
+/// `dir` is written into (its CSV is cut back to the checkpoint and grows by the rows of those steps),
+/// so give it a scratch copy of the run directory.
+pub fn resume_steps(
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    dir: &Path,
+    steps: u64,
+) -> Result<ResumedSteps, RunError> {
+    let opts = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    let mut test = Test::open(cfg, sample, dir, &opts)?;
+    test.keeps_checkpoints = false;
+    let from_step = test.engine.counters().steps;
+    let before = test.engine.counters().clone();
+    let opts = RunOptions {
+        stop_after_steps: Some(from_step + steps),
+        ..opts
+    };
+    let t0 = Instant::now();
+    test.drive(&opts)?;
+    let wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(ResumedSteps {
+        from_step,
+        counters: test.engine.counters().since(&before),
+        wall_time_s,
+        engine: test.engine,
+    })
 }
 
 /// An oedometer test in progress: the engine in its cell, the protocol state and the open outputs.
@@ -142,6 +151,8 @@ struct Test<'a> {
     resumed_at: Option<u64>,
     /// The run's cost.json.
     cost_record: CostRecord,
+    /// Whether checkpoints are written (a bench's resumed steps write none).
+    keeps_checkpoints: bool,
     /// What the invocations before this one cost (up to the checkpoint it resumed from).
     cost_before: RunCost,
     /// The engine's counters when this invocation's steps start: none for a new run (the first build of
@@ -279,11 +290,69 @@ impl<'a> Test<'a> {
             fingerprint: sample.fingerprint(),
             resumed_at,
             cost_record,
+            keeps_checkpoints: true,
             cost_before,
             counters_at_start,
             started: Instant::now(),
             target_strain,
         })
+    }
+
+    /// Runs the programme from the current step until its last phase ends or `opts` asks for a stop
+    /// (true: stopped, after the checkpoint of that step).
+    fn drive(&mut self, opts: &RunOptions) -> Result<bool, RunError> {
+        let phases = self.cfg.oedometer.phases.len();
+        let mut interrupted = false;
+        while self.progress.control.phase < phases {
+            let obs = self.observe();
+            let step = self.engine.counters().steps;
+            // A resumed run's first step is the checkpoint's: its outputs are written, and it is driven as
+            // the run that wrote it drove it (the control state has moved on since that decision: the rate
+            // control's speed, the stress filters).
+            let resumed_step = self.resumed_at == Some(step);
+            let vz = match self.progress.drive.filter(|_| resumed_step) {
+                Some(vz) => vz,
+                None => {
+                    let decision = programme::decide(
+                        &mut self.progress.control,
+                        &self.cfg.oedometer,
+                        self.progress.initial_height,
+                        self.deposit_height,
+                        &obs,
+                    )
+                    .map_err(|e| {
+                        RunError::Runtime(format!(
+                            "{e}; outputs so far are in {}",
+                            self.out.display()
+                        ))
+                    })?;
+                    match decision {
+                        Decision::Ended(ended) => {
+                            self.phase_ended(ended, &obs)?;
+                            continue;
+                        }
+                        Decision::Drive(vz) => vz,
+                    }
+                }
+            };
+            self.engine.wall_mut(TOP).drive = [
+                AxisDrive::Velocity(0.0),
+                AxisDrive::Velocity(0.0),
+                AxisDrive::Velocity(vz),
+            ];
+            if !resumed_step {
+                if self.rows.due(step) {
+                    self.record_row(&obs, vz)?;
+                }
+                self.snapshot()?;
+                if self.checkpoint_or_stop(opts, vz)? {
+                    interrupted = true;
+                    break;
+                }
+            }
+            self.engine.step();
+        }
+        Ok(interrupted)
     }
 
     /// What the plate observes at the start of the step; the largest stress is kept.
@@ -471,6 +540,9 @@ impl<'a> Test<'a> {
     /// or a signal (true: stop here).
     fn checkpoint_or_stop(&mut self, opts: &RunOptions, vz: f64) -> Result<bool, RunError> {
         let step = self.engine.counters().steps;
+        if !self.keeps_checkpoints {
+            return Ok(opts.stop_now(step));
+        }
         // Step 0 has nothing to keep: the run starts from its sample.
         let regular = step > 0 && self.checkpoints.due(step);
         if regular {

@@ -1,0 +1,281 @@
+//! The sub-contact list: every listed feature pair, grouped in blocks (one block per body pair), with the
+//! per-step view the force loop reads and, per body, its blocks for the reduction.
+//!
+//! A refresh of the bodies that moved changes only their blocks: those are retired in place (left in
+//! the arrays as dead, open records that the force loop skips at the cost of a comparison) and the
+//! fresh ones appended, so that a refresh costs what the moved bodies own, not what the whole list
+//! holds. Dead records are squeezed out once they are an eighth of the list. Each body's blocks stay in
+//! the order of the arrays, appended blocks last, and the squeeze keeps that order: the reduction sums a
+//! body's forces in the same order whether or not the list was squeezed, or restored from a checkpoint
+//! (which holds the live records only).
+
+use super::contacts::{HotPair, SubContact, SubContactKey};
+use crate::math::{DVec3, Vec3};
+use rayon::prelude::*;
+
+/// Dead records are squeezed out when they exceed this fraction of the list.
+const SQUEEZE_FRACTION: usize = 8;
+
+/// Feature pairs in blocks, their hot view, touching flags and normals, and each body's blocks.
+#[derive(Clone, Debug, Default)]
+pub struct ContactList {
+    records: Vec<SubContact>,
+    hot: Vec<HotPair>,
+    touching: Vec<bool>,
+    normals: Vec<Vec3>,
+    /// Per body, the ranges of `records` of its blocks, in increasing order.
+    blocks: Vec<Vec<(u32, u32)>>,
+    dead: usize,
+}
+
+/// The mutable per-step arrays of the list, for the force loop.
+pub struct StepArrays<'a> {
+    /// The records.
+    pub records: &'a mut [SubContact],
+    /// Their hot view.
+    pub hot: &'a mut [HotPair],
+    /// Whether each touched in the last evaluation.
+    pub touching: &'a mut [bool],
+    /// The unit normal of each touching record's last evaluation.
+    pub normals: &'a mut [Vec3],
+}
+
+impl ContactList {
+    /// Replaces the list by `records` (blocks contiguous) for `n_bodies` bodies.
+    pub fn replace(&mut self, n_bodies: usize, records: Vec<SubContact>) {
+        assert!(
+            records.len() < u32::MAX as usize,
+            "more sub-contacts than the list can index"
+        );
+        self.records = records;
+        self.hot.clear();
+        self.hot
+            .par_extend(self.records.par_iter().map(HotPair::of));
+        self.touching.clear();
+        self.touching.resize(self.records.len(), false);
+        self.normals.clear();
+        self.normals.resize(self.records.len(), Vec3::ZERO);
+        self.dead = 0;
+        self.blocks.clear();
+        self.blocks.resize(n_bodies, Vec::new());
+        self.index_blocks(0);
+    }
+
+    /// Adds the blocks of `records[from..]` to their bodies' lists.
+    fn index_blocks(&mut self, from: usize) {
+        let mut k = from;
+        while k < self.records.len() {
+            let first = k;
+            let pair = pair_of(&self.records[k]);
+            while k < self.records.len() && pair_of(&self.records[k]) == pair {
+                k += 1;
+            }
+            let range = (first as u32, k as u32);
+            self.blocks[pair.0 as usize].push(range);
+            self.blocks[pair.1 as usize].push(range);
+        }
+    }
+
+    /// Appends `fresh` (blocks contiguous, none of a body pair already listed).
+    pub fn append(&mut self, fresh: &[SubContact]) {
+        let from = self.records.len();
+        assert!(
+            from + fresh.len() < u32::MAX as usize,
+            "more sub-contacts than the list can index"
+        );
+        self.records.extend_from_slice(fresh);
+        self.hot.extend(fresh.iter().map(HotPair::of));
+        self.touching.resize(self.records.len(), false);
+        self.normals.resize(self.records.len(), Vec3::ZERO);
+        self.index_blocks(from);
+    }
+
+    /// Retires every block of `bodies` and returns their tangential history, sorted by key.
+    pub fn retire_bodies(&mut self, bodies: &[u32]) -> Vec<(SubContactKey, DVec3)> {
+        let mut history = Vec::new();
+        for &i in bodies {
+            for (first, end) in std::mem::take(&mut self.blocks[i as usize]) {
+                let (a, b) = pair_of(&self.records[first as usize]);
+                // Taken off the other body's list too: a block between two bodies of the set is
+                // retired once, from the first met.
+                let other = if a == i { b } else { a };
+                self.blocks[other as usize].retain(|r| r.0 != first);
+                for k in first as usize..end as usize {
+                    let c = &mut self.records[k];
+                    history.push((c.key(), c.tangential));
+                    *c = SubContact {
+                        gap: f64::INFINITY,
+                        ..SubContact::new(c.a, c.b, c.kind, c.fa, c.fb, 0.0)
+                    };
+                    self.hot[k] = HotPair::of(c);
+                    self.touching[k] = false;
+                }
+                self.dead += (end - first) as usize;
+            }
+        }
+        history.sort_unstable_by_key(|h| h.0);
+        history
+    }
+
+    /// Squeezes the dead records out once they are [`SQUEEZE_FRACTION`] of the list or more, in place
+    /// (the arrays keep their capacity, so the next appends do not move them).
+    pub fn squeeze_if_sparse(&mut self) {
+        if self.dead * SQUEEZE_FRACTION < self.records.len() || self.dead == 0 {
+            return;
+        }
+        let mut kept = 0;
+        for k in 0..self.records.len() {
+            if !is_dead(&self.records[k]) {
+                self.records[kept] = self.records[k];
+                self.hot[kept] = self.hot[k];
+                self.touching[kept] = self.touching[k];
+                self.normals[kept] = self.normals[k];
+                kept += 1;
+            }
+        }
+        self.records.truncate(kept);
+        self.hot.truncate(kept);
+        self.touching.truncate(kept);
+        self.normals.truncate(kept);
+        self.dead = 0;
+        self.blocks.iter_mut().for_each(Vec::clear);
+        self.index_blocks(0);
+    }
+
+    /// The live records, in list order (what a checkpoint keeps).
+    pub fn live(&self) -> impl Iterator<Item = &SubContact> {
+        self.records.iter().filter(|c| !is_dead(c))
+    }
+
+    /// Every record, dead ones (open, with no force or history) included.
+    pub fn records(&self) -> &[SubContact] {
+        &self.records
+    }
+
+    /// Live records.
+    pub fn live_count(&self) -> usize {
+        self.records.len() - self.dead
+    }
+
+    /// Whether bodies a and b have a block.
+    pub fn has_pair(&self, a: u32, b: u32) -> bool {
+        let (lo, hi) = (a.min(b), a.max(b));
+        self.blocks[lo as usize]
+            .iter()
+            .any(|&(first, _)| pair_of(&self.records[first as usize]) == (lo, hi))
+    }
+
+    /// Body pairs with a block.
+    pub fn body_pairs(&self) -> usize {
+        self.blocks.iter().map(Vec::len).sum::<usize>() / 2
+    }
+
+    /// The ranges of the blocks of body `i`, in list order.
+    #[inline]
+    pub fn blocks_of(&self, i: usize) -> &[(u32, u32)] {
+        &self.blocks[i]
+    }
+
+    /// Touching flags and normals of the last evaluation.
+    pub fn touching(&self) -> (&[bool], &[Vec3]) {
+        (&self.touching, &self.normals)
+    }
+
+    /// The arrays the force loop updates.
+    pub fn step_arrays(&mut self) -> StepArrays<'_> {
+        StepArrays {
+            records: &mut self.records,
+            hot: &mut self.hot,
+            touching: &mut self.touching,
+            normals: &mut self.normals,
+        }
+    }
+
+    /// Heap bytes.
+    pub fn memory_bytes(&self) -> usize {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        bytes(&self.records)
+            + bytes(&self.hot)
+            + bytes(&self.touching)
+            + bytes(&self.normals)
+            + bytes(&self.blocks)
+            + self.blocks.iter().map(bytes).sum::<usize>()
+    }
+}
+
+/// The body pair of a record (smaller body first).
+#[inline]
+fn pair_of(c: &SubContact) -> (u32, u32) {
+    (c.a.min(c.b), c.a.max(c.b))
+}
+
+/// Whether a record was retired (live records have a gap below the skin).
+#[inline]
+fn is_dead(c: &SubContact) -> bool {
+    c.gap == f64::INFINITY
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::contacts::FeatureKind;
+
+    fn block(a: u32, b: u32, n: u16) -> Vec<SubContact> {
+        (0..n)
+            .map(|k| SubContact {
+                tangential: DVec3::new(f64::from(k), f64::from(a), f64::from(b)),
+                gap: 1e-6,
+                ..SubContact::new(a, b, FeatureKind::VertexFace, k, 0, 1.0)
+            })
+            .collect()
+    }
+
+    /// Retiring a body's blocks and appending new ones keeps each body's blocks in list order, and a
+    /// squeeze gives the list a fresh build of its live records gives.
+    #[test]
+    fn retire_append_and_squeeze_keep_every_body_in_list_order() {
+        let mut list = ContactList::default();
+        let first: Vec<SubContact> = [
+            block(0, 1, 2),
+            block(1, 2, 3),
+            block(0, 2, 1),
+            block(2, 3, 2),
+        ]
+        .concat();
+        list.replace(4, first);
+        assert_eq!(list.body_pairs(), 4);
+        let history = list.retire_bodies(&[1]);
+        assert_eq!(history.len(), 5, "the blocks (0, 1) and (1, 2)");
+        assert!(history.windows(2).all(|w| w[0].0 < w[1].0));
+        assert_eq!(list.live_count(), 3);
+        assert!(!list.has_pair(0, 1) && list.has_pair(2, 0));
+        list.append(&[block(1, 3, 2), block(0, 1, 1)].concat());
+        assert_eq!(list.body_pairs(), 4);
+        for i in 0..4 {
+            let b = list.blocks_of(i);
+            assert!(b.windows(2).all(|w| w[0].0 < w[1].0), "body {i}: {b:?}");
+        }
+        let live: Vec<SubContact> = list.live().copied().collect();
+        let mut fresh = ContactList::default();
+        fresh.replace(4, live.clone());
+        list.dead = list.records.len();
+        list.squeeze_if_sparse();
+        assert_eq!(list.records, live);
+        for i in 0..4 {
+            assert_eq!(list.blocks_of(i), fresh.blocks_of(i), "body {i}");
+        }
+    }
+
+    /// Two bodies of one refresh that share a block retire it once.
+    #[test]
+    fn a_block_between_two_retired_bodies_is_retired_once() {
+        let mut list = ContactList::default();
+        list.replace(3, [block(0, 1, 2), block(1, 2, 1)].concat());
+        let history = list.retire_bodies(&[0, 1]);
+        assert_eq!(history.len(), 3);
+        assert_eq!(list.live_count(), 0);
+        assert!(list.blocks_of(2).is_empty());
+    }
+}
