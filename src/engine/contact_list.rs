@@ -9,22 +9,40 @@
 //! body's forces in the same order whether or not the list was squeezed, or restored from a checkpoint
 //! (which holds the live records only).
 
-use super::contacts::{HotPair, SubContact, SubContactKey};
-use crate::math::{DVec3, Vec3};
+use super::contacts::{HotPair, SubContact, SubContactKey, TouchRecord};
+use crate::math::DVec3;
 use rayon::prelude::*;
+use smallvec::SmallVec;
 
 /// Dead records are squeezed out when they exceed this fraction of the list.
 const SQUEEZE_FRACTION: usize = 8;
 
-/// Feature pairs in blocks, their hot view, touching flags and normals, and each body's blocks.
+/// Blocks a body holds without a heap allocation (a body has about five in a dense packing).
+const INLINE_BLOCKS: usize = 6;
+
+/// One block of a body's list: the range of its records, whether the body is the pair's higher-index
+/// one (the records' `force_on_high` then acts on it as it is) and the pair's viscous coefficient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlockRef {
+    /// First record.
+    pub first: u32,
+    /// One past the last record.
+    pub end: u32,
+    /// Whether the body is the higher-index body of the pair.
+    pub high: bool,
+    /// Viscous coefficient of the pair's records (one per body pair), N s/m.
+    pub viscosity: f64,
+}
+
+/// Feature pairs in blocks, their hot view, touching flags and touch records, and each body's blocks.
 #[derive(Clone, Debug, Default)]
 pub struct ContactList {
     records: Vec<SubContact>,
     hot: Vec<HotPair>,
     touching: Vec<bool>,
-    normals: Vec<Vec3>,
-    /// Per body, the ranges of `records` of its blocks, in increasing order.
-    blocks: Vec<Vec<(u32, u32)>>,
+    touches: Vec<TouchRecord>,
+    /// Per body, its blocks, in increasing order of records.
+    blocks: Vec<SmallVec<[BlockRef; INLINE_BLOCKS]>>,
     dead: usize,
 }
 
@@ -36,8 +54,8 @@ pub struct StepArrays<'a> {
     pub hot: &'a mut [HotPair],
     /// Whether each touched in the last evaluation.
     pub touching: &'a mut [bool],
-    /// The unit normal of each touching record's last evaluation.
-    pub normals: &'a mut [Vec3],
+    /// What the reduction reads of each touching record.
+    pub touches: &'a mut [TouchRecord],
 }
 
 impl ContactList {
@@ -53,11 +71,12 @@ impl ContactList {
             .par_extend(self.records.par_iter().map(HotPair::of));
         self.touching.clear();
         self.touching.resize(self.records.len(), false);
-        self.normals.clear();
-        self.normals.resize(self.records.len(), Vec3::ZERO);
+        self.touches.clear();
+        self.touches
+            .resize(self.records.len(), TouchRecord::default());
         self.dead = 0;
         self.blocks.clear();
-        self.blocks.resize(n_bodies, Vec::new());
+        self.blocks.resize(n_bodies, SmallVec::new());
         self.index_blocks(0);
     }
 
@@ -70,9 +89,20 @@ impl ContactList {
             while k < self.records.len() && pair_of(&self.records[k]) == pair {
                 k += 1;
             }
-            let range = (first as u32, k as u32);
-            self.blocks[pair.0 as usize].push(range);
-            self.blocks[pair.1 as usize].push(range);
+            let viscosity = self.records[first].viscosity;
+            debug_assert!(
+                self.records[first..k]
+                    .iter()
+                    .all(|c| c.viscosity == viscosity)
+            );
+            let block = |high| BlockRef {
+                first: first as u32,
+                end: k as u32,
+                high,
+                viscosity,
+            };
+            self.blocks[pair.0 as usize].push(block(false));
+            self.blocks[pair.1 as usize].push(block(true));
         }
     }
 
@@ -86,7 +116,8 @@ impl ContactList {
         self.records.extend_from_slice(fresh);
         self.hot.extend(fresh.iter().map(HotPair::of));
         self.touching.resize(self.records.len(), false);
-        self.normals.resize(self.records.len(), Vec3::ZERO);
+        self.touches
+            .resize(self.records.len(), TouchRecord::default());
         self.index_blocks(from);
     }
 
@@ -94,12 +125,12 @@ impl ContactList {
     pub fn retire_bodies(&mut self, bodies: &[u32]) -> Vec<(SubContactKey, DVec3)> {
         let mut history = Vec::new();
         for &i in bodies {
-            for (first, end) in std::mem::take(&mut self.blocks[i as usize]) {
+            for BlockRef { first, end, .. } in std::mem::take(&mut self.blocks[i as usize]) {
                 let (a, b) = pair_of(&self.records[first as usize]);
                 // Taken off the other body's list too: a block between two bodies of the set is
                 // retired once, from the first met.
                 let other = if a == i { b } else { a };
-                self.blocks[other as usize].retain(|r| r.0 != first);
+                self.blocks[other as usize].retain(|r| r.first != first);
                 for k in first as usize..end as usize {
                     let c = &mut self.records[k];
                     history.push((c.key(), c.tangential));
@@ -129,16 +160,16 @@ impl ContactList {
                 self.records[kept] = self.records[k];
                 self.hot[kept] = self.hot[k];
                 self.touching[kept] = self.touching[k];
-                self.normals[kept] = self.normals[k];
+                self.touches[kept] = self.touches[k];
                 kept += 1;
             }
         }
         self.records.truncate(kept);
         self.hot.truncate(kept);
         self.touching.truncate(kept);
-        self.normals.truncate(kept);
+        self.touches.truncate(kept);
         self.dead = 0;
-        self.blocks.iter_mut().for_each(Vec::clear);
+        self.blocks.iter_mut().for_each(SmallVec::clear);
         self.index_blocks(0);
     }
 
@@ -162,23 +193,23 @@ impl ContactList {
         let (lo, hi) = (a.min(b), a.max(b));
         self.blocks[lo as usize]
             .iter()
-            .any(|&(first, _)| pair_of(&self.records[first as usize]) == (lo, hi))
+            .any(|r| pair_of(&self.records[r.first as usize]) == (lo, hi))
     }
 
     /// Body pairs with a block.
     pub fn body_pairs(&self) -> usize {
-        self.blocks.iter().map(Vec::len).sum::<usize>() / 2
+        self.blocks.iter().map(|b| b.len()).sum::<usize>() / 2
     }
 
-    /// The ranges of the blocks of body `i`, in list order.
+    /// The blocks of body `i`, in list order.
     #[inline]
-    pub fn blocks_of(&self, i: usize) -> &[(u32, u32)] {
+    pub fn blocks_of(&self, i: usize) -> &[BlockRef] {
         &self.blocks[i]
     }
 
-    /// Touching flags and normals of the last evaluation.
-    pub fn touching(&self) -> (&[bool], &[Vec3]) {
-        (&self.touching, &self.normals)
+    /// Touching flags and touch records of the last evaluation.
+    pub fn touching(&self) -> (&[bool], &[TouchRecord]) {
+        (&self.touching, &self.touches)
     }
 
     /// The arrays the force loop updates.
@@ -187,7 +218,7 @@ impl ContactList {
             records: &mut self.records,
             hot: &mut self.hot,
             touching: &mut self.touching,
-            normals: &mut self.normals,
+            touches: &mut self.touches,
         }
     }
 
@@ -199,9 +230,14 @@ impl ContactList {
         bytes(&self.records)
             + bytes(&self.hot)
             + bytes(&self.touching)
-            + bytes(&self.normals)
+            + bytes(&self.touches)
             + bytes(&self.blocks)
-            + self.blocks.iter().map(bytes).sum::<usize>()
+            + self
+                .blocks
+                .iter()
+                .filter(|b| b.spilled())
+                .map(|b| b.capacity() * std::mem::size_of::<BlockRef>())
+                .sum::<usize>()
     }
 }
 
@@ -255,7 +291,14 @@ mod tests {
         assert_eq!(list.body_pairs(), 4);
         for i in 0..4 {
             let b = list.blocks_of(i);
-            assert!(b.windows(2).all(|w| w[0].0 < w[1].0), "body {i}: {b:?}");
+            assert!(
+                b.windows(2).all(|w| w[0].first < w[1].first),
+                "body {i}: {b:?}"
+            );
+            for r in b {
+                let (lo, hi) = pair_of(&list.records[r.first as usize]);
+                assert_eq!(r.high, hi as usize == i, "body {i}: block of ({lo}, {hi})");
+            }
         }
         let live: Vec<SubContact> = list.live().copied().collect();
         let mut fresh = ContactList::default();

@@ -2,7 +2,9 @@
 
 use super::bodies::BodyStore;
 use super::contact_list::{ContactList, StepArrays};
-use super::contacts::{HotPair, MAX_FEATURES, SubContact, SubContactKey, detect_pair_since};
+use super::contacts::{
+    HotPair, MAX_FEATURES, SubContact, SubContactKey, TouchRecord, detect_pair_since,
+};
 use super::counters::Counters;
 use super::gather::{Environment, Incidence};
 use super::integrator;
@@ -14,7 +16,7 @@ use super::state::{BodyState, EngineState, LinkState, WallState};
 use super::timestep::critical_time_step;
 use super::wall_contacts::{WallContact, WallContactKey};
 use crate::geometry::SpheroPolyhedron;
-use crate::math::{DVec3, Vec3};
+use crate::math::DVec3;
 use crate::model::walls::Wall;
 use crate::scene::{Scene, SceneInterface};
 use rayon::prelude::*;
@@ -23,10 +25,10 @@ use std::time::Instant;
 /// Interactions below this count are evaluated on one thread.
 const PARALLEL_MIN: usize = 1024;
 
-/// Per sub-contact items zipped for the force loop: ((hot part, record), (touching flag, normal)).
+/// Per sub-contact items zipped for the force loop: ((hot part, record), (touching flag, touch record)).
 type PairItem<'a> = (
     (&'a mut HotPair, &'a mut SubContact),
-    (&'a mut bool, &'a mut Vec3),
+    (&'a mut bool, &'a mut TouchRecord),
 );
 
 /// Why an engine cannot be built.
@@ -497,20 +499,20 @@ impl Engine {
                 records,
                 hot,
                 touching,
-                normals,
+                touches,
             } = self.contacts.step_arrays();
-            let update = |((h, c), (touching, normal)): PairItem| {
-                *touching = h.update(c, normal, &k, law, dt, motion);
+            let update = |((h, c), (touching, touch)): PairItem| {
+                *touching = h.update(c, touch, &k, law, dt, motion);
             };
             if records.len() < PARALLEL_MIN {
                 hot.iter_mut()
                     .zip(records.iter_mut())
-                    .zip(touching.iter_mut().zip(normals.iter_mut()))
+                    .zip(touching.iter_mut().zip(touches.iter_mut()))
                     .for_each(update);
             } else {
                 hot.par_iter_mut()
                     .zip(records.par_iter_mut())
-                    .zip(touching.par_iter_mut().zip(normals.par_iter_mut()))
+                    .zip(touching.par_iter_mut().zip(touches.par_iter_mut()))
                     .with_min_len(256)
                     .for_each(update);
             }

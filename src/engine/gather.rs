@@ -99,8 +99,7 @@ impl Incidence {
         contact_list: &ContactList,
         wall_contacts: &[WallContact],
     ) {
-        let contacts = contact_list.records();
-        let (touching, normals) = contact_list.touching();
+        let (touching, touches) = contact_list.touching();
         let BodyStore {
             position,
             orientation,
@@ -138,21 +137,22 @@ impl Incidence {
                     t -= (pk - x).cross(fk);
                 }
             }
-            for &(first, end) in contact_list.blocks_of(i) {
-                for k in first as usize..end as usize {
+            for block in contact_list.blocks_of(i) {
+                for k in block.first as usize..block.end as usize {
                     if !touching[k] {
                         continue;
                     }
-                    let c = &contacts[k];
-                    if c.b as usize == i {
-                        f += c.force;
-                        t += (c.point - x).cross(c.force);
+                    let c = &touches[k];
+                    let arm = c.point - x;
+                    if block.high {
+                        f += c.force_on_high;
+                        t += arm.cross(c.force_on_high);
                     } else {
-                        f -= c.force;
-                        t -= (c.point - x).cross(c.force);
+                        f -= c.force_on_high;
+                        t -= arm.cross(c.force_on_high);
                     }
-                    if c.viscosity > 0.0 {
-                        damping.add(c.viscosity, normals[k].as_dvec3(), c.point - x);
+                    if block.viscosity > 0.0 {
+                        damping.add(block.viscosity, c.normal.as_dvec3(), arm);
                     }
                 }
             }
