@@ -113,6 +113,10 @@ enum Command {
         /// The sample the --state runs started from (default: RUN_DIR/deposit/sample.json[.zst]).
         #[arg(long, requires = "states")]
         sample: Option<PathBuf>,
+        /// Projects the whole wall time of this oedometer run directory (deposit included, as
+        /// recorded) from the --state costs and the steps its oedometer.csv took in each phase.
+        #[arg(long, value_name = "RUN_DIR", requires = "states")]
+        project: Option<PathBuf>,
         /// Untimed steps before the timing.
         #[arg(long, default_value_t = 200)]
         warmup: u64,
@@ -469,6 +473,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
             repeats,
             states,
             sample,
+            project,
             warmup,
             cache,
             json,
@@ -501,6 +506,7 @@ fn run_command(cli: Cli) -> Result<(), String> {
                     threads,
                     steps: steps.unwrap_or(1500),
                     repeats: repeats.unwrap_or(1),
+                    project,
                 })
             }
             .map_err(|e| e.to_string())?;

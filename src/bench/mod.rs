@@ -5,6 +5,7 @@
 //! a fixed number of steps; the median repeat is reported in one line, in the style of LAMMPS'
 //! performance line. The step is the oedometer's (or the URC's): the top plate keeps moving down.
 
+pub mod projection;
 pub mod scenes;
 pub mod state;
 
@@ -146,8 +147,11 @@ fn peak_rss_bytes() -> Option<u64> {
 pub struct BenchReport {
     /// Where it ran.
     pub machine: Machine,
-    /// One record per scene, link state and thread count.
+    /// One record per scene (or run state), link state and thread count.
     pub records: Vec<BenchRecord>,
+    /// The projected wall time of a whole run (`--project`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub projection: Option<projection::Projection>,
 }
 
 /// Times one prepared scene on `threads` threads.
@@ -387,6 +391,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, RunError> {
     Ok(BenchReport {
         machine: Machine::here(),
         records,
+        projection: None,
     })
 }
 

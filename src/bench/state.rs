@@ -8,6 +8,7 @@
 //! same record as a scene. A packed run directory (its sample as `deposit/sample.json.zst`) is read as
 //! it is.
 
+use super::projection::Projection;
 use super::{BenchRecord, BenchReport, Machine, Repeat, over_threads, pool_of};
 use crate::io::{OedometerRow, Sample};
 use crate::protocols::RunError;
@@ -28,6 +29,8 @@ pub struct StateBenchOptions {
     pub steps: u64,
     /// Repeats (each resumes the checkpoint again); the median is reported.
     pub repeats: usize,
+    /// A run whose whole wall time is projected from the states' costs (see [`Projection`]).
+    pub project: Option<PathBuf>,
 }
 
 /// The state a record of `bench --state` resumed.
@@ -85,9 +88,20 @@ pub fn run_states(opts: &StateBenchOptions) -> Result<BenchReport, RunError> {
             Ok(r)
         })?);
     }
+    let projection = match &opts.project {
+        Some(run) => {
+            let p = Projection::of(run, &records)?;
+            for line in p.lines() {
+                println!("{line}");
+            }
+            Some(p)
+        }
+        None => None,
+    };
     Ok(BenchReport {
         machine: Machine::here(),
         records,
+        projection,
     })
 }
 
