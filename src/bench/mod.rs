@@ -130,16 +130,9 @@ impl Machine {
         Self {
             cpu,
             cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
-            peak_rss_bytes: peak_rss_bytes(),
+            peak_rss_bytes: crate::io::run_record::peak_rss_bytes(),
         }
     }
-}
-
-fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
 }
 
 /// The whole report (`--json`).

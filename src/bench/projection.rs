@@ -8,7 +8,7 @@
 
 use super::BenchRecord;
 use crate::protocols::RunError;
-use crate::protocols::oedometer::read_series;
+use crate::protocols::oedometer::{deposit_wall_time, read_series};
 use serde::Serialize;
 use std::path::Path;
 
@@ -137,13 +137,6 @@ fn ms_per_step_at(measured: &[(u64, f64)], step: f64) -> f64 {
     let (s0, c0) = measured[k - 1];
     let (s1, c1) = measured[k];
     c0 + (c1 - c0) * (step - s0 as f64) / (s1 - s0) as f64
-}
-
-/// `wall_time_s` of RUN/deposit/summary.json, when there.
-fn deposit_wall_time(run: &Path) -> Option<f64> {
-    let text = std::fs::read_to_string(run.join("deposit").join("summary.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v.get("wall_time_s")?.as_f64()
 }
 
 #[cfg(test)]

@@ -257,20 +257,39 @@ impl Engine {
         self.counters.integration += t0.elapsed();
     }
 
+    /// World positions of every vertex, body by body: each body's pose is read once for its vertices
+    /// (the vertices of one body are contiguous), in chunks of vertices for the threads.
     fn refresh_world_vertices(&mut self) {
+        const CHUNK: usize = 4096;
         let t0 = Instant::now();
         let (b, shapes, start) = (&self.bodies, &self.shapes, &self.vertex_start);
         let owner = &self.vertex_owner;
-        let fill = |(k, w): (usize, &mut DVec3)| {
-            let i = owner[k] as usize;
-            let local = shapes[b.shape[i] as usize].vertices[k - start[i] as usize];
-            *w = b.position[i] + b.orientation[i] * local;
+        let fill = |(c, out): (usize, &mut [DVec3])| {
+            let (from, to) = (c * CHUNK, c * CHUNK + out.len());
+            let mut k = from;
+            while k < to {
+                let i = owner[k] as usize;
+                let (p, q) = (b.position[i], b.orientation[i]);
+                let first = start[i] as usize;
+                let local = &shapes[b.shape[i] as usize].vertices;
+                let end = (first + local.len()).min(to);
+                for (w, v) in out[k - from..end - from]
+                    .iter_mut()
+                    .zip(&local[k - first..])
+                {
+                    *w = p + q * *v;
+                }
+                k = end;
+            }
         };
         if self.world_vertices.len() < 8 * PARALLEL_MIN {
-            self.world_vertices.iter_mut().enumerate().for_each(fill);
+            self.world_vertices
+                .chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(fill);
         } else {
             self.world_vertices
-                .par_iter_mut()
+                .par_chunks_mut(CHUNK)
                 .enumerate()
                 .for_each(fill);
         }

@@ -65,6 +65,9 @@ pub struct RunRecord {
     pub wall_time_s: f64,
     /// Engine steps taken, when the command steps an engine.
     pub steps: Option<u64>,
+    /// Peak resident memory of this invocation, bytes (VmHWM of /proc/self/status; None where the
+    /// system has no such file).
+    pub peak_rss_bytes: Option<u64>,
     /// "ok" or "error".
     pub exit_status: String,
     /// The error, for a failed run.
@@ -121,6 +124,7 @@ impl RunClock {
             ended: utc_iso8601(SystemTime::now()),
             wall_time_s: self.timer.elapsed().as_secs_f64(),
             steps,
+            peak_rss_bytes: peak_rss_bytes(),
             exit_status: if outcome.is_ok() { "ok" } else { "error" }.into(),
             error: outcome.err().map(String::from),
             seeds,
@@ -129,6 +133,14 @@ impl RunClock {
         super::ensure_dir(dir).map_err(|e| e.to_string())?;
         write_json_atomic(&dir.join("run.json"), &record).map_err(|e| e.to_string())
     }
+}
+
+/// Peak resident memory of this process so far, bytes (Linux' VmHWM), when the system tells it.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
 fn collect_seeds(

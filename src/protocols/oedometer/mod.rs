@@ -619,12 +619,21 @@ impl<'a> Test<'a> {
             dt_s: self.engine.dt(),
             steps: counters.steps,
             time_s: self.engine.time(),
+            total_wall_time_s: deposit_wall_time(self.out).unwrap_or(0.0) + cost.wall_time_s,
             cost,
             interrupted,
         };
         write_json_atomic(&self.out.join("summary.json"), &summary)?;
         Ok(summary)
     }
+}
+
+/// The wall time of the deposit made in RUN/deposit, as its summary.json records it, s (None without
+/// one: a run given its `--sample`).
+pub fn deposit_wall_time(run: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(run.join("deposit").join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("wall_time_s")?.as_f64()
 }
 
 /// The speed of the last minute or so, measured between status lines at least a minute apart: the mean

@@ -111,6 +111,10 @@ pub struct OedometerSummary {
     /// step 0, the same counts for a run split anywhere as for the run done in one go.
     #[serde(flatten)]
     pub cost: RunCost,
+    /// The whole run's wall time, s: its deposit's, when the deposit was made in OUT/deposit (as its
+    /// summary.json records it), plus `wall_time_s`, every invocation of the compression from
+    /// `cost_from_step` on.
+    pub total_wall_time_s: f64,
     /// Whether the run stopped early on request (`--stop-after-steps`, `--stop-after-minutes`, SIGINT
     /// or SIGTERM), its checkpoint written: the summary is then that of the run so far.
     pub interrupted: bool,
