@@ -76,7 +76,7 @@ fn sphere_limit_of_a_sphero_box() {
 
 #[test]
 fn reference_sector_matches_rockable_shape_file() {
-    // ../shared/rockable/urc12-interface/shapes.shp, Sector12: volume 2.1105635780739139e-07 m^3,
+    // data/rockable/urc12-interface/shapes.shp, Sector12: volume 2.1105635780739139e-07 m^3,
     // I/m = (3.4646770318746650e-05, 3.3369855740357242e-05, 2.1613753524697396e-06) m^2.
     let tube = TubeGeometry::default();
     let shape = tube.reference_sector().unwrap();

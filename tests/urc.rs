@@ -21,7 +21,7 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn reference_case_matches_the_native_code() {
-    // Rockable, ../shared/rockable/urc12-interface: 94.9 N at 0.2235 mm.
+    // Rockable, data/rockable/urc12-interface: 94.9 N at 0.2235 mm.
     let s = urc(|_| {});
     assert!(
         rel(s.peak_force_n, 94.9) < 0.03,

@@ -39,7 +39,8 @@ use std::path::Path;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-/// The shell of the paper's own oedometer run (../shared/rockable: 17 mm x 17 mm, wall 2.4 mm, r 0.5 mm).
+/// The shell of the paper's own oedometer run (its native shape file, data/rockable/paper-oedometer-shapes.shp:
+/// 17 mm x 17 mm, wall 2.4 mm, r 0.5 mm).
 pub fn oedometer_shell() -> TubeGeometry {
     TubeGeometry {
         outer_diameter: 0.017,
