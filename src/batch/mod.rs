@@ -20,6 +20,7 @@ use plan::Plan;
 use runner::Runner;
 use state::{BatchState, RunState, Status};
 use std::path::PathBuf;
+use sweep::SweepFile;
 
 /// `shellcrush batch` arguments.
 #[derive(Args, Debug)]
@@ -55,7 +56,8 @@ pub enum Emit {
 
 /// Runs `shellcrush batch`.
 pub fn main(args: &BatchArgs) -> Result<(), String> {
-    let plan = Plan::new(&args.sweep, args.out.as_deref())?;
+    let file = SweepFile::read(&args.sweep)?;
+    let plan = Plan::of_file(&args.sweep, &file, args.out.as_deref())?;
     let n = plan.runs.len();
     if args.jobs == Some(0) {
         return Err("--jobs 0: give 1 or more".into());
@@ -63,7 +65,7 @@ pub fn main(args: &BatchArgs) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
     let quiet = progress_mode() == ProgressMode::Quiet;
     if args.emit == Some(Emit::Slurm) {
-        let [array, summary] = slurm::emit(&plan, &exe, args.jobs.unwrap_or(n))?;
+        let [array, summary] = slurm::emit(&plan, &file.slurm, &exe, args.jobs.unwrap_or(n))?;
         println!(
             "batch: {n} runs as a Slurm job array in {}; submit with\n  jid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jid {}",
             array.display(),

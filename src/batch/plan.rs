@@ -2,7 +2,6 @@
 //! bad key, value or combination fails at once with a one-line message naming it.
 
 use super::parameter::{set_key, value_text};
-use super::slurm::SlurmConfig;
 use super::stage::{Protocol, Stage};
 use super::sweep::{Combine, Kind, SweepFile};
 use std::path::{Path, PathBuf};
@@ -45,8 +44,6 @@ pub struct Plan {
     pub keys: Vec<String>,
     /// The runs.
     pub runs: Vec<RunPlan>,
-    /// `[slurm]`.
-    pub slurm: SlurmConfig,
     /// The sample every run of an oedometer or urc sweep starts from.
     pub sample: Option<PathBuf>,
 }
@@ -63,20 +60,24 @@ impl Plan {
     /// Reads and checks `sweep`; `out` overrides the default output directory (OUT = out/<stem> next to
     /// the sweep file).
     pub fn new(sweep: &Path, out: Option<&Path>) -> Result<Plan, String> {
+        Plan::of_file(sweep, &SweepFile::read(sweep)?, out)
+    }
+
+    /// Checks `file`, read from `sweep`, as [`Plan::new`] does.
+    pub fn of_file(sweep: &Path, file: &SweepFile, out: Option<&Path>) -> Result<Plan, String> {
         let origin = sweep.display().to_string();
-        let file: SweepFile = crate::config::load(Some(sweep)).map_err(|e| e.to_string())?;
         let dir = sweep.parent().unwrap_or(Path::new(""));
         let kind = file.command.ok_or_else(|| {
             format!(
                 "{origin}: command is missing: give command = \"oedometer\", \"deposit+oedometer\", \"urc\" or \"shear\""
             )
         })?;
-        let bases = base_tables(kind, &file, dir, &origin)?;
+        let bases = base_tables(kind, file, dir, &origin)?;
         let defaults: Vec<toml::Table> = bases
             .iter()
             .map(|(p, _)| p.defaults())
             .collect::<Result<_, _>>()?;
-        let sample = sample_path(kind, &file, dir, &origin)?;
+        let sample = sample_path(kind, file, dir, &origin)?;
         let threads_per_run = file.threads_per_run.unwrap_or(1);
         if threads_per_run == 0 {
             return Err(format!("{origin}: threads_per_run = 0: give 1 or more"));
@@ -175,7 +176,6 @@ impl Plan {
             threads_per_run,
             keys,
             runs,
-            slurm: file.slurm,
             sample,
         })
     }

@@ -3,33 +3,13 @@
 //! finished/resume logic), and a job that collects the summary once every task has ended.
 
 use super::plan::Plan;
-use serde::{Deserialize, Serialize};
+use super::sweep::SlurmConfig;
 use std::path::{Path, PathBuf};
 
 /// Time limit of a task when `[slurm]` gives none.
 const DEFAULT_TIME: &str = "24:00:00";
 /// Time limit of the summary job.
 const SUMMARY_TIME: &str = "00:30:00";
-
-/// `[slurm]` of a sweep file: the resources of every task.
-#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct SlurmConfig {
-    /// `--partition` (absent: the cluster's default).
-    pub partition: Option<String>,
-    /// `--time` of a task (default 24:00:00).
-    pub time: Option<String>,
-    /// `--cpus-per-task` (default: the sweep's threads_per_run).
-    pub cpus_per_task: Option<usize>,
-    /// `--mem` (absent: the cluster's default).
-    pub mem: Option<String>,
-    /// `--account` (absent: the user's default).
-    pub account: Option<String>,
-    /// `--job-name` (default: shellcrush-<sweep stem>).
-    pub job_name: Option<String>,
-    /// More sbatch options, one per line, e.g. "--mail-type=END" (written as `#SBATCH <line>`).
-    pub extra: Vec<String>,
-}
 
 /// Quotes `s` for a POSIX shell.
 fn quoted(s: &Path) -> String {
@@ -77,10 +57,15 @@ fn one_line(origin: &str, name: &str, v: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes OUT/batch.slurm (the array, at most `throttle` tasks at a time) and OUT/summarize.slurm;
-/// returns their paths. `exe` is the program the tasks call.
-pub fn emit(plan: &Plan, exe: &Path, throttle: usize) -> Result<[PathBuf; 2], String> {
-    let s = &plan.slurm;
+/// Writes OUT/batch.slurm (the array, at most `throttle` tasks at a time) and OUT/summarize.slurm
+/// with the resources `s` (the sweep file's `[slurm]`); returns their paths. `exe` is the program the
+/// tasks call.
+pub fn emit(
+    plan: &Plan,
+    s: &SlurmConfig,
+    exe: &Path,
+    throttle: usize,
+) -> Result<[PathBuf; 2], String> {
     let origin = &plan.origin;
     let time = s.time.as_deref().unwrap_or(DEFAULT_TIME);
     one_line(origin, "time", time)?;

@@ -1,11 +1,11 @@
 //! The sweep file as written (see docs/batch.md): what each run does, its base config(s), the
-//! parameters to vary and how to combine them. [`super::plan::Plan`] checks it and resolves the runs.
+//! parameters to vary and how to combine them, and the resources of its Slurm tasks. [`super::plan::Plan`]
+//! checks it and resolves the runs.
 
 use super::parameter::ParameterSpec;
-use super::slurm::SlurmConfig;
 use super::stage::Protocol;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What each run of a sweep does (`command`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,4 +78,31 @@ pub struct SweepFile {
     pub parameter: Vec<ParameterSpec>,
     /// Resources of `--emit slurm`.
     pub slurm: SlurmConfig,
+}
+
+impl SweepFile {
+    /// Reads `path` (unknown keys refused, `include` resolved).
+    pub fn read(path: &Path) -> Result<SweepFile, String> {
+        crate::config::load(Some(path)).map_err(|e| e.to_string())
+    }
+}
+
+/// `[slurm]` of a sweep file: the resources of every task.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlurmConfig {
+    /// `--partition` (absent: the cluster's default).
+    pub partition: Option<String>,
+    /// `--time` of a task (default 24:00:00).
+    pub time: Option<String>,
+    /// `--cpus-per-task` (default: the sweep's threads_per_run).
+    pub cpus_per_task: Option<usize>,
+    /// `--mem` (absent: the cluster's default).
+    pub mem: Option<String>,
+    /// `--account` (absent: the user's default).
+    pub account: Option<String>,
+    /// `--job-name` (default: shellcrush-<sweep stem>).
+    pub job_name: Option<String>,
+    /// More sbatch options, one per line, e.g. "--mail-type=END" (written as `#SBATCH <line>`).
+    pub extra: Vec<String>,
 }
