@@ -4,6 +4,7 @@
 mod common;
 
 use common::{assert_figure, assert_success, bin};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -34,8 +35,27 @@ fn run(dir: &Path, command: &str, toml: &str, extra: &[&str]) -> (String, String
     )
 }
 
-/// The datasets of a collection as the Python VTK library reads them.
-fn read_with_vtk(pvd: &Path) -> Vec<serde_json::Value> {
+/// Set to 1 (as .ci/run does) to make the VTK check fail where Python's vtk is missing instead of
+/// skipping it: CI must never skip it, a user's plain `cargo test` need not install it.
+const REQUIRE_VTK: &str = "SHELLCRUSH_REQUIRE_VTK";
+
+/// The datasets of a collection as the Python VTK library reads them; None (the check skipped, said in
+/// one line) where python3 or its vtk package is missing and REQUIRE_VTK is not 1.
+fn read_with_vtk(pvd: &Path) -> Option<Vec<serde_json::Value>> {
+    let required = std::env::var(REQUIRE_VTK).is_ok_and(|v| v == "1");
+    let vtk_found = Command::new("python3")
+        .args(["-c", "import vtk"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !vtk_found && !required {
+        // Straight to stderr, past the test harness's capture, so that the skip is seen.
+        writeln!(
+            std::io::stderr(),
+            "VTK check skipped: Python's vtk not found (pip install -r tests/python/requirements.txt, then {REQUIRE_VTK}=1 makes it required, as .ci/run does)"
+        )
+        .unwrap();
+        return None;
+    }
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/vtk_check.py");
     let out = Command::new("python3")
         .arg(&script)
@@ -47,7 +67,7 @@ fn read_with_vtk(pvd: &Path) -> Vec<serde_json::Value> {
         "the VTK check needs Python's vtk package (pip install -r tests/python/requirements.txt, as .ci/run does): {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    Some(serde_json::from_slice(&out.stdout).unwrap())
 }
 
 #[test]
@@ -59,9 +79,30 @@ fn urc_series_reads_back_in_vtk_with_its_counts_and_values() {
         serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
             .unwrap();
     let steps = summary["steps"].as_u64().unwrap();
-    let sets = read_with_vtk(&run_dir.join("urc.pvd"));
+    if let Some(sets) = read_with_vtk(&run_dir.join("urc.pvd")) {
+        assert_urc_series(&sets, steps, &format!("{stdout}{stderr}"));
+    }
+    assert_figure(&run_dir, "urc_force_displacement");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(record["exit_status"], "ok");
+    assert_eq!(record["steps"].as_u64(), Some(steps));
+    assert_eq!(record["config"]["urc"]["vtk_every"], 40000);
+    assert!(record["machine_cores"].as_u64().unwrap() >= 1);
+    assert!(record["started"].as_str().unwrap().ends_with('Z'));
+    assert!(
+        record["program_version"]
+            .as_str()
+            .unwrap()
+            .starts_with(env!("CARGO_PKG_VERSION"))
+    );
+}
+
+/// The URC run's ParaView series as VTK reads it: sectors, links and plates at every snapshot of
+/// `steps` (every 40,000).
+fn assert_urc_series(sets: &[serde_json::Value], steps: u64, log: &str) {
     let snapshots = 1 + steps / 40_000;
-    assert_eq!(sets.len() as u64, 3 * snapshots, "{stdout}{stderr}");
+    assert_eq!(sets.len() as u64, 3 * snapshots, "{log}");
     let mut last_time = -1.0;
     for (k, s) in sets.iter().enumerate() {
         assert_eq!(s["part"], (k % 3) as u64);
@@ -116,20 +157,6 @@ fn urc_series_reads_back_in_vtk_with_its_counts_and_values() {
     assert!(
         last["arrays"]["kind"]["max"].as_f64().unwrap() >= 1.0,
         "contacts appear after breakage"
-    );
-    assert_figure(&run_dir, "urc_force_displacement");
-    let record: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
-    assert_eq!(record["exit_status"], "ok");
-    assert_eq!(record["steps"].as_u64(), Some(steps));
-    assert_eq!(record["config"]["urc"]["vtk_every"], 40000);
-    assert!(record["machine_cores"].as_u64().unwrap() >= 1);
-    assert!(record["started"].as_str().unwrap().ends_with('Z'));
-    assert!(
-        record["program_version"]
-            .as_str()
-            .unwrap()
-            .starts_with(env!("CARGO_PKG_VERSION"))
     );
 }
 
