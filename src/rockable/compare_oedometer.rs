@@ -695,6 +695,7 @@ struct Theirs {
     notes: Vec<String>,
 }
 
+/// The native run in `dir`: its input.txt and shapes, plate records and snapshots.
 fn read_theirs(dir: &Path) -> Result<Theirs, String> {
     let input = dir.join("input.txt");
     let conf = read_conf(&input).map_err(rock)?;
@@ -703,71 +704,146 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
         None => return Err(io_err(&input, "no shapeFile keyword")),
     };
     let shapes = read_shapes(&shapes_path).map_err(rock)?;
-    let n_driven = conf.n_driven();
-    if n_driven > conf.particles.len() || n_driven == conf.particles.len() {
-        return Err(io_err(
-            &input,
-            format!(
-                "nDriven {n_driven} leaves no free particle of the {}",
-                conf.particles.len()
-            ),
+    let native = NativeInput {
+        path: &input,
+        conf: &conf,
+        shapes_path: &shapes_path,
+        shapes: &shapes,
+    };
+    let cell = native.cell()?;
+    let area = cell.area();
+    let (top_file, bottom_file, curve) = plate_curve(dir, &conf, &cell, area)?;
+
+    // The initial configuration as a sample: the tubes' layout and interfaces.
+    let (state0, layout, interfaces) =
+        measure_by_import(&conf, &input, &shapes_path, area * cell.h0)?;
+    // Glued at the start (the Interfaces records, or what stickVerticesInClusters glues).
+    let glued0 = interfaces - state0.broken_interfaces;
+    let mut snapshots = Vec::new();
+    let mut notes = Vec::new();
+    for path in snapshot_paths(dir)? {
+        let snapshot = native.snapshot(path, &cell, &layout, glued0, &mut notes)?;
+        snapshots.push(snapshot);
+    }
+    snapshots.sort_by(|a, b| a.time.total_cmp(&b.time));
+    if snapshots.is_empty() {
+        return Err(format!(
+            "{}: no configuration snapshot (conf0, conf1, ...)",
+            dir.display()
         ));
     }
-    // Driven particles: two horizontal flat plates and the mould.
-    let inside = sample_centre(&conf, n_driven);
-    let mut bottom: Option<(usize, f64)> = None;
-    let mut top: Option<(usize, f64)> = None;
-    let mut mould: Option<usize> = None;
-    for k in 0..n_driven {
-        let p = &conf.particles[k];
-        let s = shape_of(&shapes, p, &input, &shapes_path)?;
-        let twice = |what: &str| {
-            format!(
-                "{}:{}: a second {what} among the driven particles (particle {k}): expected a bottom plate, a mould and a top plate",
-                input.display(),
-                p.line
+    Ok(Theirs {
+        h0: cell.h0,
+        radius: cell.radius,
+        n_tubes: layout.n_tubes,
+        interfaces,
+        top_file,
+        bottom_file,
+        curve,
+        snapshots,
+        notes,
+    })
+}
+
+/// The native run's input.txt and its shape library.
+struct NativeInput<'a> {
+    path: &'a Path,
+    conf: &'a RockableConf,
+    shapes_path: &'a Path,
+    shapes: &'a [RockableShape],
+}
+
+/// The native cell: its driven particles (bottom plate, mould, top plate) and where they stand.
+struct NativeCell {
+    /// The bottom and top plates' particles and the heights of their faces, m.
+    bottom: (usize, f64),
+    top: (usize, f64),
+    /// The faces' distance in input.txt, m.
+    h0: f64,
+    /// The mould's apothem minus its radius, m.
+    radius: f64,
+}
+
+impl NativeCell {
+    /// The cell's cross-section, m^2.
+    fn area(&self) -> f64 {
+        std::f64::consts::PI * self.radius * self.radius
+    }
+}
+
+impl NativeInput<'_> {
+    /// The driven particles as two horizontal flat plates and the mould.
+    fn cell(&self) -> Result<NativeCell, String> {
+        let (conf, input) = (self.conf, self.path);
+        let n_driven = conf.n_driven();
+        if n_driven > conf.particles.len() || n_driven == conf.particles.len() {
+            return Err(io_err(
+                input,
+                format!(
+                    "nDriven {n_driven} leaves no free particle of the {}",
+                    conf.particles.len()
+                ),
+            ));
+        }
+        let inside = sample_centre(conf, n_driven);
+        let mut bottom: Option<(usize, f64)> = None;
+        let mut top: Option<(usize, f64)> = None;
+        let mut mould: Option<usize> = None;
+        for k in 0..n_driven {
+            let p = &conf.particles[k];
+            let s = shape_of(self.shapes, p, input, self.shapes_path)?;
+            let twice = |what: &str| {
+                format!(
+                    "{}:{}: a second {what} among the driven particles (particle {k}): expected a bottom plate, a mould and a top plate",
+                    input.display(),
+                    p.line
+                )
+            };
+            if s.faces.len() == 1 {
+                let (z, up) = plate_face(p, s, inside, input)?;
+                let slot = if up > 0.0 { &mut bottom } else { &mut top };
+                if slot.is_some() {
+                    return Err(twice(if up > 0.0 {
+                        "bottom plate"
+                    } else {
+                        "top plate"
+                    }));
+                }
+                *slot = Some((k, z));
+            } else {
+                if mould.is_some() {
+                    return Err(twice("mould"));
+                }
+                mould = Some(k);
+            }
+        }
+        let missing = |what: &str| {
+            io_err(
+                input,
+                format!(
+                    "no {what} among the {n_driven} driven particles: expected a bottom plate, a mould and a top plate"
+                ),
             )
         };
-        if s.faces.len() == 1 {
-            let (z, up) = plate_face(p, s, inside, &input)?;
-            let slot = if up > 0.0 { &mut bottom } else { &mut top };
-            if slot.is_some() {
-                return Err(twice(if up > 0.0 {
-                    "bottom plate"
-                } else {
-                    "top plate"
-                }));
-            }
-            *slot = Some((k, z));
-        } else {
-            if mould.is_some() {
-                return Err(twice("mould"));
-            }
-            mould = Some(k);
+        let bottom = bottom.ok_or_else(|| missing("bottom plate"))?;
+        let top = top.ok_or_else(|| missing("top plate"))?;
+        let mould = mould.ok_or_else(|| missing("mould (a driven particle of several faces)"))?;
+        let h0 = top.1 - bottom.1;
+        if !(h0 > 0.0) {
+            return Err(io_err(input, format!("the plates' faces are {h0} m apart")));
         }
+        Ok(NativeCell {
+            bottom,
+            top,
+            h0,
+            radius: self.mould_radius(mould)?,
+        })
     }
-    let missing = |what: &str| {
-        io_err(
-            &input,
-            format!(
-                "no {what} among the {n_driven} driven particles: expected a bottom plate, a mould and a top plate"
-            ),
-        )
-    };
-    let (bottom, z_bottom) = bottom.ok_or_else(|| missing("bottom plate"))?;
-    let (top, z_top) = top.ok_or_else(|| missing("top plate"))?;
-    let mould = mould.ok_or_else(|| missing("mould (a driven particle of several faces)"))?;
-    let h0 = z_top - z_bottom;
-    if !(h0 > 0.0) {
-        return Err(io_err(
-            &input,
-            format!("the plates' faces are {h0} m apart"),
-        ));
-    }
-    // The cell radius: the mould's apothem (axis at the centroid of its vertices) minus its radius.
-    let radius = {
-        let p = &conf.particles[mould];
-        let s = shape_of(&shapes, p, &input, &shapes_path)?;
+
+    /// The cell radius: the mould's apothem (axis at the centroid of its vertices) minus its radius.
+    fn mould_radius(&self, mould: usize) -> Result<f64, String> {
+        let p = &self.conf.particles[mould];
+        let s = shape_of(self.shapes, p, self.path, self.shapes_path)?;
         let q = quat(p);
         let pos = DVec3::from_array(p.position);
         let centre = s
@@ -792,16 +868,107 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
         if count == 0 {
             return Err(format!(
                 "{}:{}: the mould '{}' has no vertical face: cannot tell the cell radius",
-                input.display(),
+                self.path.display(),
                 p.line,
                 p.shape
             ));
         }
-        sum / count as f64 - s.radius
-    };
-    let area = std::f64::consts::PI * radius * radius;
+        Ok(sum / count as f64 - s.radius)
+    }
 
-    // Plate records.
+    /// One snapshot of the run: its strain, broken interfaces (of the `glued0` glued at the start) and
+    /// b, e, e* (by import where it imports, else from its Interfaces block, with a note).
+    fn snapshot(
+        &self,
+        path: PathBuf,
+        cell: &NativeCell,
+        layout: &TubeLayout,
+        glued0: usize,
+        notes: &mut Vec<String>,
+    ) -> Result<Snapshot, String> {
+        let conf = self.conf;
+        let n_driven = conf.n_driven();
+        let c = read_conf(&path).map_err(rock)?;
+        let same = c.particles.len() == conf.particles.len()
+            && c.n_driven() == n_driven
+            && c.particles[..n_driven]
+                .iter()
+                .zip(&conf.particles[..n_driven])
+                .all(|(a, b)| a.shape == b.shape);
+        if !same {
+            return Err(io_err(
+                &path,
+                format!(
+                    "{} particles ({} driven), input.txt has {} ({n_driven} driven): not a snapshot of this run",
+                    c.particles.len(),
+                    c.n_driven(),
+                    conf.particles.len()
+                ),
+            ));
+        }
+        let time = c.number("t").ok_or_else(|| io_err(&path, "no time t"))?;
+        let plates = [cell.bottom.0, cell.top.0];
+        let (zb, zt) = plate_faces(&c, plates, self.shapes, &path, self.shapes_path)?;
+        let h = zt - zb;
+        if !(h > 0.0) {
+            return Err(io_err(&path, format!("the plates' faces are {h} m apart")));
+        }
+        let broken = glued0.checked_sub(c.interfaces.len()).ok_or_else(|| {
+            io_err(
+                &path,
+                format!(
+                    "{} glued interfaces, more than the {glued0} of input.txt",
+                    c.interfaces.len()
+                ),
+            )
+        })?;
+        let volume = cell.area() * h;
+        let (b, e, e_star) = measure_by_interfaces(&c, &path, layout, volume)?;
+        let measured = match measure_by_import(&c, &path, self.shapes_path, volume) {
+            Ok((s, _, _)) => Measured {
+                b: s.breakage_ratio,
+                e: s.void_ratio,
+                e_star: s.modified_void_ratio,
+                by_import: true,
+                difference: Some(
+                    (s.breakage_ratio - b)
+                        .abs()
+                        .max((s.void_ratio - e).abs())
+                        .max((s.modified_void_ratio - e_star).abs()),
+                ),
+            },
+            Err(m) => {
+                notes.push(format!(
+                    "{m}; its b, e, e* are counted from its Interfaces block instead"
+                ));
+                Measured {
+                    b,
+                    e,
+                    e_star,
+                    by_import: false,
+                    difference: None,
+                }
+            }
+        };
+        Ok(Snapshot {
+            path,
+            time,
+            strain: (cell.h0 / h).ln(),
+            broken,
+            measured,
+        })
+    }
+}
+
+/// The plates' TrackBody files (top, bottom) and their records as stresses on the cell's `area`
+/// against the natural strain.
+fn plate_curve(
+    dir: &Path,
+    conf: &RockableConf,
+    cell: &NativeCell,
+    area: f64,
+) -> Result<(PathBuf, PathBuf, StrainSeries), String> {
+    let ((top, z_top), (bottom, z_bottom)) = (cell.top, cell.bottom);
     let files = track_files(dir)?;
     let file_of = |body: usize, what: &str| {
         files
@@ -835,26 +1002,22 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
                 k + 1
             ));
         }
-        strain.push((h0 / h).ln());
+        strain.push((cell.h0 / h).ln());
         stress_top.push(fz / area);
         stress_bottom.push(-in_time(&bf, t) / area);
     }
     let curve = StrainSeries::envelope(&strain, vec![stress_top, stress_bottom]);
+    Ok((top_file, bottom_file, curve))
+}
 
-    // The initial configuration as a sample: the tubes' layout and interfaces.
-    let (state0, layout, interfaces) = measure_by_import(&conf, &input, &shapes_path, area * h0)?;
-    // Glued at the start (the Interfaces records, or what stickVerticesInClusters glues).
-    let glued0 = interfaces - state0.broken_interfaces;
-    let n_tubes = layout.n_tubes;
-
-    // Snapshots.
+/// The native snapshots in `dir` (conf<N>, conf<N>_initial, conf_final), by name.
+fn snapshot_paths(dir: &Path) -> Result<Vec<PathBuf>, String> {
     let mut paths = Vec::new();
     for e in std::fs::read_dir(dir)
         .map_err(|e| io_err(dir, e))?
         .flatten()
     {
         let name = e.file_name().to_string_lossy().to_string();
-        // The native snapshot names: conf<N>, conf<N>_initial, conf_final.
         let tail = name.strip_prefix("conf").unwrap_or("x");
         let digits = tail.trim_end_matches("_initial");
         if tail == "_final" || (!digits.is_empty() && digits.chars().all(|c| c.is_ascii_digit())) {
@@ -862,96 +1025,7 @@ fn read_theirs(dir: &Path) -> Result<Theirs, String> {
         }
     }
     paths.sort();
-    let mut snapshots = Vec::with_capacity(paths.len());
-    let mut notes = Vec::new();
-    for path in paths {
-        let c = read_conf(&path).map_err(rock)?;
-        let same = c.particles.len() == conf.particles.len()
-            && c.n_driven() == n_driven
-            && c.particles[..n_driven]
-                .iter()
-                .zip(&conf.particles[..n_driven])
-                .all(|(a, b)| a.shape == b.shape);
-        if !same {
-            return Err(io_err(
-                &path,
-                format!(
-                    "{} particles ({} driven), input.txt has {} ({n_driven} driven): not a snapshot of this run",
-                    c.particles.len(),
-                    c.n_driven(),
-                    conf.particles.len()
-                ),
-            ));
-        }
-        let time = c.number("t").ok_or_else(|| io_err(&path, "no time t"))?;
-        let (zb, zt) = plate_faces(&c, [bottom, top], &shapes, &path, &shapes_path)?;
-        let h = zt - zb;
-        if !(h > 0.0) {
-            return Err(io_err(&path, format!("the plates' faces are {h} m apart")));
-        }
-        let broken = glued0.checked_sub(c.interfaces.len()).ok_or_else(|| {
-            io_err(
-                &path,
-                format!(
-                    "{} glued interfaces, more than the {glued0} of input.txt",
-                    c.interfaces.len()
-                ),
-            )
-        })?;
-        let volume = area * h;
-        let (b, e, e_star) = measure_by_interfaces(&c, &path, &layout, volume)?;
-        let measured = match measure_by_import(&c, &path, &shapes_path, volume) {
-            Ok((s, _, _)) => Measured {
-                b: s.breakage_ratio,
-                e: s.void_ratio,
-                e_star: s.modified_void_ratio,
-                by_import: true,
-                difference: Some(
-                    (s.breakage_ratio - b)
-                        .abs()
-                        .max((s.void_ratio - e).abs())
-                        .max((s.modified_void_ratio - e_star).abs()),
-                ),
-            },
-            Err(m) => {
-                notes.push(format!(
-                    "{m}; its b, e, e* are counted from its Interfaces block instead"
-                ));
-                Measured {
-                    b,
-                    e,
-                    e_star,
-                    by_import: false,
-                    difference: None,
-                }
-            }
-        };
-        snapshots.push(Snapshot {
-            path,
-            time,
-            strain: (h0 / h).ln(),
-            broken,
-            measured,
-        });
-    }
-    snapshots.sort_by(|a, b| a.time.total_cmp(&b.time));
-    if snapshots.is_empty() {
-        return Err(format!(
-            "{}: no configuration snapshot (conf0, conf1, ...)",
-            dir.display()
-        ));
-    }
-    Ok(Theirs {
-        h0,
-        radius,
-        n_tubes,
-        interfaces,
-        top_file,
-        bottom_file,
-        curve,
-        snapshots,
-        notes,
-    })
+    Ok(paths)
 }
 
 /// RMS of log10(ours / theirs) of the top stresses on the grid over [from, to], where both exceed the
@@ -1055,36 +1129,7 @@ pub fn compare_oedometer(
             })
         })
         .collect();
-    let rows: Vec<OedometerRow> = t
-        .snapshots
-        .iter()
-        .map(|s| {
-            let x = s.strain;
-            OedometerRow {
-                snapshot: s.path.display().to_string(),
-                time_theirs_s: s.time,
-                strain: x,
-                stress_top_ours_pa: o.curve.at(TOP, x),
-                stress_top_theirs_pa: t.curve.at(TOP, x),
-                stress_bottom_ours_pa: o.curve.at(BOTTOM, x),
-                stress_bottom_theirs_pa: t.curve.at(BOTTOM, x),
-                broken_interfaces_ours: o.curve.step_at(BROKEN, x).map(|v| v.round() as usize),
-                broken_interfaces_theirs: s.broken,
-                breakage_ratio_ours: o.curve.step_at(B, x),
-                breakage_ratio_theirs: s.measured.b,
-                void_ratio_ours: o.curve.at(E, x),
-                void_ratio_theirs: s.measured.e,
-                modified_void_ratio_ours: o.curve.at(E_STAR, x),
-                modified_void_ratio_theirs: s.measured.e_star,
-                theirs_measured_by: if s.measured.by_import {
-                    "import"
-                } else {
-                    "interfaces"
-                }
-                .into(),
-            }
-        })
-        .collect();
+    let rows = rows(&o, &t);
     let c = OedometerComparison {
         ours: ours.display().to_string(),
         theirs: theirs.display().to_string(),
@@ -1125,6 +1170,39 @@ pub fn compare_oedometer(
     stress.save(&out.join("compare"))?;
     broken.save(&out.join("compare_broken"))?;
     Ok(c)
+}
+
+/// A row per native snapshot: both runs at its strain.
+fn rows(o: &Ours, t: &Theirs) -> Vec<OedometerRow> {
+    t.snapshots
+        .iter()
+        .map(|s| {
+            let x = s.strain;
+            OedometerRow {
+                snapshot: s.path.display().to_string(),
+                time_theirs_s: s.time,
+                strain: x,
+                stress_top_ours_pa: o.curve.at(TOP, x),
+                stress_top_theirs_pa: t.curve.at(TOP, x),
+                stress_bottom_ours_pa: o.curve.at(BOTTOM, x),
+                stress_bottom_theirs_pa: t.curve.at(BOTTOM, x),
+                broken_interfaces_ours: o.curve.step_at(BROKEN, x).map(|v| v.round() as usize),
+                broken_interfaces_theirs: s.broken,
+                breakage_ratio_ours: o.curve.step_at(B, x),
+                breakage_ratio_theirs: s.measured.b,
+                void_ratio_ours: o.curve.at(E, x),
+                void_ratio_theirs: s.measured.e,
+                modified_void_ratio_ours: o.curve.at(E_STAR, x),
+                modified_void_ratio_theirs: s.measured.e_star,
+                theirs_measured_by: if s.measured.by_import {
+                    "import"
+                } else {
+                    "interfaces"
+                }
+                .into(),
+            }
+        })
+        .collect()
 }
 
 fn write_csv(path: &Path, rows: &[OedometerRow]) -> Result<(), crate::io::OutputError> {

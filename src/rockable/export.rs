@@ -25,16 +25,20 @@ use super::import::{TUBE_COMMENT, WALL_COMMENT};
 use super::shape_file::{Obb, RockableShape, format_shapes};
 use crate::config::{ContactConfig, DtSetting, Model};
 use crate::engine::Engine;
+use crate::engine::bodies::BodyStore;
+use crate::geometry::TubeGeometry;
 use crate::io::run_record::civil_from_days;
 use crate::io::sample::SampleWall;
 use crate::io::{OutputError, Sample, ensure_dir};
 use crate::math::{DQuat, DVec3};
+use crate::model::link_law::{LinkLaw, LinkStrength};
 use crate::protocols::RunError;
 use crate::protocols::oedometer::{OedometerConfig, Phase, RateControl};
 use crate::protocols::packing::sample_scene;
 use crate::protocols::urc::UrcConfig;
-use crate::scene::StrengthModel;
+use crate::scene::{Scene, StrengthModel};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Sides of the polygonal mould that stands for a cylindrical cell.
@@ -307,119 +311,12 @@ fn write_case(
     let mut engine = Engine::new(packing.scene, params)?;
     engine.restore(&sample.state)?;
     let geom = &sample.tube;
-    let r = geom.sphere_radius;
-    let d = geom.outer_diameter;
-    let sector = &scene.shapes[0];
 
-    // Shapes: the sector, then the walls.
-    let sector_vertices: Vec<[f64; 3]> = sector.vertices.iter().map(|&v| a3(v)).collect();
-    let b0 = &scene.bodies[0];
-    let mut shapes = vec![RockableShape {
-        name: "ShellSector".into(),
-        radius: r,
-        is_surface: false,
-        precomputed: true,
-        obb: Some(obb_of(&sector_vertices, r)),
-        vertices: sector_vertices,
-        edges: sector.edges.clone(),
-        faces: sector.faces.iter().map(|f| f.vertices.clone()).collect(),
-        volume: Some(b0.mass / geom.density),
-        inertia_per_mass: Some(a3(b0.inertia / b0.mass)),
-        position: None,
-        orientation: None,
-        mc_steps: None,
-        obb_options: Vec::new(),
-    }];
-    let centre = scene.bodies.iter().map(|b| b.position).sum::<DVec3>() / scene.bodies.len() as f64;
-    let reach = scene
-        .bodies
-        .iter()
-        .map(|b| (b.position - centre).length())
-        .fold(0.0, f64::max)
-        + 2.0 * d;
-    let mut particles = Vec::new();
-    let cell = sample.cell;
-    let plate = |w: &SampleWall,
-                 half: f64,
-                 shapes: &mut Vec<RockableShape>,
-                 particles: &mut Vec<Particle>| {
-        let name: String = w
-            .name
-            .chars()
-            .map(|c| if c.is_whitespace() { '_' } else { c })
-            .collect();
-        let vertices = vec![
-            [half, 0.0, half],
-            [half, 0.0, -half],
-            [-half, 0.0, -half],
-            [-half, 0.0, half],
-        ];
-        shapes.push(surface(name.clone(), r, vertices, vec![vec![0, 1, 2, 3]]));
-        let q = DQuat::from_rotation_arc(DVec3::Y, w.normal);
-        let centre_in_plane = centre - w.normal * (centre - w.point).dot(w.normal);
-        particles.push(particle(
-            &name,
-            1,
-            1,
-            centre_in_plane - w.normal * r,
-            q,
-            w.velocity,
-            DVec3::ZERO,
-        ));
-    };
-    for w in &sample.walls {
-        plate(w, reach, &mut shapes, &mut particles);
-    }
-    if let Some(c) = cell {
-        // Bottom plate, mould, top plate, as in the native oedometer.
-        let half = c.radius + 2.0 * r;
-        let at = |name: &str, z: f64, normal: DVec3| SampleWall {
-            name: name.into(),
-            point: DVec3::Z * z,
-            normal,
-            velocity: DVec3::ZERO,
-        };
-        plate(
-            &at("bottom", c.bottom, DVec3::Z),
-            half,
-            &mut shapes,
-            &mut particles,
-        );
-        let apothem = c.radius + r;
-        let rc = apothem / (std::f64::consts::PI / MOULD_SIDES as f64).cos();
-        let ring = |z: f64| -> Vec<[f64; 3]> {
-            (0..MOULD_SIDES)
-                .map(|i| {
-                    let a = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / MOULD_SIDES as f64;
-                    [rc * a.cos(), rc * a.sin(), z]
-                })
-                .collect()
-        };
-        let mut vertices = ring(c.bottom - r);
-        vertices.extend(ring(c.top + d));
-        let n = MOULD_SIDES;
-        let faces = (0..n)
-            .map(|i| vec![i, (i + 1) % n, n + (i + 1) % n, n + i])
-            .collect();
-        shapes.push(surface("Mould".into(), r, vertices, faces));
-        particles.push(particle(
-            "Mould",
-            1,
-            1,
-            DVec3::ZERO,
-            DQuat::IDENTITY,
-            DVec3::ZERO,
-            DVec3::ZERO,
-        ));
-        plate(
-            &at("top", c.top, -DVec3::Z),
-            half,
-            &mut shapes,
-            &mut particles,
-        );
-    }
+    let (wall_shapes, mut particles) = driven_bodies(sample, &scene);
+    let shapes: Vec<RockableShape> = std::iter::once(sector_shape(&scene, geom))
+        .chain(wall_shapes)
+        .collect();
     let driven = particles.len();
-    let first_sector = particles.len();
     let bodies = engine.bodies();
     for (i, b) in scene.bodies.iter().enumerate() {
         particles.push(particle(
@@ -432,8 +329,185 @@ fn write_case(
             bodies.angular_velocity[i],
         ));
     }
+    let (interactions, interfaces) = holding_bonds(sample, &scene, bodies, driven);
 
-    // Bonds of the holding interfaces, i < j as the native code lists them.
+    let t = sample.state.time;
+    let dt = match model.engine.dt {
+        DtSetting::Fixed(dt) => dt,
+        DtSetting::Auto => engine.dt(),
+    };
+    let plan = drive(&Case {
+        t,
+        cell: sample.cell,
+    })?;
+    let tmax = plan.tmax;
+    let mut conf = RockableConf {
+        date: today(),
+        comments: std::iter::once(format!(
+            "{TUBE_COMMENT}{}",
+            serde_json::to_string(geom).expect("a tube serialises")
+        ))
+        .chain(sample.walls.iter().map(|w| {
+            format!(
+                "{WALL_COMMENT}{}",
+                serde_json::to_string(w).expect("a wall serialises")
+            )
+        }))
+        .collect(),
+        ..RockableConf::default()
+    };
+    conf.options = options(model, &plan, t, dt, geom.outer_diameter, driven);
+    conf.densities.insert(0, geom.density);
+    conf.densities.insert(1, geom.density);
+    conf.laws = laws(model, &link_law, &strength);
+    conf.particles = particles;
+    conf.interactions = interactions;
+    conf.interfaces = interfaces;
+
+    let driving = plan
+        .driving
+        .unwrap_or_else(|| wall_controls(&conf.particles[..driven]));
+    ensure_dir(out)?;
+    let write = |name: &str, text: &str| -> Result<(), RunError> {
+        let path = out.join(name);
+        std::fs::write(&path, text)
+            .map_err(|source| RunError::Output(OutputError::new(&path, source)))
+    };
+    write("input.txt", &format_conf(&conf))?;
+    write("shapes.shp", &format_shapes(&shapes))?;
+    write("drivingSystem.txt", &driving)?;
+    if let Some(extractors) = &plan.extractors {
+        write("dataExtractors.txt", extractors)?;
+    }
+    Ok(ExportReport {
+        particles: conf.particles.len(),
+        driven,
+        interfaces: conf.interfaces.len(),
+        dt_s: dt,
+        tmax_s: tmax,
+        warnings,
+    })
+}
+
+/// The sector shape, in this program's body frame, with the mass of the scene's first body.
+fn sector_shape(scene: &Scene, geom: &TubeGeometry) -> RockableShape {
+    let sector = &scene.shapes[0];
+    let r = geom.sphere_radius;
+    let vertices: Vec<[f64; 3]> = sector.vertices.iter().map(|&v| a3(v)).collect();
+    let b0 = &scene.bodies[0];
+    RockableShape {
+        name: "ShellSector".into(),
+        radius: r,
+        is_surface: false,
+        precomputed: true,
+        obb: Some(obb_of(&vertices, r)),
+        vertices,
+        edges: sector.edges.clone(),
+        faces: sector.faces.iter().map(|f| f.vertices.clone()).collect(),
+        volume: Some(b0.mass / geom.density),
+        inertia_per_mass: Some(a3(b0.inertia / b0.mass)),
+        position: None,
+        orientation: None,
+        mc_steps: None,
+        obb_options: Vec::new(),
+    }
+}
+
+/// The driven bodies and their shapes: a plate for each wall of the sample, then, for a cell, the
+/// bottom plate, the mould and the top plate, as in the native oedometer.
+fn driven_bodies(sample: &Sample, scene: &Scene) -> (Vec<RockableShape>, Vec<Particle>) {
+    let r = sample.tube.sphere_radius;
+    let d = sample.tube.outer_diameter;
+    let centre = scene.bodies.iter().map(|b| b.position).sum::<DVec3>() / scene.bodies.len() as f64;
+    let reach = scene
+        .bodies
+        .iter()
+        .map(|b| (b.position - centre).length())
+        .fold(0.0, f64::max)
+        + 2.0 * d;
+    let mut bodies: Vec<(RockableShape, Particle)> = sample
+        .walls
+        .iter()
+        .map(|w| plate(w, reach, r, centre))
+        .collect();
+    if let Some(c) = sample.cell {
+        let half = c.radius + 2.0 * r;
+        let at = |name: &str, z: f64, normal: DVec3| SampleWall {
+            name: name.into(),
+            point: DVec3::Z * z,
+            normal,
+            velocity: DVec3::ZERO,
+        };
+        bodies.push(plate(&at("bottom", c.bottom, DVec3::Z), half, r, centre));
+        let still = DVec3::ZERO;
+        let mould_body = particle("Mould", 1, 1, still, DQuat::IDENTITY, still, still);
+        bodies.push((mould(&c, r, d), mould_body));
+        bodies.push(plate(&at("top", c.top, -DVec3::Z), half, r, centre));
+    }
+    bodies.into_iter().unzip()
+}
+
+/// A square plate of half-width `half` for wall `w`, its face dilated by `r` on the wall plane, centred
+/// under `centre`, moving as the wall does.
+fn plate(w: &SampleWall, half: f64, r: f64, centre: DVec3) -> (RockableShape, Particle) {
+    let name: String = w
+        .name
+        .chars()
+        .map(|c| if c.is_whitespace() { '_' } else { c })
+        .collect();
+    let vertices = vec![
+        [half, 0.0, half],
+        [half, 0.0, -half],
+        [-half, 0.0, -half],
+        [-half, 0.0, half],
+    ];
+    let shape = surface(name.clone(), r, vertices, vec![vec![0, 1, 2, 3]]);
+    let q = DQuat::from_rotation_arc(DVec3::Y, w.normal);
+    let centre_in_plane = centre - w.normal * (centre - w.point).dot(w.normal);
+    let body = particle(
+        &name,
+        1,
+        1,
+        centre_in_plane - w.normal * r,
+        q,
+        w.velocity,
+        DVec3::ZERO,
+    );
+    (shape, body)
+}
+
+/// The polygonal mould of cell `c`: MOULD_SIDES faces touching the cylinder (dilated by `r`) at their
+/// centres, from the bottom plate to a tube diameter `d` above the cell's top.
+fn mould(c: &crate::io::CellGeometry, r: f64, d: f64) -> RockableShape {
+    let apothem = c.radius + r;
+    let rc = apothem / (std::f64::consts::PI / MOULD_SIDES as f64).cos();
+    let ring = |z: f64| -> Vec<[f64; 3]> {
+        (0..MOULD_SIDES)
+            .map(|i| {
+                let a = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / MOULD_SIDES as f64;
+                [rc * a.cos(), rc * a.sin(), z]
+            })
+            .collect()
+    };
+    let mut vertices = ring(c.bottom - r);
+    vertices.extend(ring(c.top + d));
+    let n = MOULD_SIDES;
+    let faces = (0..n)
+        .map(|i| vec![i, (i + 1) % n, n + (i + 1) % n, n + i])
+        .collect();
+    surface("Mould".into(), r, vertices, faces)
+}
+
+/// The bonds of the holding interfaces, i < j as the native code lists them, as relaxed vertex-vertex
+/// interactions and their interfaces; sector particles start at index `first_sector`.
+fn holding_bonds(
+    sample: &Sample,
+    scene: &Scene,
+    bodies: &BodyStore,
+    first_sector: usize,
+) -> (Vec<Interaction>, Vec<Interface>) {
+    let r = sample.tube.sphere_radius;
+    let sector = &scene.shapes[0];
     let mut interactions = Vec::new();
     let mut interfaces = Vec::new();
     let vertex =
@@ -477,35 +551,24 @@ fn write_case(
             line: 0,
         });
     }
+    (interactions, interfaces)
+}
 
-    let t = sample.state.time;
-    let dt = match model.engine.dt {
-        DtSetting::Fixed(dt) => dt,
-        DtSetting::Auto => engine.dt(),
-    };
-    let plan = drive(&Case { t, cell })?;
-    let tmax = plan.tmax;
+/// The configuration's options: time, step, list updates, damping, gravity, law and files.
+fn options(
+    model: &Model,
+    plan: &Drive,
+    t: f64,
+    dt: f64,
+    d: f64,
+    driven: usize,
+) -> Vec<(String, Vec<String>, usize)> {
     // Display is the shortest round-trip form and writes integral values without exponent, as the
     // native code's integer options (nDriven, iconf, ParamsInInterfaces...) need.
     let num = |x: f64| vec![format!("{x}")];
-    let mut conf = RockableConf {
-        date: today(),
-        comments: std::iter::once(format!(
-            "{TUBE_COMMENT}{}",
-            serde_json::to_string(geom).expect("a tube serialises")
-        ))
-        .chain(sample.walls.iter().map(|w| {
-            format!(
-                "{WALL_COMMENT}{}",
-                serde_json::to_string(w).expect("a wall serialises")
-            )
-        }))
-        .collect(),
-        ..RockableConf::default()
-    };
     let options: Vec<(&str, Vec<String>)> = vec![
         ("t", num(t)),
-        ("tmax", num(tmax)),
+        ("tmax", num(plan.tmax)),
         ("dt", num(dt)),
         ("interVerlet", num(plan.inter_verlet)),
         ("interConf", num(plan.inter_conf)),
@@ -531,13 +594,19 @@ fn write_case(
         ("shapeFile", vec!["shapes.shp".into()]),
         ("precision", vec!["16".into()]),
     ];
-    for (k, v) in options {
-        conf.options.push((k.into(), v, 0));
-    }
-    conf.densities.insert(0, geom.density);
-    conf.densities.insert(1, geom.density);
+    options.into_iter().map(|(k, v)| (k.into(), v, 0)).collect()
+}
+
+/// The `StickedLinks` tables: contacts of the sectors (group 0) with sectors and with walls (group 1),
+/// and the bonds.
+fn laws(
+    model: &Model,
+    link_law: &LinkLaw,
+    strength: &LinkStrength,
+) -> BTreeMap<(String, u32, u32), f64> {
+    let mut laws = BTreeMap::new();
     let mut law = |k: &str, g1: u32, g2: u32, v: f64| {
-        conf.laws.insert((k.into(), g1, g2), v);
+        laws.insert((k.into(), g1, g2), v);
     };
     for (g2, c) in [(0, &model.contact.sector), (1, &model.contact.wall)] {
         law("knContact", 0, g2, c.kn);
@@ -555,41 +624,20 @@ fn write_case(
     law("mom0InnerBond", 0, 0, 1e20);
     law("powInnerBond", 0, 0, link_law.q);
     law("en2InnerBond", 0, 0, 1.0);
-    conf.particles = particles;
-    conf.interactions = interactions;
-    conf.interfaces = interfaces;
+    laws
+}
 
-    let driving = plan.driving.unwrap_or_else(|| {
-        let mut driving = String::new();
-        for (k, p) in conf.particles.iter().take(driven).enumerate() {
-            for (axis, v) in ["_x_Vel_", "_y_Vel_", "_z_Vel_"].iter().zip(p.velocity) {
-                if v != 0.0 {
-                    driving.push_str(&format!("Control {axis} {k} {v:e}\n"));
-                }
+/// drivingSystem.txt for driven particles moving at their own velocities: a control per moving axis.
+fn wall_controls(driven: &[Particle]) -> String {
+    let mut driving = String::new();
+    for (k, p) in driven.iter().enumerate() {
+        for (axis, v) in ["_x_Vel_", "_y_Vel_", "_z_Vel_"].iter().zip(p.velocity) {
+            if v != 0.0 {
+                driving.push_str(&format!("Control {axis} {k} {v:e}\n"));
             }
         }
-        driving
-    });
-    ensure_dir(out)?;
-    let write = |name: &str, text: &str| -> Result<(), RunError> {
-        let path = out.join(name);
-        std::fs::write(&path, text)
-            .map_err(|source| RunError::Output(OutputError::new(&path, source)))
-    };
-    write("input.txt", &format_conf(&conf))?;
-    write("shapes.shp", &format_shapes(&shapes))?;
-    write("drivingSystem.txt", &driving)?;
-    if let Some(extractors) = &plan.extractors {
-        write("dataExtractors.txt", extractors)?;
     }
-    Ok(ExportReport {
-        particles: conf.particles.len(),
-        driven,
-        interfaces: conf.interfaces.len(),
-        dt_s: dt,
-        tmax_s: tmax,
-        warnings,
-    })
+    driving
 }
 
 /// Today's date as dd-mm-yyyy (UTC), the native header's form.

@@ -8,18 +8,21 @@
 //! sectors, so that the links of the sample are exactly the file's bonds.
 
 use super::RockableError;
-use super::conf_file::{Particle, RockableConf, read_conf};
+use super::conf_file::{
+    Interaction, Interface as ConfInterface, Particle, RockableConf, read_conf,
+};
 use super::driving::read_driving;
 use super::shape_file::{RockableShape, read_shapes};
 use crate::config::{ContactConfig, ContactsConfig, DtSetting, EngineConfig, LinkConfig};
-use crate::engine::Engine;
+use crate::engine::{Engine, EngineParams, EngineState};
 use crate::geometry::TubeGeometry;
+use crate::geometry::tube::SectorBody;
 use crate::io::Sample;
 use crate::io::sample::{SAMPLE_FORMAT, SAMPLE_VERSION, SampleWall, SectorMass};
 use crate::math::{DMat3, DQuat, DVec3};
 use crate::protocols::packing::tube_scene;
 use crate::protocols::urc::{UrcConfig, UrcParams};
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneInterface};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -115,37 +118,183 @@ fn v3(a: [f64; 3]) -> DVec3 {
     DVec3::from_array(a)
 }
 
+/// A particle's orientation (the file writes w first).
+fn orientation(p: &Particle) -> DQuat {
+    DQuat::from_xyzw(
+        p.orientation[1],
+        p.orientation[2],
+        p.orientation[3],
+        p.orientation[0],
+    )
+}
+
 /// Imports `conf_path`.
 pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, RockableError> {
-    let conf = read_conf(conf_path)?;
-    let err = |line: Option<usize>, m: String| RockableError {
-        path: conf_path.to_path_buf(),
-        line,
-        message: m,
+    let files = Files::read(conf_path, opts)?;
+    let sectors = Sectors::of(&files)?;
+    let tube = Tube::of(&files, &sectors)?;
+    let bodies = Bodies::place(&files, &sectors, &tube)?;
+    let conf = &files.conf;
+    let mut warnings = Vec::new();
+    let walls = driven_walls(
+        conf,
+        conf_path,
+        opts,
+        &|p| files.shape_of(p),
+        &sectors.free,
+        &mut warnings,
+    )?;
+    let (config, is_urc) =
+        model_config(conf, &tube.geom, sectors.group, &walls.walls, &mut warnings)
+            .map_err(|m| files.err(None, m))?;
+    let model = config.model();
+    let params = model.engine_params().map_err(|m| files.err(None, m))?;
+    let mut strengths = model.strength_model().map_err(|m| files.err(None, m))?;
+    let mut scene = tube_scene(
+        &tube.geom,
+        &vec![(DQuat::IDENTITY, DVec3::ZERO); sectors.clusters.len()],
+        &mut strengths,
+    )
+    .map_err(|e| files.err(None, e.to_string()))?
+    .scene;
+    bodies.set_motion(conf, &mut scene);
+    let sector_mass = match (sectors.shape.volume, sectors.shape.inertia_per_mass) {
+        (Some(volume), Some(i)) => {
+            let axis = tube.frame.axis;
+            Some(SectorMass {
+                volume,
+                inertia_per_mass: DVec3::new(i[axis[0]], i[axis[1]], i[axis[2]]),
+            })
+        }
+        _ => None,
     };
-    let dir = conf_path.parent().unwrap_or(Path::new("."));
-    let shapes_path = match &opts.shapes {
-        Some(p) => p.clone(),
-        None => match conf.option("shapeFile") {
-            Some(v) => dir.join(&v[0]),
-            None => return Err(err(None, "no shapeFile keyword: give --shapes FILE".into())),
-        },
+    let holding = Holding::of(&files, &sectors, &tube, &bodies, &scene, &mut warnings)?;
+    let contacts_in_file = contacts_in_file(conf, &mut warnings);
+
+    let time = conf.number("t").unwrap_or(0.0);
+    if let Some(m) = &sector_mass {
+        m.apply(sectors.density, &mut scene);
+    }
+    scene.walls = walls.walls.iter().map(SampleWall::wall).collect();
+    let state =
+        initial_state(scene, params, &holding.holds, time).map_err(|m| files.err(None, m))?;
+
+    let m = &tube.sector.mass;
+    let holds = &holding.holds;
+    let report = ImportReport {
+        conf: conf_path.display().to_string(),
+        shapes: files.shapes_path.display().to_string(),
+        driving: walls.driving.map(|p| p.display().to_string()),
+        time_s: time,
+        particles: conf.particles.len(),
+        walls: conf.n_driven(),
+        tubes: sectors.clusters.len(),
+        sectors_per_tube: sectors.per,
+        interfaces_holding: holds.iter().filter(|h| **h).count(),
+        bonds: holding.bonds,
+        interfaces_broken: holds.iter().filter(|h| !**h).count(),
+        contacts_in_file,
+        max_bond_gap_m: holding.max_gap,
+        max_vertex_mismatch_m: tube.frame.mismatch,
+        volume_file_m3: sectors.shape.volume,
+        volume_ours_m3: m.volume,
+        inertia_per_mass_file_m2: sector_mass.map(|s| s.inertia_per_mass.to_array()),
+        inertia_per_mass_ours_m2: (m.principal_inertia / m.mass).to_array(),
+        particle_of_body: bodies.particle_of_body,
+        cluster_of_tube: sectors.clusters.iter().map(|(id, _)| *id).collect(),
+        warnings,
     };
-    let shapes = read_shapes(&shapes_path)?;
-    match conf.option("forceLaw").map(|v| v[0].as_str()) {
-        Some("StickedLinks") => {}
-        other => {
-            return Err(err(
-                None,
-                format!(
+    let sample = Sample {
+        format: SAMPLE_FORMAT.into(),
+        version: SAMPLE_VERSION,
+        tube: tube.geom,
+        cell: None,
+        walls: walls.walls,
+        sector_mass,
+        n_tubes: sectors.clusters.len(),
+        provenance: serde_json::json!({
+            "command": "import-rockable",
+            "program_version": env!("CARGO_PKG_VERSION"),
+            "native_date": conf.date,
+            "report": &report,
+        }),
+        state,
+    };
+    sample
+        .check()
+        .map_err(|m| files.err(None, format!("the imported sample is inconsistent: {m}")))?;
+    Ok(Imported {
+        sample,
+        config,
+        is_urc,
+        report,
+    })
+}
+
+/// The configuration and its shape library, which the import's messages name.
+struct Files {
+    conf_path: PathBuf,
+    conf: RockableConf,
+    shapes_path: PathBuf,
+    shapes: Vec<RockableShape>,
+}
+
+impl Files {
+    /// Reads the configuration and its shape library; refuses a force law other than this program's.
+    fn read(conf_path: &Path, opts: &ImportOptions) -> Result<Files, RockableError> {
+        let conf = read_conf(conf_path)?;
+        let err = |m: String| RockableError {
+            path: conf_path.to_path_buf(),
+            line: None,
+            message: m,
+        };
+        let dir = conf_path.parent().unwrap_or(Path::new("."));
+        let shapes_path = match &opts.shapes {
+            Some(p) => p.clone(),
+            None => match conf.option("shapeFile") {
+                Some(v) => dir.join(&v[0]),
+                None => return Err(err("no shapeFile keyword: give --shapes FILE".into())),
+            },
+        };
+        let shapes = read_shapes(&shapes_path)?;
+        match conf.option("forceLaw").map(|v| v[0].as_str()) {
+            Some("StickedLinks") => {}
+            other => {
+                return Err(err(format!(
                     "forceLaw is {other:?}: only StickedLinks (glued sectors, frictional contacts) maps to this program's laws"
-                ),
-            ));
+                )));
+            }
+        }
+        Ok(Files {
+            conf_path: conf_path.to_path_buf(),
+            conf,
+            shapes_path,
+            shapes,
+        })
+    }
+
+    /// An error in the configuration, at `line` if known.
+    fn err(&self, line: Option<usize>, message: String) -> RockableError {
+        RockableError {
+            path: self.conf_path.clone(),
+            line,
+            message,
         }
     }
-    let shape_of = |p: &Particle| -> Result<&RockableShape, RockableError> {
+
+    /// An error about the sector shape `name`, in the shape library.
+    fn shape_err(&self, name: &str, m: String) -> RockableError {
+        RockableError {
+            path: self.shapes_path.clone(),
+            line: None,
+            message: format!("shape '{name}': {m}"),
+        }
+    }
+
+    /// The shape of particle `p`, unscaled.
+    fn shape_of(&self, p: &Particle) -> Result<&RockableShape, RockableError> {
         if p.homothety != 1.0 {
-            return Err(err(
+            return Err(self.err(
                 Some(p.line),
                 format!(
                     "homothety {} : scaled shapes are not imported (use 1)",
@@ -153,269 +302,382 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
                 ),
             ));
         }
-        shapes.iter().find(|s| s.name == p.shape).ok_or_else(|| {
-            err(
-                Some(p.line),
-                format!("shape '{}' is not in {}", p.shape, shapes_path.display()),
-            )
-        })
-    };
-    let mut warnings = Vec::new();
-    let n_driven = conf.n_driven();
-    let free: Vec<usize> = (n_driven..conf.particles.len()).collect();
-    let Some(&first) = free.first() else {
-        return Err(err(
-            None,
-            "no free particles (all are driven): nothing to import".into(),
-        ));
-    };
-    let sector_shape = shape_of(&conf.particles[first])?;
-    let group = conf.particles[first].group;
-    for &k in &free {
-        let p = &conf.particles[k];
-        let s = shape_of(p)?;
-        if s.name != sector_shape.name || p.group != group {
-            return Err(err(
-                Some(p.line),
+        self.shapes
+            .iter()
+            .find(|s| s.name == p.shape)
+            .ok_or_else(|| {
+                self.err(
+                    Some(p.line),
+                    format!(
+                        "shape '{}' is not in {}",
+                        p.shape,
+                        self.shapes_path.display()
+                    ),
+                )
+            })
+    }
+}
+
+/// The free particles: the sectors of alike tubes, of one shape and group.
+struct Sectors<'f> {
+    /// Their indices in the file (after the driven ones).
+    free: Vec<usize>,
+    shape: &'f RockableShape,
+    group: u32,
+    density: f64,
+    /// Cluster id and its particles, in order of first appearance.
+    clusters: Vec<(u32, Vec<usize>)>,
+    /// Particles per cluster.
+    per: usize,
+}
+
+impl<'f> Sectors<'f> {
+    fn of(files: &'f Files) -> Result<Sectors<'f>, RockableError> {
+        let conf = &files.conf;
+        let free: Vec<usize> = (conf.n_driven()..conf.particles.len()).collect();
+        let Some(&first) = free.first() else {
+            return Err(files.err(
+                None,
+                "no free particles (all are driven): nothing to import".into(),
+            ));
+        };
+        let shape = files.shape_of(&conf.particles[first])?;
+        let group = conf.particles[first].group;
+        for &k in &free {
+            let p = &conf.particles[k];
+            let s = files.shape_of(p)?;
+            if s.name != shape.name || p.group != group {
+                return Err(files.err(
+                    Some(p.line),
+                    format!(
+                        "free particles must share one shape and group (here '{}' group {}, first '{}' group {group})",
+                        s.name, p.group, shape.name
+                    ),
+                ));
+            }
+        }
+        let mut clusters: Vec<(u32, Vec<usize>)> = Vec::new();
+        for &k in &free {
+            let c = conf.particles[k].cluster;
+            match clusters.iter_mut().find(|(id, _)| *id == c) {
+                Some((_, v)) => v.push(k),
+                None => clusters.push((c, vec![k])),
+            }
+        }
+        let per = clusters[0].1.len();
+        if let Some((id, v)) = clusters.iter().find(|(_, v)| v.len() != per) {
+            return Err(files.err(
+                Some(conf.particles[v[0]].line),
                 format!(
-                    "free particles must share one shape and group (here '{}' group {}, first '{}' group {group})",
-                    s.name, p.group, sector_shape.name
+                    "cluster {id} has {} particles, cluster {} has {per}: tubes must be alike",
+                    v.len(),
+                    clusters[0].0
                 ),
             ));
         }
-    }
-    // Clusters in order of first appearance.
-    let mut clusters: Vec<(u32, Vec<usize>)> = Vec::new();
-    for &k in &free {
-        let c = conf.particles[k].cluster;
-        match clusters.iter_mut().find(|(id, _)| *id == c) {
-            Some((_, v)) => v.push(k),
-            None => clusters.push((c, vec![k])),
-        }
-    }
-    let per = clusters[0].1.len();
-    if let Some((id, v)) = clusters.iter().find(|(_, v)| v.len() != per) {
-        return Err(err(
-            Some(conf.particles[v[0]].line),
-            format!(
-                "cluster {id} has {} particles, cluster {} has {per}: tubes must be alike",
-                v.len(),
-                clusters[0].0
-            ),
-        ));
-    }
-    let density = *conf.densities.get(&group).ok_or_else(|| {
-        err(
-            None,
-            format!("no 'density {group} ...' for the sectors' group {group}"),
-        )
-    })?;
-    let shape_err = |m: String| RockableError {
-        path: shapes_path.clone(),
-        line: None,
-        message: format!("shape '{}': {m}", sector_shape.name),
-    };
-    let geom = match exact_geometry(&conf) {
-        Some(g) => g.map_err(|m| err(None, m))?,
-        None => infer_geometry(sector_shape, per, density).map_err(shape_err)?,
-    };
-    if geom.n_circ * geom.n_axial != per {
-        return Err(err(
-            None,
-            format!(
-                "clusters of {per} particles, but the tube has {} x {} sectors",
-                geom.n_circ, geom.n_axial
-            ),
-        ));
-    }
-    if geom.density != density {
-        return Err(err(
-            None,
-            format!(
-                "density {group} = {density} differs from the tube's {} in the shellcrush-tube comment",
-                geom.density
-            ),
-        ));
-    }
-    let sector = geom.sector_body().map_err(|e| shape_err(e.to_string()))?;
-    let ours: Vec<DVec3> = sector.shape.vertices.clone();
-    let theirs: Vec<DVec3> = sector_shape.vertices.iter().map(|&v| v3(v)).collect();
-    let frame = match_frame(&ours, &theirs).ok_or_else(|| {
-        shape_err(format!(
-            "its vertices are not those of the sector this program builds for the inferred tube {geom:?}"
-        ))
-    })?;
-    // Poses of every free particle in this program's body frame.
-    let pose = |p: &Particle| -> (DVec3, DQuat) {
-        let q = DQuat::from_xyzw(
-            p.orientation[1],
-            p.orientation[2],
-            p.orientation[3],
-            p.orientation[0],
-        );
-        (v3(p.position) + q * frame.offset, q * frame.rotation)
-    };
-    let placements = geom.placements(&sector, 0.0);
-    let scale = geom.outer_diameter;
-    let tol = 1e-7 * scale;
-    // Body order: tube by tube, sectors in placement order.
-    let mut particle_of_body = Vec::with_capacity(free.len());
-    let mut bodies: Vec<(DVec3, DQuat)> = Vec::with_capacity(free.len());
-    for (id, members) in &clusters {
-        let slots = assign_tube(&conf, members, &placements, &pose).ok_or_else(|| {
-            err(
-                Some(conf.particles[members[0]].line),
-                format!(
-                    "cluster {id}: its particles are not the {} x {} sectors of one tube of {geom:?} (fragments moved too far apart to tell their places?)",
-                    geom.n_circ, geom.n_axial
-                ),
+        let density = *conf.densities.get(&group).ok_or_else(|| {
+            files.err(
+                None,
+                format!("no 'density {group} ...' for the sectors' group {group}"),
             )
         })?;
-        for k in slots {
-            particle_of_body.push(k);
-            bodies.push(pose(&conf.particles[k]));
+        Ok(Sectors {
+            free,
+            shape,
+            group,
+            density,
+            clusters,
+            per,
+        })
+    }
+}
+
+/// The tube the sectors make, and how the file's sector shape sits on this program's sector.
+struct Tube {
+    geom: TubeGeometry,
+    sector: SectorBody,
+    /// Our sector's vertices, body frame.
+    ours: Vec<DVec3>,
+    /// The file's sector vertices, shape frame.
+    theirs: Vec<DVec3>,
+    frame: FrameMatch,
+}
+
+impl Tube {
+    /// The exact tube of a `# shellcrush-tube` comment, or the one inferred from the shape.
+    fn of(files: &Files, sectors: &Sectors) -> Result<Tube, RockableError> {
+        let (per, density, group) = (sectors.per, sectors.density, sectors.group);
+        let shape_err = |m: String| files.shape_err(&sectors.shape.name, m);
+        let geom = match exact_geometry(&files.conf) {
+            Some(g) => g.map_err(|m| files.err(None, m))?,
+            None => infer_geometry(sectors.shape, per, density).map_err(shape_err)?,
+        };
+        if geom.n_circ * geom.n_axial != per {
+            return Err(files.err(
+                None,
+                format!(
+                    "clusters of {per} particles, but the tube has {} x {} sectors",
+                    geom.n_circ, geom.n_axial
+                ),
+            ));
+        }
+        if geom.density != density {
+            return Err(files.err(
+                None,
+                format!(
+                    "density {group} = {density} differs from the tube's {} in the shellcrush-tube comment",
+                    geom.density
+                ),
+            ));
+        }
+        let sector = geom.sector_body().map_err(|e| shape_err(e.to_string()))?;
+        let ours: Vec<DVec3> = sector.shape.vertices.clone();
+        let theirs: Vec<DVec3> = sectors.shape.vertices.iter().map(|&v| v3(v)).collect();
+        let frame = match_frame(&ours, &theirs).ok_or_else(|| {
+            shape_err(format!(
+                "its vertices are not those of the sector this program builds for the inferred tube {geom:?}"
+            ))
+        })?;
+        Ok(Tube {
+            geom,
+            sector,
+            ours,
+            theirs,
+            frame,
+        })
+    }
+
+    /// The pose of a free particle in this program's body frame.
+    fn pose(&self, p: &Particle) -> (DVec3, DQuat) {
+        let q = orientation(p);
+        (
+            v3(p.position) + q * self.frame.offset,
+            q * self.frame.rotation,
+        )
+    }
+}
+
+/// The sample's bodies, tube by tube, sectors in placement order.
+struct Bodies {
+    /// For each body, the particle index in the file.
+    particle_of_body: Vec<usize>,
+    /// For each body, its position and orientation.
+    poses: Vec<(DVec3, DQuat)>,
+}
+
+impl Bodies {
+    /// Gives each cluster's particles their places in one tube.
+    fn place(files: &Files, sectors: &Sectors, tube: &Tube) -> Result<Bodies, RockableError> {
+        let conf = &files.conf;
+        let geom = &tube.geom;
+        let placements = geom.placements(&tube.sector, 0.0);
+        let mut particle_of_body = Vec::with_capacity(sectors.free.len());
+        let mut poses: Vec<(DVec3, DQuat)> = Vec::with_capacity(sectors.free.len());
+        for (id, members) in &sectors.clusters {
+            let slots = assign_tube(conf, members, &placements, &|p| tube.pose(p)).ok_or_else(|| {
+                files.err(
+                    Some(conf.particles[members[0]].line),
+                    format!(
+                        "cluster {id}: its particles are not the {} x {} sectors of one tube of {geom:?} (fragments moved too far apart to tell their places?)",
+                        geom.n_circ, geom.n_axial
+                    ),
+                )
+            })?;
+            for k in slots {
+                particle_of_body.push(k);
+                poses.push(tube.pose(&conf.particles[k]));
+            }
+        }
+        Ok(Bodies {
+            particle_of_body,
+            poses,
+        })
+    }
+
+    fn body_of_particle(&self, k: usize) -> Option<usize> {
+        self.particle_of_body.iter().position(|&p| p == k)
+    }
+
+    /// Puts the scene's bodies where the file's particles are, moving as they move.
+    fn set_motion(&self, conf: &RockableConf, scene: &mut Scene) {
+        for (b, (pose, &k)) in scene
+            .bodies
+            .iter_mut()
+            .zip(self.poses.iter().zip(&self.particle_of_body))
+        {
+            let p = &conf.particles[k];
+            b.position = pose.0;
+            b.orientation = pose.1;
+            b.velocity = v3(p.velocity);
+            b.angular_velocity = v3(p.angular_velocity);
         }
     }
-    let body_of_particle = |k: usize| particle_of_body.iter().position(|&p| p == k);
 
-    let walls = driven_walls(&conf, conf_path, opts, &shape_of, &free, &mut warnings)?;
-    let (config, is_urc) =
-        model_config(&conf, &geom, group, &walls.walls, &mut warnings).map_err(|m| err(None, m))?;
-    let model = config.model();
-    let params = model.engine_params().map_err(|m| err(None, m))?;
-    let mut strengths = model.strength_model().map_err(|m| err(None, m))?;
-    let packing = tube_scene(
-        &geom,
-        &vec![(DQuat::IDENTITY, DVec3::ZERO); clusters.len()],
-        &mut strengths,
-    )
-    .map_err(|e| err(None, e.to_string()))?;
-    let mut scene: Scene = packing.scene;
-    for (b, (body, &k)) in scene
-        .bodies
-        .iter_mut()
-        .zip(bodies.iter().zip(&particle_of_body))
-    {
-        let p = &conf.particles[k];
-        b.position = body.0;
-        b.orientation = body.1;
-        b.velocity = v3(p.velocity);
-        b.angular_velocity = v3(p.angular_velocity);
+    /// Where vertex `v` of body `body` is.
+    fn world_vertex(&self, tube: &Tube, body: usize, v: usize) -> DVec3 {
+        let (position, rotation) = self.poses[body];
+        position + rotation * tube.ours[v]
     }
-    let sector_mass = match (sector_shape.volume, sector_shape.inertia_per_mass) {
-        (Some(volume), Some(i)) => Some(SectorMass {
-            volume,
-            inertia_per_mass: DVec3::new(i[frame.axis[0]], i[frame.axis[1]], i[frame.axis[2]]),
-        }),
-        _ => None,
-    };
+}
 
-    // Bonds: each interface of the file is one of the tubes' interfaces, bond for bond.
-    let world_vertex = |body: usize, v: usize| bodies[body].0 + bodies[body].1 * ours[v];
-    let their_world = |k: usize, v: usize| -> Option<DVec3> {
-        let p = &conf.particles[k];
-        let q = DQuat::from_xyzw(
-            p.orientation[1],
-            p.orientation[2],
-            p.orientation[3],
-            p.orientation[0],
-        );
-        theirs.get(v).map(|&x| v3(p.position) + q * x)
-    };
-    let our_vertex_at = |body: usize, w: DVec3| {
-        (0..ours.len()).find(|&v| (world_vertex(body, v) - w).length() < tol)
-    };
-    // `stickVerticesInClusters eps` is a set-up command: the native code glues, at loading, every pair
-    // of vertices of a cluster closer than eps (sphere surfaces). Applied here the same way, to the
-    // tube's links; the `Interfaces` records, if any, come on top.
-    let stick = conf.number("stickVerticesInClusters");
-    let mut holds: Vec<bool> = match stick {
-        Some(eps) => scene
+/// The interfaces of the tubes that hold: glued at loading or listed in the file, bond for bond.
+struct Holding {
+    /// One per interface of the scene.
+    holds: Vec<bool>,
+    /// Bonds of the holding interfaces.
+    bonds: usize,
+    /// Largest gap between the two vertex spheres of a listed bond, m.
+    max_gap: f64,
+}
+
+impl Holding {
+    fn of(
+        files: &Files,
+        sectors: &Sectors,
+        tube: &Tube,
+        bodies: &Bodies,
+        scene: &Scene,
+        warnings: &mut Vec<String>,
+    ) -> Result<Holding, RockableError> {
+        let conf = &files.conf;
+        // `stickVerticesInClusters eps` is a set-up command: the native code glues, at loading, every pair
+        // of vertices of a cluster closer than eps (sphere surfaces). Applied here the same way, to the
+        // tube's links; the `Interfaces` records, if any, come on top.
+        let stick = conf.number("stickVerticesInClusters");
+        let mut holds: Vec<bool> = match stick {
+            Some(eps) => scene
+                .interfaces
+                .iter()
+                .map(|f| {
+                    f.links.iter().all(|l| {
+                        let gap = (bodies.world_vertex(tube, f.a as usize, l.va as usize)
+                            - bodies.world_vertex(tube, f.b as usize, l.vb as usize))
+                        .length()
+                            - 2.0 * sectors.shape.radius;
+                        gap <= eps
+                    })
+                })
+                .collect(),
+            None => vec![false; scene.interfaces.len()],
+        };
+        let stuck = holds.iter().filter(|h| **h).count();
+        if stick.is_some() {
+            warnings.push(format!(
+                "stickVerticesInClusters: {stuck} of {} interfaces glued at loading, as the native code does",
+                holds.len()
+            ));
+        }
+        let mut max_gap = 0.0f64;
+        for f in &conf.interfaces {
+            let at = |m: String| files.err(Some(f.line), m);
+            let (Some(bi), Some(bj)) = (bodies.body_of_particle(f.i), bodies.body_of_particle(f.j))
+            else {
+                return Err(at(format!(
+                    "interface {} {} involves a driven particle",
+                    f.i, f.j
+                )));
+            };
+            let Some(k) = scene.interfaces.iter().position(|s| {
+                (s.a as usize, s.b as usize) == (bi, bj) || (s.a as usize, s.b as usize) == (bj, bi)
+            }) else {
+                return Err(at(format!(
+                    "particles {} and {} are not adjacent sectors of one tube",
+                    f.i, f.j
+                )));
+            };
+            if holds[k] && stick.is_none() {
+                return Err(at(format!("interface {} {} is listed twice", f.i, f.j)));
+            }
+            let gap = listed_bonds_gap(
+                f,
+                (bi, bj),
+                &scene.interfaces[k],
+                tube,
+                bodies,
+                conf,
+                sectors,
+            )
+            .map_err(at)?;
+            max_gap = max_gap.max(gap);
+            holds[k] = true;
+        }
+        let bonds: usize = scene
             .interfaces
             .iter()
-            .map(|f| {
-                f.links.iter().all(|l| {
-                    let gap = (world_vertex(f.a as usize, l.va as usize)
-                        - world_vertex(f.b as usize, l.vb as usize))
-                    .length()
-                        - 2.0 * sector_shape.radius;
-                    gap <= eps
-                })
-            })
-            .collect(),
-        None => vec![false; scene.interfaces.len()],
+            .zip(&holds)
+            .filter(|(_, h)| **h)
+            .map(|(f, _)| f.links.len())
+            .sum();
+        Ok(Holding {
+            holds,
+            bonds,
+            max_gap,
+        })
+    }
+}
+
+/// Checks that the bonds of the file's interface `f`, between bodies `bi` and `bj`, are the links of
+/// the tube's interface `s`, vertex pair for vertex pair; returns their largest sphere gap, m.
+fn listed_bonds_gap(
+    f: &ConfInterface,
+    (bi, bj): (usize, usize),
+    s: &SceneInterface,
+    tube: &Tube,
+    bodies: &Bodies,
+    conf: &RockableConf,
+    sectors: &Sectors,
+) -> Result<f64, String> {
+    let tol = 1e-7 * tube.geom.outer_diameter;
+    let their_world = |k: usize, v: usize| -> Option<DVec3> {
+        let p = &conf.particles[k];
+        tube.theirs
+            .get(v)
+            .map(|&x| v3(p.position) + orientation(p) * x)
     };
-    let stuck = holds.iter().filter(|h| **h).count();
-    if stick.is_some() {
-        warnings.push(format!(
-            "stickVerticesInClusters: {stuck} of {} interfaces glued at loading, as the native code does",
-            holds.len()
+    let our_vertex_at = |body: usize, w: DVec3| {
+        (0..tube.ours.len()).find(|&v| (bodies.world_vertex(tube, body, v) - w).length() < tol)
+    };
+    let mut max_gap = 0.0f64;
+    let mut found: Vec<(u16, u16)> = Vec::with_capacity(f.links.len());
+    for &(kind, isub, jsub) in &f.links {
+        if kind != 0 {
+            return Err(format!(
+                "bond type {kind}: only vertex-vertex bonds (type 0) are imported"
+            ));
+        }
+        let (Some(wi), Some(wj)) = (their_world(f.i, isub), their_world(f.j, jsub)) else {
+            return Err(format!(
+                "bond vertex {isub} or {jsub} is beyond the shape's {} vertices",
+                tube.theirs.len()
+            ));
+        };
+        // dn0 = 0: the two vertex spheres touch, their centres 2r apart.
+        max_gap = max_gap.max(((wi - wj).length() - 2.0 * sectors.shape.radius).abs());
+        let (Some(vi), Some(vj)) = (our_vertex_at(bi, wi), our_vertex_at(bj, wj)) else {
+            return Err("a bond vertex has no counterpart in the sector".into());
+        };
+        found.push(if s.a as usize == bi {
+            (vi as u16, vj as u16)
+        } else {
+            (vj as u16, vi as u16)
+        });
+    }
+    let mut expected: Vec<(u16, u16)> = s.links.iter().map(|l| (l.va, l.vb)).collect();
+    found.sort_unstable();
+    expected.sort_unstable();
+    if found != expected {
+        return Err(format!(
+            "the bonds of interface {} {} are vertex pairs {found:?} of this program's sectors; the tube glues {expected:?}",
+            f.i, f.j
         ));
     }
-    let mut max_gap = 0.0f64;
-    for f in &conf.interfaces {
-        let at = |m: String| err(Some(f.line), m);
-        let (Some(bi), Some(bj)) = (body_of_particle(f.i), body_of_particle(f.j)) else {
-            return Err(at(format!(
-                "interface {} {} involves a driven particle",
-                f.i, f.j
-            )));
-        };
-        let Some(k) = scene.interfaces.iter().position(|s| {
-            (s.a as usize, s.b as usize) == (bi, bj) || (s.a as usize, s.b as usize) == (bj, bi)
-        }) else {
-            return Err(at(format!(
-                "particles {} and {} are not adjacent sectors of one tube",
-                f.i, f.j
-            )));
-        };
-        if holds[k] && stick.is_none() {
-            return Err(at(format!("interface {} {} is listed twice", f.i, f.j)));
-        }
-        let s = &scene.interfaces[k];
-        let mut found: Vec<(u16, u16)> = Vec::with_capacity(f.links.len());
-        for &(kind, isub, jsub) in &f.links {
-            if kind != 0 {
-                return Err(at(format!(
-                    "bond type {kind}: only vertex-vertex bonds (type 0) are imported"
-                )));
-            }
-            let (Some(wi), Some(wj)) = (their_world(f.i, isub), their_world(f.j, jsub)) else {
-                return Err(at(format!(
-                    "bond vertex {isub} or {jsub} is beyond the shape's {} vertices",
-                    theirs.len()
-                )));
-            };
-            // dn0 = 0: the two vertex spheres touch, their centres 2r apart.
-            max_gap = max_gap.max(((wi - wj).length() - 2.0 * sector_shape.radius).abs());
-            let (Some(vi), Some(vj)) = (our_vertex_at(bi, wi), our_vertex_at(bj, wj)) else {
-                return Err(at("a bond vertex has no counterpart in the sector".into()));
-            };
-            found.push(if s.a as usize == bi {
-                (vi as u16, vj as u16)
-            } else {
-                (vj as u16, vi as u16)
-            });
-        }
-        let mut expected: Vec<(u16, u16)> = s.links.iter().map(|l| (l.va, l.vb)).collect();
-        found.sort_unstable();
-        expected.sort_unstable();
-        if found != expected {
-            return Err(at(format!(
-                "the bonds of interface {} {} are vertex pairs {found:?} of this program's sectors; the tube glues {expected:?}",
-                f.i, f.j
-            )));
-        }
-        holds[k] = true;
-    }
-    let bonds: usize = scene
-        .interfaces
-        .iter()
-        .zip(&holds)
-        .filter(|(_, h)| **h)
-        .map(|(f, _)| f.links.len())
-        .sum();
-    let is_bond = |r: &super::conf_file::Interaction| {
+    Ok(max_gap)
+}
+
+/// The interaction records that are contacts, not bonds; warns if any record carries a force (they
+/// start relaxed here).
+fn contacts_in_file(conf: &RockableConf, warnings: &mut Vec<String>) -> usize {
+    let is_bond = |r: &Interaction| {
         r.kind == 0
             && conf.interfaces.iter().any(|f| {
                 (f.i, f.j) == (r.i, r.j)
@@ -435,18 +697,22 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
             forces.iter().fold(0.0f64, |a, &b| a.max(b))
         ));
     }
-    let contacts_in_file = conf.interactions.iter().filter(|r| !is_bond(r)).count();
+    conf.interactions.iter().filter(|r| !is_bond(r)).count()
+}
 
-    let time = conf.number("t").unwrap_or(0.0);
-    if let Some(m) = &sector_mass {
-        m.apply(density, &mut scene);
-    }
-    scene.walls = walls.walls.iter().map(SampleWall::wall).collect();
-    let engine = Engine::new(scene, params).map_err(|e| err(None, e.to_string()))?;
+/// The engine state of the scene at the file's time: the interfaces that do not hold broken then, no
+/// links of theirs, no contacts.
+fn initial_state(
+    scene: Scene,
+    params: EngineParams,
+    holds: &[bool],
+    time: f64,
+) -> Result<EngineState, String> {
+    let engine = Engine::new(scene, params).map_err(|e| e.to_string())?;
     let mut state = engine.state();
     state.time = time;
     state.steps = 0;
-    for (b, h) in state.broken_at.iter_mut().zip(&holds) {
+    for (b, h) in state.broken_at.iter_mut().zip(holds) {
         *b = if *h { None } else { Some(time) };
     }
     state.links = engine
@@ -458,56 +724,7 @@ pub fn import(conf_path: &Path, opts: &ImportOptions) -> Result<Imported, Rockab
         .collect();
     state = state.without_walls();
     state.contacts.clear();
-
-    let m = &sector.mass;
-    let report = ImportReport {
-        conf: conf_path.display().to_string(),
-        shapes: shapes_path.display().to_string(),
-        driving: walls.driving.map(|p| p.display().to_string()),
-        time_s: time,
-        particles: conf.particles.len(),
-        walls: n_driven,
-        tubes: clusters.len(),
-        sectors_per_tube: per,
-        interfaces_holding: holds.iter().filter(|h| **h).count(),
-        bonds,
-        interfaces_broken: holds.iter().filter(|h| !**h).count(),
-        contacts_in_file,
-        max_bond_gap_m: max_gap,
-        max_vertex_mismatch_m: frame.mismatch,
-        volume_file_m3: sector_shape.volume,
-        volume_ours_m3: m.volume,
-        inertia_per_mass_file_m2: sector_mass.map(|s| s.inertia_per_mass.to_array()),
-        inertia_per_mass_ours_m2: (m.principal_inertia / m.mass).to_array(),
-        particle_of_body,
-        cluster_of_tube: clusters.iter().map(|(id, _)| *id).collect(),
-        warnings,
-    };
-    let sample = Sample {
-        format: SAMPLE_FORMAT.into(),
-        version: SAMPLE_VERSION,
-        tube: geom,
-        cell: None,
-        walls: walls.walls,
-        sector_mass,
-        n_tubes: clusters.len(),
-        provenance: serde_json::json!({
-            "command": "import-rockable",
-            "program_version": env!("CARGO_PKG_VERSION"),
-            "native_date": conf.date,
-            "report": &report,
-        }),
-        state,
-    };
-    sample
-        .check()
-        .map_err(|m| err(None, format!("the imported sample is inconsistent: {m}")))?;
-    Ok(Imported {
-        sample,
-        config,
-        is_urc,
-        report,
-    })
+    Ok(state)
 }
 
 /// The exact tube of a `# shellcrush-tube` comment, if the file has one.
@@ -792,20 +1009,14 @@ fn assign_tube(
     best.map(|b| b.1)
 }
 
-/// Walls from the driven particles.
-struct DrivenWalls {
-    walls: Vec<SampleWall>,
-    driving: Option<PathBuf>,
-}
-
-fn driven_walls<'s>(
+/// The driving system (`--driving`, else `drivingSystem.txt` next to the configuration if present) and
+/// the velocity it gives each driven particle (None: not controlled, held still).
+fn driven_velocities(
     conf: &RockableConf,
     conf_path: &Path,
     opts: &ImportOptions,
-    shape_of: &dyn Fn(&Particle) -> Result<&'s RockableShape, RockableError>,
-    free: &[usize],
     warnings: &mut Vec<String>,
-) -> Result<DrivenWalls, RockableError> {
+) -> Result<(Option<PathBuf>, Vec<Option<DVec3>>), RockableError> {
     let dir = conf_path.parent().unwrap_or(Path::new("."));
     let driving = match &opts.driving {
         Some(p) => Some(p.clone()),
@@ -832,6 +1043,25 @@ fn driven_walls<'s>(
             "no drivingSystem.txt next to the configuration: the driven bodies are held still, as the native code holds them".into(),
         );
     }
+    Ok((driving, velocity))
+}
+
+/// Walls from the driven particles.
+struct DrivenWalls {
+    walls: Vec<SampleWall>,
+    driving: Option<PathBuf>,
+}
+
+fn driven_walls<'s>(
+    conf: &RockableConf,
+    conf_path: &Path,
+    opts: &ImportOptions,
+    shape_of: &dyn Fn(&Particle) -> Result<&'s RockableShape, RockableError>,
+    free: &[usize],
+    warnings: &mut Vec<String>,
+) -> Result<DrivenWalls, RockableError> {
+    let (driving, velocity) = driven_velocities(conf, conf_path, opts, warnings)?;
+    let n_driven = conf.n_driven();
     let centroid = free
         .iter()
         .map(|&k| v3(conf.particles[k].position))
@@ -870,12 +1100,7 @@ fn driven_walls<'s>(
                 ),
             });
         }
-        let q = DQuat::from_xyzw(
-            p.orientation[1],
-            p.orientation[2],
-            p.orientation[3],
-            p.orientation[0],
-        );
+        let q = orientation(p);
         let f = &s.faces[0];
         let vert = |i: usize| v3(p.position) + q * v3(s.vertices[f[i]]);
         let mut n = DVec3::ZERO;

@@ -109,7 +109,7 @@ pub fn parse_shapes(t: &mut Tokens) -> Result<Vec<RockableShape>, RockableError>
 
 fn parse_block(t: &mut Tokens, open_line: usize) -> Result<RockableShape, RockableError> {
     let mut s = RockableShape::empty(String::new());
-    let (mut extent, mut e1, mut e2, mut e3, mut center) = (None, None, None, None, None);
+    let mut obb = ObbKeys::default();
     loop {
         let Some(key) = t.next_token() else {
             return Err(t.error_at(
@@ -167,11 +167,11 @@ fn parse_block(t: &mut Tokens, open_line: usize) -> Result<RockableShape, Rockab
                     })
                     .collect::<Result<_, RockableError>>()?;
             }
-            "obb.extent" => extent = Some(t.vec3("obb.extent")?),
-            "obb.e1" => e1 = Some(t.vec3("obb.e1")?),
-            "obb.e2" => e2 = Some(t.vec3("obb.e2")?),
-            "obb.e3" => e3 = Some(t.vec3("obb.e3")?),
-            "obb.center" => center = Some(t.vec3("obb.center")?),
+            "obb.extent" => obb.extent = Some(t.vec3("obb.extent")?),
+            "obb.e1" => obb.e1 = Some(t.vec3("obb.e1")?),
+            "obb.e2" => obb.e2 = Some(t.vec3("obb.e2")?),
+            "obb.e3" => obb.e3 = Some(t.vec3("obb.e3")?),
+            "obb.center" => obb.center = Some(t.vec3("obb.center")?),
             "volume" => s.volume = Some(t.number("volume")?),
             "I/m" => s.inertia_per_mass = Some(t.vec3("I/m")?),
             "position" => s.position = Some(t.vec3("position")?),
@@ -192,6 +192,27 @@ fn parse_block(t: &mut Tokens, open_line: usize) -> Result<RockableShape, Rockab
             }
         }
     }
+    checked_block(t, open_line, s, obb)
+}
+
+/// The `obb.*` keys of a shape block, each given or not.
+#[derive(Default)]
+struct ObbKeys {
+    extent: Option<[f64; 3]>,
+    e1: Option<[f64; 3]>,
+    e2: Option<[f64; 3]>,
+    e3: Option<[f64; 3]>,
+    center: Option<[f64; 3]>,
+}
+
+/// Shape `s` as its block (opened at `open_line`) gave it, checked whole: a name, a radius, vertices
+/// that every edge and face refers to, a complete OBB or none, and the mass data preCompDone promises.
+fn checked_block(
+    t: &Tokens,
+    open_line: usize,
+    mut s: RockableShape,
+    obb: ObbKeys,
+) -> Result<RockableShape, RockableError> {
     let err = |m: String| t.error_at(open_line, format!("shape '{}': {m}", s.name));
     if s.name.is_empty() {
         return Err(err("the block has no name".into()));
@@ -213,7 +234,7 @@ fn parse_block(t: &mut Tokens, open_line: usize) -> Result<RockableShape, Rockab
             "an edge or face refers to a vertex beyond the {nv} vertices"
         )));
     }
-    s.obb = match (extent, e1, e2, e3, center) {
+    s.obb = match (obb.extent, obb.e1, obb.e2, obb.e3, obb.center) {
         (Some(extent), Some(a), Some(b), Some(c), Some(center)) => Some(Obb {
             extent,
             axes: [a, b, c],
