@@ -18,7 +18,7 @@ use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
 use super::packing::{PackingScene, tube_scene};
 use super::{RunEnd, RunError, RunOptions};
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
-use crate::analysis::packing::{PackingState, intact_tube_axes, measure};
+use crate::analysis::packing::{PackingState, TubeLayout, intact_tube_axes, measure};
 use crate::config::{
     ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
     positive,
@@ -474,38 +474,11 @@ pub fn settle_poses(
         tube,
         params,
         settle: d,
-        cell,
         ..
     } = input;
-    let radius = cell.radius;
-    let bottom = cell.bottom;
-    let lid = cell.lid;
     let gravity = params.gravity.length();
     let g_scale = if gravity > 0.0 { gravity } else { 9.81 };
-    // Only a settling that may stop or resume keeps checkpoints.
-    let checkpoint_dir = match out {
-        _ if !(opts.resume || opts.may_stop()) => None,
-        Some(dir) => Some(dir),
-        None => {
-            return Err(RunError::Config(format!(
-                "{}: resuming or stopping a settling needs an output directory for its checkpoint",
-                input.section
-            )));
-        }
-    };
-    let resumed = match checkpoint_dir.filter(|_| opts.resume) {
-        Some(dir) => Some(SettleCheckpoint::read(
-            dir,
-            &input.provenance,
-            input.poses.len(),
-        )?),
-        None => None,
-    };
-    if let (Some(dir), false) = (checkpoint_dir, opts.resume) {
-        // What an earlier settling left here is not this one's: a resume must not take its sample for
-        // this settling's, finished, nor go on from its checkpoint.
-        SettleCheckpoint::remove_earlier(dir)?;
-    }
+    let (checkpoint_dir, resumed) = resume_point(input, out, opts)?;
     let mut status = StatusLine::new(opts.progress, None, "{spinner} {msg}", "");
     let (poses, initial_velocity, rapier, wall_before) = match &resumed {
         Some(cp) => (
@@ -520,31 +493,11 @@ pub fn settle_poses(
         }
         None => (input.poses.clone(), input.velocities.clone(), None, 0.0),
     };
-    // Links hold during the deposit.
-    let mut unbreakable = StrengthModel::Uniform(LinkStrength {
-        normal: f64::INFINITY,
-        tangential: f64::INFINITY,
-    });
-    let PackingScene { mut scene, layout } = tube_scene(tube, &poses, &mut unbreakable)?;
-    let n = layout.sectors_per_tube();
-    for (i, b) in scene.bodies.iter_mut().enumerate() {
-        b.velocity = initial_velocity[i / n];
-    }
-    scene
-        .walls
-        .push(Wall::plane("bottom", DVec3::Z * bottom, DVec3::Z));
-    scene
-        .walls
-        .push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius));
-    if let Some(z) = lid {
-        scene
-            .walls
-            .push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
-    }
-    let mut engine = Engine::new(scene, params.clone())?;
+    let (mut engine, layout) = dem_engine(input, &poses, &initial_velocity)?;
     if let Some(cp) = &resumed {
         engine.restore(&cp.state)?;
     }
+    let n = layout.sectors_per_tube();
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();
     let energy_scale = layout.n_tubes as f64 * tube_mass * g_scale * tube.outer_diameter;
     let sector_weight = tube_mass / n as f64 * g_scale;
@@ -575,7 +528,7 @@ pub fn settle_poses(
             return Ok(RunEnd::Stopped { steps });
         }
     }
-    let Some((ke_ratio, ufr)) = relax(
+    let Some(criterion) = relax(
         &mut engine,
         input,
         &mut snapshots,
@@ -592,6 +545,97 @@ pub fn settle_poses(
     };
     status.finish();
     snapshots.write_final(&engine)?;
+    let wall_time_s = wall_before + started.elapsed().as_secs_f64();
+    Ok(RunEnd::Finished(settled(
+        &engine,
+        &layout,
+        input,
+        rapier,
+        criterion,
+        wall_time_s,
+    )))
+}
+
+/// Where a settling keeps its checkpoint (only one that may stop or resume keeps one), and the
+/// checkpoint it resumes from. A new settling removes what an earlier one left there.
+fn resume_point<'o>(
+    input: &SettleInput,
+    out: Option<&'o Path>,
+    opts: &RunOptions,
+) -> Result<(Option<&'o Path>, Option<SettleCheckpoint>), RunError> {
+    let checkpoint_dir = match out {
+        _ if !(opts.resume || opts.may_stop()) => None,
+        Some(dir) => Some(dir),
+        None => {
+            return Err(RunError::Config(format!(
+                "{}: resuming or stopping a settling needs an output directory for its checkpoint",
+                input.section
+            )));
+        }
+    };
+    let resumed = match checkpoint_dir.filter(|_| opts.resume) {
+        Some(dir) => Some(SettleCheckpoint::read(
+            dir,
+            &input.provenance,
+            input.poses.len(),
+        )?),
+        None => None,
+    };
+    if let (Some(dir), false) = (checkpoint_dir, opts.resume) {
+        // What an earlier settling left here is not this one's: a resume must not take its sample for
+        // this settling's, finished, nor go on from its checkpoint.
+        SettleCheckpoint::remove_earlier(dir)?;
+    }
+    Ok((checkpoint_dir, resumed))
+}
+
+/// The DEM engine of the settling: the tubes at `poses` moving at `velocities`, links unbreakable,
+/// in the cell's walls (bottom, side, optional lid).
+fn dem_engine(
+    input: &SettleInput,
+    poses: &[(DQuat, DVec3)],
+    velocities: &[DVec3],
+) -> Result<(Engine, TubeLayout), RunError> {
+    let cell = &input.cell;
+    // Links hold during the deposit.
+    let mut unbreakable = StrengthModel::Uniform(LinkStrength {
+        normal: f64::INFINITY,
+        tangential: f64::INFINITY,
+    });
+    let PackingScene { mut scene, layout } = tube_scene(input.tube, poses, &mut unbreakable)?;
+    let n = layout.sectors_per_tube();
+    for (i, b) in scene.bodies.iter_mut().enumerate() {
+        b.velocity = velocities[i / n];
+    }
+    scene
+        .walls
+        .push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
+    scene.walls.push(Wall::cylinder_inside(
+        "cell",
+        DVec3::ZERO,
+        DVec3::Z,
+        cell.radius,
+    ));
+    if let Some(z) = cell.lid {
+        scene
+            .walls
+            .push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
+    }
+    Ok((Engine::new(scene, input.params.clone())?, layout))
+}
+
+/// The settled sample (its cell's top at the packing's highest sector point) and its summary;
+/// `(ke_ratio, ufr)` are the criterion's last values.
+fn settled(
+    engine: &Engine,
+    layout: &TubeLayout,
+    input: &SettleInput,
+    rapier: Option<RapierSummary>,
+    (ke_ratio, ufr): (f64, f64),
+    wall_time_s: f64,
+) -> Settled {
+    let tube = input.tube;
+    let (radius, bottom) = (input.cell.radius, input.cell.bottom);
     let b = engine.bodies();
     let r = tube.sphere_radius;
     let mut top = bottom;
@@ -609,7 +653,7 @@ pub fn settle_poses(
     let sample = Sample {
         format: crate::io::sample::SAMPLE_FORMAT.into(),
         version: crate::io::sample::SAMPLE_VERSION,
-        tube: (*tube).clone(),
+        tube: tube.clone(),
         cell: Some(cell),
         walls: Vec::new(),
         sector_mass: None,
@@ -617,15 +661,15 @@ pub fn settle_poses(
         provenance: input.provenance.clone(),
         state,
     };
-    let axes = intact_tube_axes(&engine, &layout);
+    let axes = intact_tube_axes(engine, layout);
     let volume = cell.volume_to(top);
     let summary = DepositSummary {
-        engine: d.engine,
+        engine: input.settle.engine,
         n_tubes: layout.n_tubes,
         cell_radius_m: radius,
         height_m: top - bottom,
         number_density_per_m3: layout.n_tubes as f64 / volume,
-        packing: measure(&engine, &layout, volume),
+        packing: measure(engine, layout, volume),
         tube_void_ratio: layout.tube_void_ratio(),
         orientation: orientation_stats(&axes, DVec3::Z),
         abs_cos_pdf: abs_cos_pdf(&axes, DVec3::Z, 10),
@@ -635,9 +679,9 @@ pub fn settle_poses(
         dt_s: engine.dt(),
         kinetic_energy_ratio: ke_ratio,
         unbalanced_force_ratio: ufr,
-        wall_time_s: wall_before + started.elapsed().as_secs_f64(),
+        wall_time_s,
     };
-    Ok(RunEnd::Finished(Settled { sample, summary }))
+    Settled { sample, summary }
 }
 
 /// Regular checkpoints of a settling: at most this much wall time of relaxation is lost to a kill.
