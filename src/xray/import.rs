@@ -496,54 +496,9 @@ pub fn import_shells(
             .collect()
     };
     let sectors = sectors_of(&poses);
-    // Every tube's world vertices, for the cell.
-    let vertices = |t: usize| {
-        sectors[t * per_tube..(t + 1) * per_tube]
-            .iter()
-            .flat_map(|&(x, q)| body.shape.vertices.iter().map(move |v| x + q * *v))
-    };
     let n = detections.len();
-    let centre = cfg.cell.centre.unwrap_or_else(|| {
-        let pts: Vec<[f64; 2]> = (0..n).flat_map(vertices).map(|p| [p.x, p.y]).collect();
-        enclosing_circle(&pts).0
-    });
-    let reach_xy = |t: usize| {
-        vertices(t)
-            .map(|p| (p.x - centre[0]).hypot(p.y - centre[1]) + r)
-            .fold(0.0, f64::max)
-    };
-    let lowest = |t: usize| vertices(t).map(|p| p.z - r).fold(f64::INFINITY, f64::min);
-    let gap = cfg.cell.gap;
-    let radius = match cfg.cell.diameter {
-        None => (0..n).map(reach_xy).fold(0.0, f64::max) + gap,
-        Some(d) => {
-            for (t, det) in detections.iter().enumerate() {
-                let reach = reach_xy(t);
-                if reach > d / 2.0 + cfg.import.max_overlap {
-                    return Err(format!(
-                        "cell.diameter = {d} m cuts shell {}: it reaches {reach:.6} m from the cell axis ({}, {}) m",
-                        det.id, centre[0], centre[1]
-                    ));
-                }
-            }
-            d / 2.0
-        }
-    };
-    let bottom = match cfg.cell.bottom {
-        None => (0..n).map(lowest).fold(f64::INFINITY, f64::min) - gap,
-        Some(b) => {
-            for (t, det) in detections.iter().enumerate() {
-                let low = lowest(t);
-                if low < b - cfg.import.max_overlap {
-                    return Err(format!(
-                        "cell.bottom = {b} m cuts shell {}: its lowest point is at {low:.6} m",
-                        det.id
-                    ));
-                }
-            }
-            b
-        }
-    };
+    let (centre, radius, bottom) =
+        fit_cell(cfg, detections, &sectors, per_tube, &body.shape.vertices)?;
     let shift = DVec3::new(-centre[0], -centre[1], 0.0);
     let shape = body
         .shape
@@ -614,27 +569,7 @@ pub fn import_shells(
         .collect();
     let (after, _, _) = deepest_overlap(&shape, reach, &after_sectors, per_tube);
     let axis_in_body = body.body_to_reference.inverse() * DVec3::Z;
-    let motions: Vec<TubeMotion> = detections
-        .iter()
-        .enumerate()
-        .map(|(t, d)| {
-            let s = &after_sectors[t * per_tube..(t + 1) * per_tube];
-            let c = s.iter().map(|b| b.0).sum::<DVec3>() / per_tube as f64;
-            let axis = s
-                .iter()
-                .map(|b| b.1 * axis_in_body)
-                .sum::<DVec3>()
-                .normalize();
-            let turn = s[0].1 * sectors[t * per_tube].1.inverse();
-            TubeMotion {
-                shell: d.id,
-                centre: c,
-                axis,
-                displacement_m: (c - d.centre).length(),
-                rotation_deg: (2.0 * turn.w.abs().min(1.0).acos()).to_degrees(),
-            }
-        })
-        .collect();
+    let motions = tube_motions(detections, &sectors, &after_sectors, per_tube, axis_in_body);
     let disp: Vec<f64> = motions.iter().map(|m| m.displacement_m).collect();
     let rot: Vec<f64> = motions.iter().map(|m| m.rotation_deg).collect();
     let summary = ImportSummary {
@@ -672,6 +607,100 @@ pub fn import_shells(
         write_motions(&dir.join("tubes.csv"), &motions)?;
     }
     Ok((sample, summary, motions))
+}
+
+/// The cell around the detected tubes at `sectors` (per tube, its `per_tube` sectors' poses;
+/// `sector_vertices`: a sector's core vertices): its axis (x, y), radius and floor, each the config's if given (refused if it
+/// cuts a tube by more than import.max_overlap), else fitted around the tubes with cell.gap to spare.
+fn fit_cell(
+    cfg: &ImportConfig,
+    detections: &[Detection],
+    sectors: &[(DVec3, DQuat)],
+    per_tube: usize,
+    sector_vertices: &[DVec3],
+) -> Result<([f64; 2], f64, f64), String> {
+    let n = detections.len();
+    let r = cfg.tube.sphere_radius;
+    // Every tube's world vertices, for the cell.
+    let vertices = |t: usize| {
+        sectors[t * per_tube..(t + 1) * per_tube]
+            .iter()
+            .flat_map(|&(x, q)| sector_vertices.iter().map(move |v| x + q * *v))
+    };
+    let centre = cfg.cell.centre.unwrap_or_else(|| {
+        let pts: Vec<[f64; 2]> = (0..n).flat_map(vertices).map(|p| [p.x, p.y]).collect();
+        enclosing_circle(&pts).0
+    });
+    let reach_xy = |t: usize| {
+        vertices(t)
+            .map(|p| (p.x - centre[0]).hypot(p.y - centre[1]) + r)
+            .fold(0.0, f64::max)
+    };
+    let lowest = |t: usize| vertices(t).map(|p| p.z - r).fold(f64::INFINITY, f64::min);
+    let gap = cfg.cell.gap;
+    let radius = match cfg.cell.diameter {
+        None => (0..n).map(reach_xy).fold(0.0, f64::max) + gap,
+        Some(d) => {
+            for (t, det) in detections.iter().enumerate() {
+                let reach = reach_xy(t);
+                if reach > d / 2.0 + cfg.import.max_overlap {
+                    return Err(format!(
+                        "cell.diameter = {d} m cuts shell {}: it reaches {reach:.6} m from the cell axis ({}, {}) m",
+                        det.id, centre[0], centre[1]
+                    ));
+                }
+            }
+            d / 2.0
+        }
+    };
+    let bottom = match cfg.cell.bottom {
+        None => (0..n).map(lowest).fold(f64::INFINITY, f64::min) - gap,
+        Some(b) => {
+            for (t, det) in detections.iter().enumerate() {
+                let low = lowest(t);
+                if low < b - cfg.import.max_overlap {
+                    return Err(format!(
+                        "cell.bottom = {b} m cuts shell {}: its lowest point is at {low:.6} m",
+                        det.id
+                    ));
+                }
+            }
+            b
+        }
+    };
+    Ok((centre, radius, bottom))
+}
+
+/// How far each tube moved and turned from its detected pose (`before`: its `per_tube` sectors' poses)
+/// to the settled one (`after`); `axis_in_body`: the tube axis in a sector's body frame.
+fn tube_motions(
+    detections: &[Detection],
+    before: &[(DVec3, DQuat)],
+    after: &[(DVec3, DQuat)],
+    per_tube: usize,
+    axis_in_body: DVec3,
+) -> Vec<TubeMotion> {
+    detections
+        .iter()
+        .enumerate()
+        .map(|(t, d)| {
+            let s = &after[t * per_tube..(t + 1) * per_tube];
+            let c = s.iter().map(|b| b.0).sum::<DVec3>() / per_tube as f64;
+            let axis = s
+                .iter()
+                .map(|b| b.1 * axis_in_body)
+                .sum::<DVec3>()
+                .normalize();
+            let turn = s[0].1 * before[t * per_tube].1.inverse();
+            TubeMotion {
+                shell: d.id,
+                centre: c,
+                axis,
+                displacement_m: (c - d.centre).length(),
+                rotation_deg: (2.0 * turn.w.abs().min(1.0).acos()).to_degrees(),
+            }
+        })
+        .collect()
 }
 
 /// Writes tubes.csv: per tube its shell id, final centre (detections' frame) and axis (the detections

@@ -155,6 +155,43 @@ struct Test<'a> {
     target_strain: f64,
 }
 
+/// The progress, CSV and rows of a test resumed from its checkpoint in `out`, with `engine` put back in
+/// the checkpoint's state. Refused when the checkpoint is not of this config and sample, or when the
+/// config extends a finished run by an unload.
+fn resumed_progress(
+    cfg: &OedometerConfig,
+    sample: &Sample,
+    out: &Path,
+    csv_path: &Path,
+    engine: &mut Engine,
+) -> Result<(Progress, CsvSeries, Vec<OedometerRow>), RunError> {
+    let o = &cfg.oedometer;
+    let checkpoint_path = checkpoint_in(out).ok_or_else(|| {
+        RunError::input(
+            out.join(CHECKPOINT_FILE),
+            "no checkpoint to resume from: run without --resume to start the test",
+        )
+    })?;
+    let cp = read_checkpoint(&checkpoint_path)?;
+    let bad = |e: String| RunError::input(&checkpoint_path, e);
+    cp.check(cfg, sample, csv_path).map_err(bad)?;
+    // A finished run (phase past the last one) resumes to nothing: its summary and figures are
+    // written again from the final checkpoint, so that a run killed between that checkpoint
+    // and its summary is completed. Appended phases continue it.
+    let phase = cp.progress.control.phase;
+    if phase < o.phases.len()
+        && phase == cp.config.oedometer.phases.len()
+        && matches!(o.phases[phase], Phase::Unload { .. })
+    {
+        return Err(RunError::Config(format!(
+            "oedometer.phases[{phase}]: a finished run cannot be extended by an unload (its reversal was not recorded); append a load or hold phase first"
+        )));
+    }
+    engine.restore(&cp.state).map_err(|e| bad(e.to_string()))?;
+    let csv = CsvSeries::resume(csv_path, cp.progress.csv_bytes, OedometerRow::COLUMNS)?;
+    Ok((cp.progress, csv, read_series(csv_path)?))
+}
+
 impl<'a> Test<'a> {
     /// The test of `cfg` on `sample` in `out`: from its checkpoint with `opts.resume`, else from the
     /// sample at time 0.
@@ -177,30 +214,7 @@ impl<'a> Test<'a> {
         ensure_dir(out)?;
         let csv_path = out.join("oedometer.csv");
         let (mut progress, csv, history) = if opts.resume {
-            let checkpoint_path = checkpoint_in(out).ok_or_else(|| {
-                RunError::input(
-                    out.join(CHECKPOINT_FILE),
-                    "no checkpoint to resume from: run without --resume to start the test",
-                )
-            })?;
-            let cp = read_checkpoint(&checkpoint_path)?;
-            let bad = |e: String| RunError::input(&checkpoint_path, e);
-            cp.check(cfg, sample, &csv_path).map_err(bad)?;
-            // A finished run (phase past the last one) resumes to nothing: its summary and figures are
-            // written again from the final checkpoint, so that a run killed between that checkpoint
-            // and its summary is completed. Appended phases continue it.
-            let phase = cp.progress.control.phase;
-            if phase < o.phases.len()
-                && phase == cp.config.oedometer.phases.len()
-                && matches!(o.phases[phase], Phase::Unload { .. })
-            {
-                return Err(RunError::Config(format!(
-                    "oedometer.phases[{phase}]: a finished run cannot be extended by an unload (its reversal was not recorded); append a load or hold phase first"
-                )));
-            }
-            engine.restore(&cp.state).map_err(|e| bad(e.to_string()))?;
-            let csv = CsvSeries::resume(&csv_path, cp.progress.csv_bytes, OedometerRow::COLUMNS)?;
-            (cp.progress, csv, read_series(&csv_path)?)
+            resumed_progress(cfg, sample, out, &csv_path, &mut engine)?
         } else {
             let progress = Progress {
                 control: Control::start(o),
