@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # The main job's run directory kept in the repository (runs/paper-2000), compressed, so that a run split
-# over working sessions on machines that are not kept goes on exactly where the last part stopped.
+# into parts (a batch scheduler's time limit, a laptop closed, the next part on another machine) goes on
+# exactly where the last part stopped, and so that its final state can be unpacked to draw the figures
+# of docs/ again (runs/README.md).
 #
 #   scripts/paper-2000-state.sh unpack RUN   # runs/paper-2000 -> RUN, then:
 #   shellcrush oedometer --out RUN --threads 2 --resume --stop-after-minutes 140
-#   scripts/paper-2000-state.sh pack RUN     # RUN -> runs/paper-2000 (replaced whole), then commit it
+#   scripts/paper-2000-state.sh pack RUN     # RUN -> runs/paper-2000 (replaced whole)
 #
-# A third argument names another state folder runs/NAME, for the other long runs split over sessions (a
+# A third argument names another state folder runs/NAME, for the other long runs split into parts (a
 # `batch` output directory, say): `pack /tmp/s/sens runs/sensitivity-200`.
 #
 # Packed: every file of RUN but plots/ and vtk/ folders; files above 1 MB (the sample, link_strengths.csv) go
