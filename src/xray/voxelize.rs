@@ -16,6 +16,7 @@
 //! 5. salt-and-pepper noise: every voxel flipped with probability p.
 
 use super::BinaryVolume;
+use crate::engine::state::BodyState;
 use crate::geometry::{Face, SpheroPolyhedron};
 use crate::io::Sample;
 use crate::math::{DMat3, DVec3};
@@ -231,41 +232,7 @@ pub fn voxelize(
         let reach = radius * factor.max(1.0);
         let sectors: Vec<PlacedSector> = bodies
             .iter()
-            .map(|b| {
-                let rot = DMat3::from_quat(b.orientation);
-                let vertices: Vec<DVec3> = body
-                    .shape
-                    .vertices
-                    .iter()
-                    .map(|v| b.position + rot * *v)
-                    .collect();
-                let lo = vertices.iter().copied().fold(DVec3::INFINITY, DVec3::min) - reach;
-                let hi = vertices
-                    .iter()
-                    .copied()
-                    .fold(DVec3::NEG_INFINITY, DVec3::max)
-                    + reach;
-                let shape = SpheroPolyhedron {
-                    vertices,
-                    edges: body.shape.edges.clone(),
-                    faces: body
-                        .shape
-                        .faces
-                        .iter()
-                        .map(|f| Face {
-                            vertices: f.vertices.clone(),
-                            normal: rot * f.normal,
-                        })
-                        .collect(),
-                    radius,
-                };
-                PlacedSector {
-                    shape,
-                    lo,
-                    hi,
-                    wall,
-                }
-            })
+            .map(|b| placed_sector(b, &body.shape, reach, wall))
             .collect();
         let truth = TubeTruth {
             tube: t,
@@ -326,6 +293,47 @@ pub fn voxelize(
         add_noise(&mut volume, im.noise, opts.seed);
     }
     Ok((volume, tubes.into_iter().map(|(t, _)| t).collect()))
+}
+
+/// The sector `shape` (body frame) placed at body `b`, with its bounding box grown by `reach` and the
+/// wall scaling of its tube.
+fn placed_sector(
+    b: &BodyState,
+    shape: &SpheroPolyhedron,
+    reach: f64,
+    wall: Option<WallScale>,
+) -> PlacedSector {
+    let rot = DMat3::from_quat(b.orientation);
+    let vertices: Vec<DVec3> = shape
+        .vertices
+        .iter()
+        .map(|v| b.position + rot * *v)
+        .collect();
+    let lo = vertices.iter().copied().fold(DVec3::INFINITY, DVec3::min) - reach;
+    let hi = vertices
+        .iter()
+        .copied()
+        .fold(DVec3::NEG_INFINITY, DVec3::max)
+        + reach;
+    let placed = SpheroPolyhedron {
+        vertices,
+        edges: shape.edges.clone(),
+        faces: shape
+            .faces
+            .iter()
+            .map(|f| Face {
+                vertices: f.vertices.clone(),
+                normal: rot * f.normal,
+            })
+            .collect(),
+        radius: shape.radius,
+    };
+    PlacedSector {
+        shape: placed,
+        lo,
+        hi,
+        wall,
+    }
 }
 
 /// Index range of the voxel centres within [a, b] along one axis of `n` voxels from `o`.

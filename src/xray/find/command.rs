@@ -70,6 +70,54 @@ fn write_matches(path: &Path, matches: &[Match]) -> Result<(), String> {
     crate::io::write_text_atomic(path, &text).map_err(|e| e.to_string())
 }
 
+/// Writes OUT/orientation_pdf.csv and OUT/plots/orientation_pdf.{png,svg}: the pdf of |cos alpha| of
+/// the `detected` shells' axes, and the truth's where it was given.
+fn write_orientation_pdf(
+    out: &Path,
+    pdf: &[(f64, f64)],
+    truth_pdf: Option<&[(f64, f64)]>,
+    detected: usize,
+) -> Result<(), String> {
+    let mut text = String::from("abs_cos_alpha,pdf_detected");
+    text.push_str(if truth_pdf.is_some() {
+        ",pdf_truth\n"
+    } else {
+        "\n"
+    });
+    for (k, (x, p)) in pdf.iter().enumerate() {
+        let _ = write!(text, "{x},{p}");
+        if let Some(t) = truth_pdf {
+            let _ = write!(text, ",{}", t[k].1);
+        }
+        text.push('\n');
+    }
+    crate::io::write_text_atomic(&out.join("orientation_pdf.csv"), &text)
+        .map_err(|e| e.to_string())?;
+    let plots = out.join("plots");
+    crate::io::ensure_dir(&plots).map_err(|e| e.to_string())?;
+    let mut series = vec![Series {
+        label: "detected".into(),
+        points: pdf.to_vec(),
+        style: Style::Line,
+    }];
+    if let Some(t) = truth_pdf {
+        series.push(Series {
+            label: "truth (shells not cut by the boundary)".into(),
+            points: t.to_vec(),
+            style: Style::Dashed,
+        });
+    }
+    Figure {
+        title: format!("shell orientation: pdf of |cos alpha| ({detected} shells)"),
+        x_label: "|cos alpha| (0 horizontal, 1 vertical)".into(),
+        y_label: "pdf".into(),
+        series,
+        ..Figure::default()
+    }
+    .save(&plots.join("orientation_pdf"))?;
+    Ok(())
+}
+
 /// Runs `shellcrush find-shells`.
 pub fn find_shells_main(args: &FindShellsArgs) -> Result<(), String> {
     let cfg: FindConfig = crate::config::load(Some(&args.config)).map_err(|e| e.to_string())?;
@@ -111,46 +159,12 @@ pub fn find_shells_main(args: &FindShellsArgs) -> Result<(), String> {
             .collect();
         abs_cos_pdf(&axes, DVec3::Z, PDF_BINS)
     });
-    let mut text = String::from("abs_cos_alpha,pdf_detected");
-    text.push_str(if truth_pdf.is_some() {
-        ",pdf_truth\n"
-    } else {
-        "\n"
-    });
-    for (k, (x, p)) in pdf.iter().enumerate() {
-        let _ = write!(text, "{x},{p}");
-        if let Some(t) = &truth_pdf {
-            let _ = write!(text, ",{}", t[k].1);
-        }
-        text.push('\n');
-    }
-    crate::io::write_text_atomic(&args.out.join("orientation_pdf.csv"), &text)
-        .map_err(|e| e.to_string())?;
-    let plots = args.out.join("plots");
-    crate::io::ensure_dir(&plots).map_err(|e| e.to_string())?;
-    let mut series = vec![Series {
-        label: "detected".into(),
-        points: pdf.clone(),
-        style: Style::Line,
-    }];
-    if let Some(t) = &truth_pdf {
-        series.push(Series {
-            label: "truth (shells not cut by the boundary)".into(),
-            points: t.clone(),
-            style: Style::Dashed,
-        });
-    }
-    Figure {
-        title: format!(
-            "shell orientation: pdf of |cos alpha| ({} shells)",
-            result.detections.len()
-        ),
-        x_label: "|cos alpha| (0 horizontal, 1 vertical)".into(),
-        y_label: "pdf".into(),
-        series,
-        ..Figure::default()
-    }
-    .save(&plots.join("orientation_pdf"))?;
+    write_orientation_pdf(
+        &args.out,
+        &pdf,
+        truth_pdf.as_deref(),
+        result.detections.len(),
+    )?;
     if let Some((m, _)) = &comparison {
         write_matches(&args.out.join("matches.csv"), m)?;
     }
