@@ -7,10 +7,11 @@ use common::{assert_one_line_error, bin, sample_of};
 use serde_json::Value;
 use shellcrush::config::Model;
 use shellcrush::engine::Engine;
-use shellcrush::io::Sample;
 use shellcrush::io::sample::CellGeometry;
+use shellcrush::io::{Sample, read_compressed_or_json, write_compressed_atomic};
 use shellcrush::math::{DQuat, DVec3};
 use shellcrush::model::link_law::LinkStrength;
+use shellcrush::protocols::deposit::checkpoint::SETTLE_CHECKPOINT_FILE;
 use shellcrush::protocols::deposit::oedometer_shell;
 use shellcrush::protocols::oedometer::{self, OedometerConfig};
 use shellcrush::protocols::packing::tube_scene;
@@ -272,6 +273,24 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
             Box::new(|v| v["state"]["bodies"].as_array_mut().unwrap().truncate(5)),
             vec!["state has 5 bodies"],
         ),
+        // Values edited in a checkpoint whose checksum is made again: the clock against the step, and
+        // both against the CSV.
+        (
+            Box::new(|v| v["state"]["steps"] = Value::from(1_u64 << 62)),
+            vec!["state.steps = 4611686018427387904", "state.time"],
+        ),
+        (
+            Box::new(|v| v["state"]["time"] = Value::from(0.0)),
+            vec!["state.time = 0"],
+        ),
+        (
+            Box::new(|v| {
+                let s = &mut v["state"];
+                s["steps"] = Value::from(s["steps"].as_u64().unwrap() * 1000);
+                s["time"] = Value::from(s["time"].as_f64().unwrap() * 1000.0);
+            }),
+            vec!["state.steps = 300000", "oedometer.csv", "output_every"],
+        ),
     ];
     for (edit, needles) in cases {
         let mut v = good.clone();
@@ -297,6 +316,23 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
     let whole = std::fs::read(&cp).unwrap();
     std::fs::write(&cp, &whole[..whole.len() / 2]).unwrap();
     refused(&args, &[oedometer::CHECKPOINT_FILE, "cut or corrupt"]);
+    // A bit flipped anywhere (the zstd header, the record, the checksum), or a byte appended: the
+    // checksum refuses it.
+    let len = whole.len();
+    for at in [4, 40, len / 3, len / 2, len - 30, len - 1, len] {
+        let mut bad = whole.clone();
+        match bad.get_mut(at) {
+            Some(b) => *b ^= 0x10,
+            None => bad.push(0),
+        }
+        std::fs::write(&cp, &bad).unwrap();
+        refused(&args, &[oedometer::CHECKPOINT_FILE, "corrupt"]);
+        assert_eq!(
+            std::fs::read(out.join("oedometer.csv")).unwrap(),
+            csv,
+            "byte {at} spoiled: rows kept"
+        );
+    }
     // Resuming on another sample of the same size.
     common::write_checkpoint(&out, &good);
     let mut other = cell_sample();
@@ -314,6 +350,75 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
         ],
         &[oedometer::CHECKPOINT_FILE, "another sample"],
     );
+}
+
+/// A deposit's checkpoint with a bit flipped, cut short or edited is refused on resume, naming the file
+/// and the record, and the deposit writes no sample.
+#[test]
+fn bad_settle_checkpoints_are_refused_and_no_sample_is_written() {
+    let d = scratch("settle");
+    let out = d.join("deposit");
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/deposit-20.toml");
+    let args = |extra: &str| -> Vec<std::ffi::OsString> {
+        vec![
+            "deposit".into(),
+            cfg.clone().into(),
+            "--out".into(),
+            out.clone().into(),
+            extra.into(),
+        ]
+    };
+    let mut stop = args("--stop-after-steps");
+    stop.push("50".into());
+    common::assert_success(&bin().args(stop).output().unwrap());
+    let cp = out.join(SETTLE_CHECKPOINT_FILE);
+    let whole = std::fs::read(&cp).unwrap();
+    let good: Value = read_compressed_or_json(&cp).unwrap();
+    let resume = args("--resume");
+    let resume: Vec<&OsStr> = resume.iter().map(|a| a.as_os_str()).collect();
+    let refused_here = |needles: &[&str]| {
+        let mut n = needles.to_vec();
+        n.push(SETTLE_CHECKPOINT_FILE);
+        refused(&resume, &n);
+        assert!(!out.join("sample.json").exists(), "{needles:?}: a sample");
+    };
+    let len = whole.len();
+    for at in [4, len / 2, len - 1] {
+        let mut bad = whole.clone();
+        bad[at] ^= 0x01;
+        std::fs::write(&cp, &bad).unwrap();
+        refused_here(&["corrupt"]);
+    }
+    std::fs::write(&cp, &whole[..len / 2]).unwrap();
+    refused_here(&["corrupt"]);
+    let cases: Vec<(Box<dyn FnOnce(&mut Value)>, &[&str])> = vec![
+        (
+            Box::new(|v| v["state"]["steps"] = Value::from(1_u64 << 62)),
+            &["state.steps = 4611686018427387904"],
+        ),
+        (
+            Box::new(|v| v["state"]["time"] = Value::from(1e3)),
+            &["state.time"],
+        ),
+        (
+            Box::new(|v| v["poses"][3][0] = serde_json::json!([0.0, 0.0, 0.0, 0.0])),
+            &["poses[3]", "unit quaternion"],
+        ),
+        (
+            Box::new(|v| v["wall_time_s"] = Value::from(-1.0)),
+            &["wall_time_s"],
+        ),
+    ];
+    for (edit, needles) in cases {
+        let mut v = good.clone();
+        edit(&mut v);
+        write_compressed_atomic(&cp, &v).unwrap();
+        refused_here(needles);
+    }
+    // The checkpoint as it was written resumes.
+    std::fs::write(&cp, &whole).unwrap();
+    common::assert_success(&bin().args(&resume).output().unwrap());
+    assert!(out.join("sample.json").exists());
 }
 
 /// (command, config text, needles): each config is refused before any work.

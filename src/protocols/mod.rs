@@ -16,3 +16,20 @@ pub mod urc;
 
 pub use error::RunError;
 pub use run_options::{RunEnd, RunOptions};
+
+/// Checks a checkpoint's engine clock: its `state.time` is `state.steps` steps of `dt` from time 0
+/// (the DEM stage of a settling and the oedometer's compression both start there), within the
+/// rounding of the sum.
+pub(crate) fn check_resumed_clock(
+    state: &crate::engine::state::EngineState,
+    dt: f64,
+) -> Result<(), String> {
+    let expected = state.steps as f64 * dt;
+    if (state.time - expected).abs() > 1e-6 * expected + dt {
+        return Err(format!(
+            "state.steps = {} steps of {dt:e} s make {expected:e} s, not its state.time = {:e} s",
+            state.steps, state.time
+        ));
+    }
+    Ok(())
+}

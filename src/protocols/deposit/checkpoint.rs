@@ -10,8 +10,8 @@ use super::RapierSummary;
 use crate::engine::state::EngineState;
 use crate::io::{read_compressed_or_json, write_compressed_atomic};
 use crate::math::{DQuat, DVec3};
-use crate::protocols::RunError;
 use crate::protocols::difference::first_difference;
+use crate::protocols::{RunError, check_resumed_clock};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -123,10 +123,61 @@ impl SettleCheckpoint {
                 ),
             ));
         }
-        cp.state
-            .check()
-            .map_err(|e| RunError::input(&path, format!("state: {e}")))?;
+        cp.check_records().map_err(|e| {
+            RunError::input(
+                &path,
+                format!("{e}: the checkpoint was edited or is corrupt; run without --resume"),
+            )
+        })?;
         Ok(cp)
+    }
+
+    /// Checks the poses, velocities, wall time and engine state are numbers a settling writes.
+    fn check_records(&self) -> Result<(), String> {
+        if let Some(k) = self
+            .poses
+            .iter()
+            .position(|(q, x)| !(x.is_finite() && q.is_finite() && q.is_normalized()))
+        {
+            return Err(format!(
+                "poses[{k}] is not a finite position and unit quaternion"
+            ));
+        }
+        if let Some(k) = self.velocities.iter().position(|v| !v.is_finite()) {
+            return Err(format!("velocities[{k}] is not finite"));
+        }
+        if !(self.wall_time_s.is_finite() && self.wall_time_s >= 0.0) {
+            return Err(format!(
+                "wall_time_s = {} is not a time >= 0",
+                self.wall_time_s
+            ));
+        }
+        self.state.check().map_err(|e| format!("state: {e}"))
+    }
+
+    /// Checks the engine's step count against its time (`dt` the step), and its time against the settling's `max_time` (plus the check block after it); the
+    /// error names the checkpoint in `dir`.
+    pub fn check_steps(
+        &self,
+        dir: &Path,
+        dt: f64,
+        max_time: f64,
+        check_every: f64,
+    ) -> Result<(), RunError> {
+        let time = self.state.time;
+        let why = match check_resumed_clock(&self.state, dt) {
+            Err(why) => why,
+            Ok(()) if time > max_time + check_every + dt => {
+                format!("state.time = {time:e} s is beyond the settling's max_time = {max_time} s")
+            }
+            Ok(()) => return Ok(()),
+        };
+        Err(RunError::input(
+            dir.join(SETTLE_CHECKPOINT_FILE),
+            format!(
+                "{why}: the checkpoint was edited or is another settling's; run without --resume"
+            ),
+        ))
     }
 
     /// Removes the checkpoint in `dir`, once the settling's sample is written.

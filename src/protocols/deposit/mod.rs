@@ -541,7 +541,8 @@ pub fn settle_poses(
             .push(Wall::plane("lid", DVec3::Z * z, -DVec3::Z));
     }
     let mut engine = Engine::new(scene, params.clone())?;
-    if let Some(cp) = &resumed {
+    if let (Some(cp), Some(dir)) = (&resumed, checkpoint_dir) {
+        cp.check_steps(dir, engine.dt(), d.max_time, d.check_every)?;
         engine.restore(&cp.state)?;
     }
     let tube_mass = engine.bodies().mass[..n].iter().sum::<f64>();

@@ -10,8 +10,8 @@ use super::summary::UnloadRecord;
 use crate::engine::state::EngineState;
 use crate::io::{OedometerRow, Row, Sample};
 use crate::io::{read_compressed_or_json, write_compressed_atomic};
-use crate::protocols::RunError;
 use crate::protocols::difference::first_difference;
+use crate::protocols::{RunError, check_resumed_clock};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -84,9 +84,15 @@ pub(super) struct Checkpoint {
 }
 
 impl Checkpoint {
-    /// Checks the checkpoint against the run that resumes it (its config, sample and CSV); the error
-    /// names the first bad record.
-    pub fn check(&self, cfg: &OedometerConfig, sample: &Sample, csv: &Path) -> Result<(), String> {
+    /// Checks the checkpoint against the run that resumes it (its config, sample, CSV and step `dt`);
+    /// the error names the first bad record.
+    pub fn check(
+        &self,
+        cfg: &OedometerConfig,
+        sample: &Sample,
+        csv: &Path,
+        dt: f64,
+    ) -> Result<(), String> {
         if !extends(cfg, &self.config) {
             let at = config_difference(cfg, &self.config)
                 .map_or(String::new(), |(key, why)| format!(" at {key} ({why})"));
@@ -158,7 +164,58 @@ impl Checkpoint {
                 OedometerRow::COLUMNS.len()
             ));
         }
-        self.state.check().map_err(|e| format!("state: {e}"))
+        self.state.check().map_err(|e| format!("state: {e}"))?;
+        check_resumed_clock(&self.state, dt).map_err(|e| {
+            format!("{e}: the checkpoint was edited or is another run's; run without --resume")
+        })?;
+        self.check_steps(csv)
+    }
+
+    /// Checks that the engine's step follows the last row written (in oedometer.csv up to
+    /// `csv_bytes`, or buffered while seating) by at most `output_every` steps.
+    fn check_steps(&self, csv: &Path) -> Result<(), String> {
+        let seat_row = self.progress.seat_rows.last().map(|bits| {
+            let values: Vec<f64> = bits.iter().map(|&b| f64::from_bits(b)).collect();
+            OedometerRow::from_values(&values)
+        });
+        let last = match seat_row {
+            Some(row) => Some(row),
+            None => last_row(csv, self.progress.csv_bytes)?,
+        };
+        let (steps, every) = (self.state.steps, self.config.oedometer.output_every);
+        let (row_step, row_time) = last.map_or((0.0, 0.0), |r| (r.step, r.time_s));
+        if !(row_step <= steps as f64 && steps as f64 <= row_step + every as f64) {
+            return Err(format!(
+                "state.steps = {steps} but the last row of {} is at step {row_step} (a checkpoint follows it by at most output_every = {every} steps): the checkpoint was edited or is another run's; run without --resume",
+                csv.display()
+            ));
+        }
+        if !(row_time <= self.state.time) {
+            return Err(format!(
+                "state.time = {} s is before the last row of {} ({row_time} s): the checkpoint was edited or is another run's; run without --resume",
+                self.state.time,
+                csv.display()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The last row in the first `bytes` bytes of the oedometer.csv at `path`, if it has one.
+fn last_row(path: &Path, bytes: u64) -> Result<Option<OedometerRow>, String> {
+    let text = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let head = usize::try_from(bytes).map_or(&text[..], |n| &text[..n.min(text.len())]);
+    let head = String::from_utf8_lossy(head);
+    let Some(line) = head.lines().skip(1).last() else {
+        return Ok(None);
+    };
+    let values: Result<Vec<f64>, _> = line.split(',').map(str::parse).collect();
+    match values {
+        Ok(v) if v.len() == OedometerRow::COLUMNS.len() => Ok(Some(OedometerRow::from_values(&v))),
+        _ => Err(format!(
+            "the row of {} before progress.csv_bytes = {bytes} is not a whole row: the CSV or the checkpoint was edited; run without --resume",
+            path.display()
+        )),
     }
 }
 

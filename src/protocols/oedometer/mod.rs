@@ -185,7 +185,7 @@ impl<'a> Test<'a> {
             })?;
             let cp = read_checkpoint(&checkpoint_path)?;
             let bad = |e: String| RunError::input(&checkpoint_path, e);
-            cp.check(cfg, sample, &csv_path).map_err(bad)?;
+            cp.check(cfg, sample, &csv_path, engine.dt()).map_err(bad)?;
             // A finished run (phase past the last one) resumes to nothing: its summary and figures are
             // written again from the final checkpoint, so that a run killed between that checkpoint
             // and its summary is completed. Appended phases continue it.
