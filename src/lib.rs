@@ -7,7 +7,8 @@
 //! - [`protocols`]: single-shell tests that drive the engine's walls and observe its state;
 //! - [`calibrate`]: model parameters from measured single-shell tests; [`batch`]: parameter sweeps;
 //! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`], with
-//!   [`interrupt`] (a long run stopped by a signal checkpoints first).
+//!   [`interrupt`] (a long run stopped by a signal checkpoints first); [`memory`]: what fits this
+//!   machine's memory.
 
 // Validation writes `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -23,6 +24,7 @@ pub mod geometry;
 pub mod interrupt;
 pub mod io;
 pub mod math;
+pub mod memory;
 pub mod model;
 pub mod plot;
 pub mod protocols;

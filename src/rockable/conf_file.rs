@@ -317,7 +317,8 @@ fn block<T>(
     name: &str,
     parse: fn(&Tokens, &[Token]) -> Result<T, RockableError>,
 ) -> Result<Vec<T>, RockableError> {
-    let mut out = Vec::with_capacity(n);
+    // Each record takes at least one token: no more than the file's rest can follow.
+    let mut out = Vec::with_capacity(n.min(t.remaining()));
     for k in 0..n {
         let short = |t: &Tokens, at: usize| {
             t.error_at(

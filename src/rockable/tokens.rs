@@ -70,6 +70,11 @@ impl Tokens {
         Ok(Self::new(path, &text))
     }
 
+    /// How many tokens are left to read.
+    pub fn remaining(&self) -> usize {
+        self.tokens.len() - self.next
+    }
+
     /// The comments, each from its `#` to the end of its line.
     pub fn comments(&self) -> &[Token] {
         &self.comments

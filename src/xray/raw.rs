@@ -100,8 +100,7 @@ pub fn read_raw(path: &Path) -> Result<BinaryVolume, String> {
             )));
         }
     };
-    let origin = DVec3::from_array(h.origin_m);
-    let mut volume = BinaryVolume::new(h.dims, h.voxel_size_m, origin).map_err(bad)?;
+    let voxels = BinaryVolume::voxel_count(h.dims).map_err(bad)?;
     let mut binarizer = Binarizer::new(h.threshold).map_err(bad)?;
     let data_path = raw_data_path(path);
     let bad_data = |msg: String| format!("volume data {}: {msg}", data_path.display());
@@ -109,13 +108,16 @@ pub fn read_raw(path: &Path) -> Result<BinaryVolume, String> {
         .map_err(|e| format!("cannot read volume data {}: {e}", data_path.display()))?;
     let found = file.metadata().map_err(|e| bad_data(e.to_string()))?.len();
     let [nx, ny, nz] = h.dims;
-    let expected = (nx * ny * nz * bytes_per_voxel) as u64;
+    let expected = (voxels * bytes_per_voxel) as u64;
     if found != expected {
         return Err(bad_data(format!(
             "expected {expected} bytes ({nx} x {ny} x {nz} voxels of {}), found {found}: the header's dims or dtype do not match the data",
             h.dtype
         )));
     }
+    // Allocated once the data are known to hold it.
+    let origin = DVec3::from_array(h.origin_m);
+    let mut volume = BinaryVolume::new(h.dims, h.voxel_size_m, origin).map_err(bad)?;
     // Slice by slice, so a u16 volume never sits in memory as grey values.
     let mut reader = BufReader::new(file);
     let mut buf = vec![0u8; volume.slice_len() * bytes_per_voxel];

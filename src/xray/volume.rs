@@ -41,7 +41,8 @@ impl BinaryVolume {
         })
     }
 
-    /// nx ny nz, checked: every dimension at least 1 and at most [`MAX_VOXELS`] voxels in all.
+    /// nx ny nz, checked: every dimension at least 1, at most [`MAX_VOXELS`] voxels in all, and the
+    /// volume with its blurred copy within this machine's memory.
     pub fn voxel_count(dims: [usize; 3]) -> Result<usize, String> {
         let [nx, ny, nz] = dims;
         if dims.contains(&0) {
@@ -56,6 +57,10 @@ impl BinaryVolume {
                 format!(
                     "dims {nx} x {ny} x {nz} exceed {MAX_VOXELS} voxels: use a larger voxel or a smaller box"
                 )
+            })
+            .and_then(|n| {
+                crate::memory::fits(&format!("dims {nx} x {ny} x {nz}"), n as u64, 2, "voxels")
+                    .map(|()| n)
             })
     }
 

@@ -165,6 +165,12 @@ impl VoxelizeOptions {
                 im.blur_sigma
             ));
         }
+        crate::memory::fits(
+            "--dents",
+            im.dents as u64,
+            std::mem::size_of::<Dent>() as u64,
+            "dents",
+        )?;
         if im.dents > 0 && !(im.dent_radius.is_finite() && im.dent_radius > 0.0) {
             return Err(format!(
                 "--dent-radius {} must be a positive size in m",

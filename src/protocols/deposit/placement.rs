@@ -80,7 +80,8 @@ pub fn cylindrical_grid(
     }
     let mut layer = vec![DVec3::ZERO];
     let mut k = 1;
-    while k as f64 * spacing <= max_ring {
+    // Rings past the first `count` nodes would hold none of them.
+    while k as f64 * spacing <= max_ring && layer.len() < count {
         let rho = k as f64 * spacing;
         let n = (PI / (spacing / (2.0 * rho)).min(1.0).asin()).floor() as usize;
         for j in 0..n {
