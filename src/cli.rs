@@ -1,7 +1,7 @@
 //! Command-line interface.
 
 use crate::bench;
-use crate::config::load;
+use crate::config::{flags, load};
 use crate::io::Sample;
 use crate::io::check_output_dir;
 use crate::io::run_record::RunClock;
@@ -9,6 +9,7 @@ use crate::io::status::{ProgressMode, set_progress_mode};
 use crate::protocols::single_shell::TestSummary;
 use crate::protocols::{RunEnd, RunOptions, deposit, oedometer, shear, urc};
 use crate::rockable;
+use clap::error::{ContextKind, ErrorKind};
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 use std::io::IsTerminal;
@@ -100,10 +101,10 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         thread_counts: Vec<usize>,
         /// Steps per timed repeat (default: per scene, about a second of one core).
-        #[arg(long)]
+        #[arg(long, value_parser = flags::count::<u64>)]
         steps: Option<u64>,
         /// Timed repeats (the median is reported).
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, value_parser = flags::count::<usize>)]
         repeats: usize,
         /// Untimed steps before the timing.
         #[arg(long, default_value_t = 200)]
@@ -148,11 +149,11 @@ enum Command {
         #[arg(long)]
         oedometer: bool,
         /// With --oedometer: a native snapshot (conf file) every this much strain.
-        #[arg(long, default_value_t = 0.01, requires = "oedometer")]
+        #[arg(long, default_value_t = 0.01, requires = "oedometer", value_parser = flags::positive)]
         snapshot_strain: f64,
         /// End time of the native run, s (default: the URC's travel for a URC sample, else 0.05 s; with
         /// --oedometer the programme's final strain sets it).
-        #[arg(long, conflicts_with = "oedometer")]
+        #[arg(long, conflicts_with = "oedometer", value_parser = flags::positive)]
         tmax: Option<f64>,
         /// Output directory.
         #[arg(long)]
@@ -169,7 +170,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Fail (exit 1) when the peak forces differ by more than this fraction.
-        #[arg(long)]
+        #[arg(long, value_parser = flags::non_negative)]
         max_peak_difference: Option<f64>,
     },
     /// Calibrates the link parameters on measured single-shell tests (the paper's section 3): Weibull fits of
@@ -200,16 +201,16 @@ enum Command {
         #[arg(long)]
         run: Option<PathBuf>,
         /// Initial void ratio e0 (without --run).
-        #[arg(long)]
+        #[arg(long, value_parser = flags::positive)]
         e0: Option<f64>,
         /// Tube-scale void ratio E0 (without --run; default: the paper's 17 mm shell, nominal).
-        #[arg(long)]
+        #[arg(long, value_parser = flags::positive)]
         tube_void_ratio: Option<f64>,
         /// Slope of b vs strain (default: fitted with --run, else the paper's 2).
-        #[arg(long)]
+        #[arg(long, value_parser = flags::positive)]
         slope: Option<f64>,
         /// Largest strain (without --run).
-        #[arg(long, default_value_t = 0.7)]
+        #[arg(long, default_value_t = 0.7, value_parser = flags::positive)]
         max_strain: f64,
         /// Output CSV (without --run; default: standard output).
         #[arg(long)]
@@ -228,12 +229,12 @@ struct SplitArgs {
     resume: bool,
     /// Stop after this many steps in total, writing a checkpoint (the deposit counts its DEM steps,
     /// the oedometer those of the compression; to split a run and resume it later).
-    #[arg(long)]
+    #[arg(long, value_parser = flags::count::<u64>)]
     stop_after_steps: Option<u64>,
     /// Stop after this many minutes of wall time in this invocation (counted from its start; the
     /// oedometer's built-in deposit stops too), writing a checkpoint (for a session or a batch job
     /// with a time limit; the outputs do not depend on where it stops).
-    #[arg(long, value_name = "MINUTES")]
+    #[arg(long, value_name = "MINUTES", value_parser = flags::positive)]
     stop_after_minutes: Option<f64>,
 }
 
@@ -251,9 +252,10 @@ impl SplitArgs {
     }
 }
 
-/// Runs the CLI; returns the one-line error to print on failure.
+/// Runs the CLI; returns the one-line error to print on failure (for a command line clap refuses, the
+/// line and clap's usage line).
 pub fn run() -> Result<(), String> {
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().map_err(clap_error)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if cli.threads > MAX_THREADS_PER_CORE * cores {
         return Err(format!(
@@ -270,6 +272,62 @@ pub fn run() -> Result<(), String> {
         .build()
         .map_err(|e| e.to_string())?;
     pool.install(|| run_command(cli))
+}
+
+/// clap's error in the form of the others: what is wrong and how to fix it on the first line (clap's
+/// tip, else the command's --help), then clap's usage line. Help and version are printed as clap
+/// prints them.
+fn clap_error(e: clap::Error) -> String {
+    if !e.use_stderr() {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines.next().unwrap_or_default();
+    let what = first.strip_prefix("error: ").unwrap_or(first);
+    let rest: Vec<&str> = lines.collect();
+    let trailer = |l: &&str| {
+        ["tip:", "Usage:", "For more information"]
+            .iter()
+            .any(|p| l.starts_with(p))
+    };
+    // The arguments clap lists under its first line (those missing).
+    let listed: Vec<&str> = rest.iter().take_while(|l| !trailer(l)).copied().collect();
+    let usage = rest.iter().find(|l| l.starts_with("Usage:"));
+    let command: Vec<&str> = usage
+        .map_or("Usage: shellcrush", |u| u)
+        .split_whitespace()
+        .skip(1)
+        .take_while(|w| !w.starts_with(['-', '<', '[']))
+        .collect();
+    let help = format!("see `{} --help`", command.join(" "));
+    let fix = match e.kind() {
+        // The value parser's message says what the value must be.
+        ErrorKind::ValueValidation => None,
+        ErrorKind::UnknownArgument
+            if e.get(ContextKind::InvalidArg)
+                .is_some_and(|a| a.to_string().parse::<f64>().is_ok()) =>
+        {
+            Some(format!("a negative value is given as --flag=-1; {help}"))
+        }
+        _ => Some(
+            rest.iter()
+                .filter_map(|l| l.strip_prefix("tip: "))
+                .find(|tip| tip.contains("similar"))
+                .map_or(help, str::to_string),
+        ),
+    };
+    let mut line = what.to_string();
+    if !listed.is_empty() {
+        line = format!("{line} {}", listed.join(", "));
+    }
+    if let Some(fix) = fix {
+        line = format!("{line}; {fix}");
+    }
+    match usage {
+        Some(usage) => format!("{line}\n{usage}"),
+        None => line,
+    }
 }
 
 /// Runs one parsed command.

@@ -249,6 +249,56 @@ pub fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
     })
 }
 
+/// The fastest plate a test takes, m/s: faster is an impact, not a quasi-static test (the paper's
+/// plates move at 0.01 to 0.5 m/s).
+pub const MAX_PLATE_VELOCITY: f64 = 10.0;
+
+/// Requires a plate velocity in (0, [`MAX_PLATE_VELOCITY`]] m/s.
+pub fn plate_velocity(name: &str, v: f64) -> Result<(), String> {
+    positive(name, v, "m/s")?;
+    check(v <= MAX_PLATE_VELOCITY, || {
+        format!(
+            "{name} = {v} m/s is beyond {MAX_PLATE_VELOCITY} m/s, an impact rather than a quasi-static test: velocities are in m/s"
+        )
+    })
+}
+
+/// Value parsers of numeric command-line flags: the checks of config keys, the flag named by clap's
+/// error (`invalid value 'nan' for '--tmax <TMAX>': must be a finite number > 0`).
+pub mod flags {
+    fn number(s: &str) -> Result<f64, String> {
+        s.trim()
+            .parse()
+            .map_err(|_| format!("'{s}' is not a number"))
+    }
+
+    /// A finite number > 0.
+    pub fn positive(s: &str) -> Result<f64, String> {
+        let v = number(s)?;
+        super::check(v.is_finite() && v > 0.0, || {
+            "must be a finite number > 0".into()
+        })?;
+        Ok(v)
+    }
+
+    /// A finite number >= 0.
+    pub fn non_negative(s: &str) -> Result<f64, String> {
+        let v = number(s)?;
+        super::check(v.is_finite() && v >= 0.0, || {
+            "must be a finite number >= 0".into()
+        })?;
+        Ok(v)
+    }
+
+    /// A whole number >= 1.
+    pub fn count<T: std::str::FromStr + PartialOrd + From<u8>>(s: &str) -> Result<T, String> {
+        match s.trim().parse::<T>() {
+            Ok(n) if n >= T::from(1) => Ok(n),
+            _ => Err("must be a whole number >= 1".into()),
+        }
+    }
+}
+
 impl ContactConfig {
     fn law(&self, name: &str) -> Result<ContactLaw, String> {
         positive(&format!("{name}.kn"), self.kn, "N/m")?;

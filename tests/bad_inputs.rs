@@ -148,6 +148,29 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             Box::new(|v| v["cell"]["radius"] = Value::from(-0.1)),
             vec!["cell radius"],
         ),
+        // Tube 0's sectors given tube 1's poses: the two tubes in one place.
+        (
+            "overlap.json",
+            Box::new(|v| {
+                let bodies = v["state"]["bodies"].as_array_mut().unwrap();
+                let n = bodies.len() / 4;
+                for k in 0..n {
+                    bodies[k] = bodies[n + k].clone();
+                }
+            }),
+            vec!["tubes 0 and 1 overlap", "import-shells"],
+        ),
+        // The tube's diameter grown: its sectors reach into the next tubes (blamed on the sample).
+        (
+            "diameter.json",
+            Box::new(|v| v["tube"]["outer_diameter"] = Value::from(0.1)),
+            vec!["reaches beyond the cell", "[tube]"],
+        ),
+        (
+            "millimetres.json",
+            Box::new(|v| v["tube"]["length"] = Value::from(17.0)),
+            vec!["tube.length", "metres"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let p = spoiled(&d, name, &good, edit);
@@ -538,6 +561,53 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
         &["engine.cundall_damping"],
     ),
     ("oedometer", "[links]\nq = 0.0\n", &["links.q"]),
+    // Sizes that drive an allocation: refused with the largest value that fits.
+    (
+        "deposit",
+        "[packing]\ntubes = 1000000000000\n",
+        &["packing.tubes", "at most"],
+    ),
+    (
+        "deposit",
+        "[cell]\ndiameter = 1e308\n",
+        &["cell.diameter", "metres"],
+    ),
+    (
+        "urc",
+        "[tube]\nn_circ = 100000000\nn_axial = 100000000\nsphere_radius = 1e-30\n",
+        &["tube.n_circ x tube.n_axial", "at most"],
+    ),
+    // Magnitudes and units no experiment has.
+    (
+        "urc",
+        "[tube]\nouter_diameter = 20.0\nlength = 20.0\nwall_thickness = 2.4\n",
+        &["tube.outer_diameter", "metres"],
+    ),
+    (
+        "shear",
+        "[tube]\nlength = 1e-7\n",
+        &["tube.length", "metres"],
+    ),
+    (
+        "urc",
+        "[tube]\ndensity = 2e6\n",
+        &["tube.density", "kg/m^3"],
+    ),
+    (
+        "urc",
+        "[urc]\nplate_velocity = 1e308\n",
+        &["urc.plate_velocity", "m/s"],
+    ),
+    (
+        "shear",
+        "[shear]\nvelocity = 1e308\n",
+        &["shear.velocity", "m/s"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nmax_plate_velocity = 50.0\n",
+        &["oedometer.max_plate_velocity", "m/s"],
+    ),
 ];
 
 #[test]
@@ -618,26 +688,20 @@ fn bad_files_of_the_other_parsers_are_refused() {
     let header = d.join("image.json");
     std::fs::write(&header, "{ \"dims\": [1, 2").unwrap();
     let find = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/find-shells.toml");
-    refused(
-        &[
-            os("find-shells"),
-            header.as_os_str(),
-            find.as_os_str(),
-            os("--out"),
-            d.join("f").as_os_str(),
-        ],
-        &["image.json"],
-    );
-    refused(
-        &[
-            os("find-shells"),
-            d.join("none.tif").as_os_str(),
-            find.as_os_str(),
-            os("--out"),
-            d.join("f").as_os_str(),
-        ],
-        &["none.tif"],
-    );
+    let find_shells = |image: &Path, needles: &[&str]| {
+        refused(
+            &[
+                os("find-shells"),
+                image.as_os_str(),
+                find.as_os_str(),
+                os("--out"),
+                d.join("f").as_os_str(),
+            ],
+            needles,
+        );
+    };
+    find_shells(&header, &["image.json"]);
+    find_shells(&d.join("none.tif"), &["none.tif"]);
     // A detections CSV with a word for a number.
     let det = d.join("detections.csv");
     std::fs::write(&det, "shell,cx,cy,cz,ax,ay,az\n0,0.1,0.2,zero,0,0,1\n").unwrap();
@@ -650,6 +714,51 @@ fn bad_files_of_the_other_parsers_are_refused() {
         ],
         &["detections.csv"],
     );
+    // Detections with a negative count, and with centres in millimetres.
+    for (rows, needles) in [
+        ("0,0.1,0.2,0.05,0,0,1,0.1,-3\n", &["n_zoi"][..]),
+        ("0,100.0,200.0,50.0,0,0,1,0.1,3\n", &["x_m", "metres"][..]),
+    ] {
+        std::fs::write(
+            &det,
+            format!("shell,x_m,y_m,z_m,axis_x,axis_y,axis_z,error,n_zoi\n{rows}"),
+        )
+        .unwrap();
+        let mut n = needles.to_vec();
+        n.push("detections.csv:2");
+        refused(
+            &[
+                os("import-shells"),
+                det.as_os_str(),
+                os("--out"),
+                d.join("i").as_os_str(),
+            ],
+            &n,
+        );
+        assert!(!d.join("i").exists(), "{rows}: an output");
+    }
+    // Counts announced beyond what a file holds or memory takes: a Rockable block, raw image dims.
+    let conf = d.join("conf1");
+    std::fs::write(
+        &conf,
+        "Rockable 29-01-2018\nt 0\nParticles 1000000000000000\n",
+    )
+    .unwrap();
+    refused(
+        &[
+            os("import-rockable"),
+            conf.as_os_str(),
+            os("--out"),
+            d.join("s.json").as_os_str(),
+        ],
+        &["conf1", "Particles 1000000000000000"],
+    );
+    std::fs::write(
+        &header,
+        r#"{"format": "shellcrush-volume", "version": 1, "dims": [100000, 100000, 100000], "voxel_size_m": 1e-3, "dtype": "u8"}"#,
+    )
+    .unwrap();
+    find_shells(&header, &["image.json", "dims 100000 x 100000 x 100000"]);
     // Measurement CSVs of the calibration: a word, and strengths all equal.
     for (name, rows) in [
         ("word.csv", "peak_force_n\n100\nstrong\n"),
@@ -677,6 +786,126 @@ fn bad_files_of_the_other_parsers_are_refused() {
         &[os("predict"), os("--run"), d.as_os_str()],
         &["summary.json"],
     );
+}
+
+/// Every numeric flag is checked as a config key is: refused in one line naming the flag, before any
+/// output is written.
+#[test]
+fn bad_numeric_flags_are_refused_naming_the_flag() {
+    let d = scratch("flags");
+    let sample = d.join("sample.json");
+    let mut later = cell_sample();
+    later.state.time = 1.0;
+    later.write(&sample).unwrap();
+    let find = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/find-shells.toml");
+    let (s, f, out) = (
+        sample.to_str().unwrap(),
+        find.to_str().unwrap(),
+        d.join("out"),
+    );
+    let o = out.to_str().unwrap();
+    let image = d.join("image.json");
+    let i = image.to_str().unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["export-rockable", s, "--tmax=-1", "--out", o],
+            &["--tmax", "> 0"],
+        ),
+        (
+            &["export-rockable", s, "--tmax", "nan", "--out", o],
+            &["--tmax"],
+        ),
+        (
+            &["export-rockable", s, "--tmax", "0.5", "--out", o],
+            &["--tmax 0.5 s", "sample's time 1 s"],
+        ),
+        (
+            &["find-shells", s, f, "--out", o, "--threshold", "nan"],
+            &["--threshold"],
+        ),
+        (
+            &["find-shells", s, f, "--out", o, "--voxel-size=-1"],
+            &["--voxel-size"],
+        ),
+        (
+            &["compare", o, o, "--max-peak-difference", "nan"],
+            &["--max-peak-difference"],
+        ),
+        (&["bench", "--steps", "0"], &["--steps", ">= 1"]),
+        (&["bench", "--repeats", "0"], &["--repeats", ">= 1"]),
+        (
+            &["deposit", "--out", o, "--stop-after-steps", "0"],
+            &["--stop-after-steps", ">= 1"],
+        ),
+        (
+            &["oedometer", "--out", o, "--stop-after-minutes", "nan"],
+            &["--stop-after-minutes"],
+        ),
+        (&["predict", "--e0", "nan"], &["--e0"]),
+        (
+            &[
+                "voxelize",
+                s,
+                "--voxel",
+                "1e-3",
+                "--out",
+                i,
+                "--dents",
+                "1000000000000000000",
+            ],
+            &["--dents", "at most"],
+        ),
+        (
+            &["synthetic-shells", "--sd-force=-1", "--out", o],
+            &["--sd-force"],
+        ),
+        (
+            &["synthetic-shells", "--mean-force", "nan", "--out", o],
+            &["--mean-force"],
+        ),
+        (
+            &["synthetic-shells", "--count", "100000000000000", "--out", o],
+            &["--count", "at most"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let args: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
+        refused(&args, needles);
+        assert!(!out.exists() && !image.exists(), "{args:?}: an output");
+    }
+}
+
+/// A command line clap refuses (an unknown or misspelt flag, a missing argument) exits 1 with what is
+/// wrong and the fix on the first line, then clap's usage line.
+#[test]
+fn bad_command_lines_say_what_is_wrong_and_the_fix_first() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["urc", "--outt", "x"],
+            &["'--outt'", "similar argument", "'--out'"],
+        ),
+        (&["urc", "--foo"], &["'--foo'", "shellcrush urc --help"]),
+        (
+            &["import-rockable"],
+            &["--out <OUT>", "<CONF>", "import-rockable --help"],
+        ),
+        (
+            &["predict", "--e0", "1", "--slope", "-1"],
+            &["'-1'", "--flag=-1"],
+        ),
+        (&["bogus"], &["'bogus'", "shellcrush --help"]),
+    ];
+    for (args, needles) in cases {
+        let out = bin().args(*args).output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 2, "{args:?}: {err}");
+        for n in *needles {
+            assert!(lines[0].contains(n), "{args:?}: '{}' lacks '{n}'", lines[0]);
+        }
+        assert!(lines[1].starts_with("Usage: shellcrush"), "{args:?}: {err}");
+    }
 }
 
 #[test]

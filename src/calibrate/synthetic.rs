@@ -34,6 +34,9 @@ pub struct SyntheticArgs {
     pub out: PathBuf,
 }
 
+/// Memory one shell takes while the CSV is made, bytes: its force and its row of text.
+const BYTES_PER_SHELL: u64 = 128;
+
 /// The CSV text: a commented header saying what the data are and how to redraw them, then one row per
 /// shell. Forces follow the Weibull law of the given mean and standard deviation; displacements an
 /// independent log-normal law of theirs (positive, with the given moments).
@@ -41,13 +44,17 @@ pub fn synthetic_csv(a: &SyntheticArgs) -> Result<String, String> {
     if a.count < 1 {
         return Err("--count must be >= 1".into());
     }
-    let law = WeibullLaw::from_mean_and_std_dev(a.mean_force, a.sd_force)?;
-    for (name, v) in [
-        ("--mean-displacement", a.mean_displacement),
-        ("--sd-displacement", a.sd_displacement),
+    crate::memory::fits("--count", a.count as u64, BYTES_PER_SHELL, "shells")?;
+    for (name, v, unit) in [
+        ("--mean-force", a.mean_force, "N"),
+        ("--sd-force", a.sd_force, "N"),
+        ("--mean-displacement", a.mean_displacement, "m"),
+        ("--sd-displacement", a.sd_displacement, "m"),
     ] {
-        crate::config::positive(name, v, "m")?;
+        crate::config::positive(name, v, unit)?;
     }
+    let law = WeibullLaw::from_mean_and_std_dev(a.mean_force, a.sd_force)
+        .map_err(|e| format!("--mean-force and --sd-force: {e}"))?;
     let s2 = (1.0 + (a.sd_displacement / a.mean_displacement).powi(2)).ln();
     let disp = LogNormal::new(a.mean_displacement.ln() - s2 / 2.0, s2.sqrt())
         .map_err(|e| e.to_string())?;

@@ -2,6 +2,7 @@
 
 pub mod features;
 pub mod mass_properties;
+pub mod overlap;
 pub mod sphero_polyhedron;
 pub mod tube;
 

@@ -5,6 +5,16 @@ use crate::math::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+/// The shortest tube dimension (diameter, length, wall) taken, m: below it a value is almost surely
+/// given in other units.
+pub const MIN_LENGTH: f64 = 1e-5;
+/// The longest tube dimension taken, m: above it a value is almost surely given in millimetres.
+pub const MAX_LENGTH: f64 = 1.0;
+/// The lightest tube material taken, kg/m^3 (foams and aerogels are lighter than 10).
+pub const MIN_DENSITY: f64 = 1.0;
+/// The densest tube material taken, kg/m^3 (osmium is 22,600).
+pub const MAX_DENSITY: f64 = 1e5;
+
 /// Dimensions and partition of one tube. All lengths in metres, density in kg/m^3.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -87,7 +97,9 @@ impl TubeGeometry {
         self.length / self.n_axial as f64
     }
 
-    /// Checks the dimensions; the error names the offending field and the fix.
+    /// Checks the dimensions (lengths within [[`MIN_LENGTH`], [`MAX_LENGTH`]], the density within
+    /// [[`MIN_DENSITY`], [`MAX_DENSITY`]], the sectors of one tube within memory); the error names the
+    /// offending field and the fix.
     pub fn validate(&self, prefix: &str) -> Result<(), String> {
         let f = |name: &str| format!("{prefix}{name}");
         for (name, v) in [
@@ -100,6 +112,25 @@ impl TubeGeometry {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{} = {v} must be a positive number", f(name)));
             }
+        }
+        for (name, v) in [
+            ("outer_diameter", self.outer_diameter),
+            ("length", self.length),
+            ("wall_thickness", self.wall_thickness),
+        ] {
+            if !(MIN_LENGTH..=MAX_LENGTH).contains(&v) {
+                return Err(format!(
+                    "{} = {v} m is outside [{MIN_LENGTH:e}, {MAX_LENGTH}] m: lengths are in metres (17 mm is 0.017)",
+                    f(name)
+                ));
+            }
+        }
+        if !(MIN_DENSITY..=MAX_DENSITY).contains(&self.density) {
+            return Err(format!(
+                "{} = {} kg/m^3 is outside [{MIN_DENSITY}, {MAX_DENSITY}] kg/m^3: densities are in kg/m^3 (the shells' 2000)",
+                f("density"),
+                self.density
+            ));
         }
         if self.n_circ < 3 {
             return Err(format!(
@@ -139,6 +170,13 @@ impl TubeGeometry {
                 self.sector_length() / 2.0
             ));
         }
+        let sectors = (self.n_circ as u64).saturating_mul(self.n_axial as u64);
+        crate::memory::fits(
+            &format!("{} x {}", f("n_circ"), f("n_axial")),
+            sectors,
+            crate::memory::BYTES_PER_SECTOR,
+            "sectors of one tube",
+        )?;
         // The inner vertices sit at distance r from both radial planes: the sector must be wide enough.
         let rho_in = self.inner_radius() + self.sphere_radius;
         if self.sphere_radius / rho_in >= (self.sector_angle() / 2.0).sin() {

@@ -12,7 +12,8 @@
 use super::{OutputError, write_json_atomic};
 use crate::engine::EngineState;
 use crate::geometry::TubeGeometry;
-use crate::math::DVec3;
+use crate::geometry::overlap::check_tubes_apart;
+use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -170,6 +171,17 @@ impl Sample {
             ));
         }
         self.state.check().map_err(|e| format!("state: {e}"))?;
+        // Sectors of their own mass properties (an imported native case) have their own body frames,
+        // not the tube's: their shapes are the engine's to place.
+        let shape = match self.sector_mass {
+            None => Some(
+                self.tube
+                    .sector_body()
+                    .map_err(|e| format!("tube: {e}"))?
+                    .shape,
+            ),
+            Some(_) => None,
+        };
         if let Some(c) = &self.cell {
             if !(c.radius > 0.0 && c.top > c.bottom) {
                 return Err(format!(
@@ -191,6 +203,21 @@ impl Sample {
                     c.top
                 ));
             }
+            // Their cores too, within the sphere radius a contact with a wall never reaches.
+            let core_inside =
+                |p: DVec3| p.truncate().length() <= c.radius && p.z >= c.bottom && p.z <= c.top;
+            let vertices = shape.iter().flat_map(|s| &s.vertices);
+            if let Some(i) = (0..self.state.bodies.len()).find(|&i| {
+                let b = &self.state.bodies[i];
+                vertices
+                    .clone()
+                    .any(|v| !core_inside(b.position + b.orientation * *v))
+            }) {
+                return Err(format!(
+                    "sector {i} reaches beyond the cell (radius {} m, z from {} to {} m) by more than its sphere radius: the sample's [tube] is not the one its sectors were placed with, or its cell is too small",
+                    c.radius, c.bottom, c.top
+                ));
+            }
         }
         for w in &self.walls {
             if !(w.point.is_finite()
@@ -208,7 +235,18 @@ impl Sample {
         {
             return Err("sector_mass: volume and inertia_per_mass must be positive".into());
         }
-        Ok(())
+        match shape {
+            Some(shape) => {
+                let sectors: Vec<(DVec3, DQuat)> = self
+                    .state
+                    .bodies
+                    .iter()
+                    .map(|b| (b.position, b.orientation))
+                    .collect();
+                check_tubes_apart(&shape, n, &sectors)
+            }
+            None => Ok(()),
+        }
     }
 
     /// A digest of the sample (FNV-1a over its JSON form), recorded by checkpoints so that a run is

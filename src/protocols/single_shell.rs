@@ -394,7 +394,8 @@ impl TestControl {
         } else {
             "velocity"
         };
-        positive(&name(velocity_key), self.velocity, "m/s").map_err(RunError::Config)?;
+        crate::config::plate_velocity(&name(velocity_key), self.velocity)
+            .map_err(RunError::Config)?;
         positive(&name("max_displacement"), self.max_displacement, "m")
             .map_err(RunError::Config)?;
         positive(&name("collapse_window"), self.collapse_window, "m").map_err(RunError::Config)?;

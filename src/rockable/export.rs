@@ -164,6 +164,12 @@ pub fn export(
         } else {
             case.t + 0.05
         });
+        if !(tmax > case.t) {
+            return Err(RunError::Config(format!(
+                "--tmax {tmax} s is not after the sample's time {} s: give a later end time",
+                case.t
+            )));
+        }
         Ok(Drive {
             tmax,
             inter_verlet: (tmax - case.t) / 100.0,

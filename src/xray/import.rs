@@ -14,15 +14,15 @@
 
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
 use crate::geometry::TubeGeometry;
+use crate::geometry::overlap::{deepest_overlap, overlap_hull};
 use crate::io::{Sample, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3, median};
 use crate::protocols::RunOptions;
 use crate::protocols::deposit::rapier_settle::Cell;
 use crate::protocols::deposit::{
-    DepositEngine, DepositParams, DepositSummary, SettleInput, oedometer_shell, settle_poses,
+    DepositEngine, DepositParams, DepositSummary, MAX_CELL_DIAMETER, SettleInput, oedometer_shell,
+    settle_poses,
 };
-use parry3d_f64::math::Pose;
-use parry3d_f64::shape::SharedShape;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -274,6 +274,15 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
             .iter()
             .map(|&(n, c)| number(n, c))
             .collect::<Result<_, _>>()?;
+        if let Some((&(name, _), x)) = value_cols[..3]
+            .iter()
+            .zip(&v)
+            .find(|(_, x)| x.abs() > MAX_CELL_DIAMETER)
+        {
+            return Err(format!(
+                "{file}:{line}: column '{name}': {x} m is more than {MAX_CELL_DIAMETER} m from the origin: lengths are in metres"
+            ));
+        }
         let mut spin = None;
         for &(n, c) in &optional {
             let x = number(n, c)?;
@@ -283,9 +292,9 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
                         "{file}:{line}: column 'error': {x} must be in [0, 1]"
                     ));
                 }
-                "n_zoi" if x.fract() != 0.0 => {
+                "n_zoi" if x.fract() != 0.0 || x < 0.0 => {
                     return Err(format!(
-                        "{file}:{line}: column 'n_zoi': {x} is not an integer"
+                        "{file}:{line}: column 'n_zoi': {x} is not a count (an integer >= 0)"
                     ));
                 }
                 "spin_deg" => spin = Some(x.to_radians()),
@@ -362,54 +371,6 @@ fn enclosing_circle(points: &[[f64; 2]]) -> ([f64; 2], f64) {
         }
     }
     c
-}
-
-/// The deepest overlap between sectors of two different tubes: (depth m, tube a, tube b), depth <= 0
-/// when none touch. `sectors` are (position, orientation) of the body frames, `per_tube` consecutive
-/// sectors a tube; `shape` is the sector in its body frame, in mm, `reach` its bounding radius (m).
-fn deepest_overlap(
-    shape: &SharedShape,
-    reach: f64,
-    sectors: &[(DVec3, DQuat)],
-    per_tube: usize,
-) -> (f64, usize, usize) {
-    const MM: f64 = 1e-3;
-    // Sectors sorted along x; pairs within 2 reach along x are candidates.
-    let mut order: Vec<usize> = (0..sectors.len()).collect();
-    order.sort_by(|&a, &b| sectors[a].0.x.total_cmp(&sectors[b].0.x));
-    let poses: Vec<Pose> = sectors
-        .iter()
-        .map(|&(x, q)| Pose::from_parts(x / MM, q))
-        .collect();
-    let mut best = (f64::NEG_INFINITY, 0, 0);
-    for (k, &i) in order.iter().enumerate() {
-        for &j in &order[k + 1..] {
-            if sectors[j].0.x - sectors[i].0.x > 2.0 * reach {
-                break;
-            }
-            let (ti, tj) = (i / per_tube, j / per_tube);
-            if ti == tj || (sectors[j].0 - sectors[i].0).length() > 2.0 * reach {
-                continue;
-            }
-            let pred = (-best.0).max(0.0) / MM;
-            if let Ok(Some(c)) = parry3d_f64::query::contact(
-                &poses[i],
-                shape.as_ref(),
-                &poses[j],
-                shape.as_ref(),
-                pred,
-            ) {
-                let depth = -c.dist * MM;
-                if depth > best.0 {
-                    best = (depth, ti.min(tj), ti.max(tj));
-                }
-            }
-        }
-    }
-    if best.0 == f64::NEG_INFINITY {
-        best.0 = 0.0;
-    }
-    best
 }
 
 /// How one tube moved while settling (a row of tubes.csv).
@@ -545,17 +506,7 @@ pub fn import_shells(
         }
     };
     let shift = DVec3::new(-centre[0], -centre[1], 0.0);
-    let shape = body
-        .shape
-        .to_parry(1e-3)
-        .ok_or("tube: degenerate sector hull")?;
-    let reach = body
-        .shape
-        .vertices
-        .iter()
-        .map(|v| v.length())
-        .fold(0.0, f64::max)
-        + r;
+    let (shape, reach) = overlap_hull(&body.shape).ok_or("tube: degenerate sector hull")?;
     let (before, a, b) = deepest_overlap(&shape, reach, &sectors, per_tube);
     let gross = cfg.import.gross_overlap_fraction * geom.wall_thickness;
     if before > gross {

@@ -103,6 +103,10 @@ impl Default for PackingConfig {
     }
 }
 
+/// The widest cell a deposit takes, m (the paper's is 0.35 m): a wider one is almost surely given in
+/// other units.
+pub const MAX_CELL_DIAMETER: f64 = 10.0;
+
 /// Which engine makes the fall.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -229,10 +233,23 @@ impl DepositConfig {
     pub fn validate(&self) -> Result<EngineParams, String> {
         let params = self.model().engine_params()?;
         positive("cell.diameter", self.cell.diameter, "m")?;
+        if self.cell.diameter > MAX_CELL_DIAMETER {
+            return Err(format!(
+                "cell.diameter = {} m is beyond {MAX_CELL_DIAMETER} m: lengths are in metres (the paper's cell is 0.35)",
+                self.cell.diameter
+            ));
+        }
         non_negative("cell.gap", self.cell.gap, "m")?;
         if self.packing.tubes == 0 {
             return Err("packing.tubes must be >= 1".into());
         }
+        let sectors_per_tube = self.tube.n_circ.saturating_mul(self.tube.n_axial) as u64;
+        crate::memory::fits(
+            "packing.tubes",
+            self.packing.tubes as u64,
+            sectors_per_tube.saturating_mul(crate::memory::BYTES_PER_SECTOR),
+            "tubes",
+        )?;
         let p = &self.packing;
         if !(p.tolerance_deg >= 0.0 && p.tolerance_deg <= 90.0) {
             return Err(format!(

@@ -3,7 +3,7 @@
 use crate::analysis::inertial_number::InertialNumber;
 use crate::config::{
     ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
-    positive,
+    plate_velocity, positive,
 };
 use crate::io::Sample;
 use crate::scene::StrengthScatter;
@@ -214,10 +214,10 @@ impl OedometerConfig {
             Model::new(&tube, &self.links, &self.contact, &self.engine).validate()?;
         }
         let o = &self.oedometer;
-        positive("oedometer.plate_velocity", o.plate_velocity, "m/s")?;
+        plate_velocity("oedometer.plate_velocity", o.plate_velocity)?;
         positive("oedometer.inertial_target", o.inertial_target, "-")?;
-        positive("oedometer.min_plate_velocity", o.min_plate_velocity, "m/s")?;
-        positive("oedometer.max_plate_velocity", o.max_plate_velocity, "m/s")?;
+        plate_velocity("oedometer.min_plate_velocity", o.min_plate_velocity)?;
+        plate_velocity("oedometer.max_plate_velocity", o.max_plate_velocity)?;
         if o.min_plate_velocity > o.max_plate_velocity {
             return Err("oedometer.min_plate_velocity must not exceed max_plate_velocity".into());
         }

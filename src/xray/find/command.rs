@@ -25,10 +25,10 @@ pub struct FindShellsArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Grey value at and above which a TIFF voxel is solid (needed unless the stack is binary).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::config::flags::non_negative)]
     pub threshold: Option<f64>,
     /// Voxel side of a TIFF stack, m (overrides the one the stack names).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::config::flags::positive)]
     pub voxel_size: Option<f64>,
     /// Truth CSV of a rendered image (written by voxelize): adds the comparison to the summary.
     #[arg(long)]
