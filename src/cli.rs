@@ -244,8 +244,8 @@ struct SplitArgs {
     #[arg(long, value_parser = flags::count::<u64>)]
     stop_after_steps: Option<u64>,
     /// Stop after this many minutes of wall time in this invocation (counted from its start; the
-    /// oedometer's built-in deposit stops too), writing a checkpoint (for a session or a batch job
-    /// with a time limit; the outputs do not depend on where it stops).
+    /// oedometer's built-in deposit stops too), writing a checkpoint: for a batch scheduler's time
+    /// limit or a laptop about to be closed (the outputs do not depend on where it stops).
     #[arg(long, value_name = "MINUTES", value_parser = flags::positive)]
     stop_after_minutes: Option<f64>,
 }
@@ -271,7 +271,7 @@ pub fn run() -> Result<(), String> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if cli.threads > MAX_THREADS_PER_CORE * cores {
         return Err(format!(
-            "--threads {} is more than {MAX_THREADS_PER_CORE} per core on this machine of {cores} cores: use at most {} (0 = all cores)",
+            "--threads {} is more than {MAX_THREADS_PER_CORE} per core of the {cores} cores available: use at most {} (0 = all cores)",
             cli.threads,
             MAX_THREADS_PER_CORE * cores
         ));

@@ -53,17 +53,7 @@ fn grid_placement_has_no_contacts() {
     assert!(reach > 0.0117 && reach < 0.0125, "bounding radius {reach}");
     let p = tube_scene(&cfg.tube, &poses, &mut uniform()).unwrap();
     let engine = Engine::new(p.scene, cfg.validate().unwrap()).unwrap();
-    // Sectors of different tubes within the skin of each other's bounding spheres: the placement is
-    // tight enough for their pairs to be examined, yet no feature pair touches.
-    let (b, skin) = (engine.bodies(), engine.params().skin);
-    let bounding = engine.shapes()[0].bounding_radius();
-    let listed = (0..b.len()).any(|i| {
-        (i + 1..b.len()).any(|j| {
-            b.cluster[i] != b.cluster[j]
-                && (b.position[i] - b.position[j]).length() < 2.0 * bounding + skin
-        })
-    });
-    assert!(listed, "close enough to be listed");
+    assert!(engine.neighbour_pairs() > 0, "close enough to be listed");
     assert!(
         engine.contacts().iter().all(|c| c.overlap <= 0.0),
         "no two tubes touch"

@@ -4,7 +4,6 @@
 //! pairs, as in sphero-polyhedral DEM (Rockable).
 
 pub mod bodies;
-pub mod contact_list;
 pub mod contacts;
 pub mod core;
 pub mod counters;
