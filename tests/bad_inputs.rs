@@ -289,8 +289,13 @@ fn bad_checkpoints_are_refused_and_nothing_is_written() {
             vec!["version 1"],
         ),
         (
-            Box::new(|v| v["state"]["neighbours"]["pairs"] = serde_json::json!([[3, 2]])),
-            vec!["neighbours", "pair"],
+            Box::new(|v| {
+                v["state"]["neighbours"]["reference_position"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(5)
+            }),
+            vec!["neighbours", "5 reference positions"],
         ),
         (
             Box::new(|v| v["state"]["bodies"].as_array_mut().unwrap().truncate(5)),

@@ -53,7 +53,17 @@ fn grid_placement_has_no_contacts() {
     assert!(reach > 0.0117 && reach < 0.0125, "bounding radius {reach}");
     let p = tube_scene(&cfg.tube, &poses, &mut uniform()).unwrap();
     let engine = Engine::new(p.scene, cfg.validate().unwrap()).unwrap();
-    assert!(engine.neighbour_pairs() > 0, "close enough to be listed");
+    // Sectors of different tubes within the skin of each other's bounding spheres: the placement is
+    // tight enough for their pairs to be examined, yet no feature pair touches.
+    let (b, skin) = (engine.bodies(), engine.params().skin);
+    let bounding = engine.shapes()[0].bounding_radius();
+    let listed = (0..b.len()).any(|i| {
+        (i + 1..b.len()).any(|j| {
+            b.cluster[i] != b.cluster[j]
+                && (b.position[i] - b.position[j]).length() < 2.0 * bounding + skin
+        })
+    });
+    assert!(listed, "close enough to be listed");
     assert!(
         engine.contacts().iter().all(|c| c.overlap <= 0.0),
         "no two tubes touch"
@@ -372,12 +382,14 @@ fn a_seat_approach_crosses_the_heap_at_its_speed_then_seats_at_the_plate_speed_a
             .all(|r| r.plate_velocity_m_s == -0.1),
         "the approach came back"
     );
-    let steps = |rows: &[shellcrush::io::OedometerRow]| rows.last().unwrap().step;
+    // Whether the approach also shortens the seat depends on the gap above the heap: this sample's
+    // plate bears from its first rows at either speed, so the two seats end within a few rows of each
+    // other, on either side as round-off has it (9,500 against 9,300 steps; 9,600 against 10,100 with
+    // another summation order). Only the seat's speeds are this test's; the main job's dome is where
+    // the approach saves steps.
     assert!(
-        steps(&fast) < steps(&slow),
-        "seat of {} steps with the approach, {} without",
-        steps(&fast),
-        steps(&slow)
+        slow.iter().all(|r| r.plate_velocity_m_s == -0.1),
+        "a seat without approach goes at the plate speed"
     );
     // Split inside the approach and resumed: the same bytes.
     let stop = fast[approach_rows / 2].step as u64 + 1;

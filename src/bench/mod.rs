@@ -88,6 +88,8 @@ pub struct BenchRecord {
     pub rebuilds: u64,
     /// Refreshes of the lists of the bodies that moved, in the median repeat.
     pub partial_rebuilds: u64,
+    /// Refreshes of the wall contacts after a wall moved, in the median repeat.
+    pub wall_refreshes: u64,
     /// Milliseconds per step and stage in the median repeat.
     pub stage_ms_per_step: std::collections::BTreeMap<String, f64>,
     /// Heap bytes of the engine (state and lists).
@@ -114,7 +116,7 @@ pub struct Machine {
 }
 
 impl Machine {
-    /// Describes the machine the bench runs on.
+    /// Describes this machine.
     pub fn here() -> Self {
         let cpu = std::fs::read_to_string("/proc/cpuinfo")
             .ok()
@@ -181,6 +183,7 @@ struct Repeat {
     rebuild_s: f64,
     rebuilds: u64,
     partial_rebuilds: u64,
+    wall_refreshes: u64,
     stage_ms: std::collections::BTreeMap<String, f64>,
 }
 
@@ -204,6 +207,7 @@ impl Repeat {
             rebuild_s: counters.rebuild.as_secs_f64(),
             rebuilds: counters.rebuilds,
             partial_rebuilds: counters.partial_rebuilds,
+            wall_refreshes: counters.wall_refreshes,
             stage_ms: counters.stage_ms(),
         }
     }
@@ -216,7 +220,7 @@ impl BenchRecord {
         repeats.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
         let median = repeats[repeats.len() / 2].clone();
         let per_step = |s: f64| s / steps as f64;
-        let entries = engine.contacts().len() + engine.wall_contacts().len();
+        let entries = engine.listed_contacts() + engine.wall_contacts().len();
         let active = engine.contacts().iter().filter(|c| c.overlap > 0.0).count()
             + engine
                 .wall_contacts()
@@ -253,6 +257,7 @@ impl BenchRecord {
             rebuild_share: median.rebuild_s / median.wall_s,
             rebuilds: median.rebuilds,
             partial_rebuilds: median.partial_rebuilds,
+            wall_refreshes: median.wall_refreshes,
             stage_ms_per_step: median
                 .stage_ms
                 .iter()
@@ -287,7 +292,7 @@ impl BenchRecord {
     /// The performance line.
     pub fn line(&self) -> String {
         let mut s = format!(
-            "{}{} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds, {} refreshes) | {:.0} B/body",
+            "{}{} | threads {} | bodies {} | links {} | active sub-contacts {} | neighbour entries {} ({} body pairs) | {} x {} steps, dt {:.3e} s | median {:.3} s | {:.3} ms/step [{:.3}-{:.3}] | {:.1} steps/s | {:.3e} simulated s/wall s | {:.3e} body-steps/s | {:.3e} sub-contact-steps/s | {:.3e} entry-steps/s | rebuild {:.1} % ({} rebuilds, {} refreshes, {} wall refreshes) | {:.0} B/body",
             self.scene,
             match self.bonds {
                 Some(Bonds::Intact) => " intact",
@@ -315,6 +320,7 @@ impl BenchRecord {
             self.rebuild_share * 100.0,
             self.rebuilds,
             self.partial_rebuilds,
+            self.wall_refreshes,
             self.bytes_per_body,
         );
         if let (Some(x), Some(e)) = (self.speedup, self.parallel_efficiency) {

@@ -241,6 +241,21 @@ pub struct HotPair {
     pub gap: f32,
 }
 
+/// What the reduction reads of a touching sub-contact, in one cache line: its force, written as the
+/// force on the pair's higher-index body (the other receives the opposite, whichever body owns the
+/// first feature, so that a body's blocks need no per-record test), its point and its normal.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct TouchRecord {
+    /// Force on the higher-index body of the pair, N.
+    pub force_on_high: DVec3,
+    /// Contact point, m.
+    pub point: DVec3,
+    /// Unit contact normal from a to b, which the damping-implicit kick reads (in single precision: it
+    /// only conditions the update).
+    pub normal: Vec3,
+}
+
 impl HotPair {
     /// The hot part of a record.
     pub fn of(c: &SubContact) -> Self {
@@ -257,15 +272,14 @@ impl HotPair {
     }
 
     /// Evaluates the pair for this step, writing its record `c` only if it touches or opens; returns
-    /// whether it touches, and then writes the unit contact normal (from a to b) into `normal`, which the
-    /// damping-implicit kick reads (in single precision: it only conditions the update). Unless the
+    /// whether it touches, and then writes what the reduction reads of it into `touch`. Unless the
     /// motion of its bodies since the list was built (bounds in `motion`) may have closed the gap
     /// measured then, the pair is open without evaluation.
     #[inline]
     pub fn update(
         &mut self,
         c: &mut SubContact,
-        normal: &mut Vec3,
+        touch: &mut TouchRecord,
         k: &Kinematics,
         law: &ContactLaw,
         dt: f64,
@@ -287,7 +301,11 @@ impl HotPair {
             return false;
         }
         c.touch(overlap, n, pa, ra, k, law, dt);
-        *normal = n.as_vec3();
+        *touch = TouchRecord {
+            force_on_high: if c.b > c.a { c.force } else { -c.force },
+            point: c.point,
+            normal: n.as_vec3(),
+        };
         self.open = false;
         true
     }

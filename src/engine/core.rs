@@ -1,7 +1,10 @@
 //! The DEM engine: owns the state and advances it one explicit step at a time.
 
 use super::bodies::BodyStore;
-use super::contacts::{HotPair, MAX_FEATURES, SubContact, SubContactKey, detect_pair_since};
+use super::contact_list::{ContactList, StepArrays};
+use super::contacts::{
+    HotPair, MAX_FEATURES, SubContact, SubContactKey, TouchRecord, detect_pair_since,
+};
 use super::counters::Counters;
 use super::gather::{Environment, Incidence};
 use super::integrator;
@@ -13,7 +16,7 @@ use super::state::{BodyState, EngineState, LinkState, WallState};
 use super::timestep::critical_time_step;
 use super::wall_contacts::{WallContact, WallContactKey};
 use crate::geometry::SpheroPolyhedron;
-use crate::math::{DVec3, Vec3};
+use crate::math::DVec3;
 use crate::model::walls::Wall;
 use crate::scene::{Scene, SceneInterface};
 use rayon::prelude::*;
@@ -22,10 +25,10 @@ use std::time::Instant;
 /// Interactions below this count are evaluated on one thread.
 const PARALLEL_MIN: usize = 1024;
 
-/// Per sub-contact items zipped for the force loop: ((hot part, record), (touching flag, normal)).
+/// Per sub-contact items zipped for the force loop: ((hot part, record), (touching flag, touch record)).
 type PairItem<'a> = (
     (&'a mut HotPair, &'a mut SubContact),
-    (&'a mut bool, &'a mut Vec3),
+    (&'a mut bool, &'a mut TouchRecord),
 );
 
 /// Why an engine cannot be built.
@@ -68,16 +71,11 @@ pub struct Engine {
     links: Vec<Link>,
     glued_pairs: Vec<(u32, u32)>,
     neighbours: NeighbourList,
-    contacts: Vec<SubContact>,
+    /// The sector-sector feature pairs, with what the force loop and the reduction read of them.
+    contacts: ContactList,
     wall_contacts: Vec<WallContact>,
+    /// Per body, its links and wall contacts (the reduction's table).
     incidence: Incidence,
-    /// Per sub-contact, what the force loop reads every step (see [`HotPair`]).
-    hot: Vec<HotPair>,
-    /// Per sub-contact, whether it carried a force in the last evaluation (read by the reduction, which
-    /// so touches only the records of touching pairs).
-    touching: Vec<bool>,
-    /// Per sub-contact, the unit normal of its last touching evaluation (read with `touching`).
-    normals: Vec<Vec3>,
     rebuild_requested: bool,
     broken_last_step: Vec<u32>,
     counters: Counters,
@@ -207,12 +205,9 @@ impl Engine {
             interfaces,
             links,
             neighbours: NeighbourList::default(),
-            contacts: Vec::new(),
+            contacts: ContactList::default(),
             wall_contacts: Vec::new(),
             incidence: Incidence::default(),
-            hot: Vec::new(),
-            touching: Vec::new(),
-            normals: Vec::new(),
             rebuild_requested: true,
             broken_last_step: Vec::new(),
             counters: Counters::default(),
@@ -262,20 +257,39 @@ impl Engine {
         self.counters.integration += t0.elapsed();
     }
 
+    /// World positions of every vertex, body by body: each body's pose is read once for its vertices
+    /// (the vertices of one body are contiguous), in chunks of vertices for the threads.
     fn refresh_world_vertices(&mut self) {
+        const CHUNK: usize = 4096;
         let t0 = Instant::now();
         let (b, shapes, start) = (&self.bodies, &self.shapes, &self.vertex_start);
         let owner = &self.vertex_owner;
-        let fill = |(k, w): (usize, &mut DVec3)| {
-            let i = owner[k] as usize;
-            let local = shapes[b.shape[i] as usize].vertices[k - start[i] as usize];
-            *w = b.position[i] + b.orientation[i] * local;
+        let fill = |(c, out): (usize, &mut [DVec3])| {
+            let (from, to) = (c * CHUNK, c * CHUNK + out.len());
+            let mut k = from;
+            while k < to {
+                let i = owner[k] as usize;
+                let (p, q) = (b.position[i], b.orientation[i]);
+                let first = start[i] as usize;
+                let local = &shapes[b.shape[i] as usize].vertices;
+                let end = (first + local.len()).min(to);
+                for (w, v) in out[k - from..end - from]
+                    .iter_mut()
+                    .zip(&local[k - first..])
+                {
+                    *w = p + q * *v;
+                }
+                k = end;
+            }
         };
         if self.world_vertices.len() < 8 * PARALLEL_MIN {
-            self.world_vertices.iter_mut().enumerate().for_each(fill);
+            self.world_vertices
+                .chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(fill);
         } else {
             self.world_vertices
-                .par_iter_mut()
+                .par_chunks_mut(CHUNK)
                 .enumerate()
                 .for_each(fill);
         }
@@ -283,9 +297,10 @@ impl Engine {
     }
 
     /// Keeps the lists valid: when motion could have closed the skin, refreshes the pairs of the bodies
-    /// that moved (or rebuilds every list: first build, walls moved, many bodies moved, or a rebuild
-    /// requested after restoring a sample), carrying the tangential history of surviving feature pairs
-    /// over. Broken interfaces do not need either (see `break_yielded_interfaces`).
+    /// that moved, or the wall contacts when a wall moved (or rebuilds every list: first build, many
+    /// bodies moved, or a rebuild requested after restoring a sample), carrying the tangential history
+    /// of surviving feature pairs over. Broken interfaces do not need either (see
+    /// `break_yielded_interfaces`).
     fn update_neighbours(&mut self) {
         let skin = self.params.skin;
         let t0 = Instant::now();
@@ -303,13 +318,20 @@ impl Engine {
                 self.rebuild_lists();
                 self.counters.rebuilds += 1;
             }
-            Refresh::Bodies(moved) => {
-                self.refresh_lists_of(&moved);
-                self.counters.partial_rebuilds += 1;
-                self.counters.refreshed_bodies += moved.len() as u64;
+            Refresh::Partial { bodies, walls } => {
+                if !bodies.is_empty() {
+                    self.refresh_lists_of(&bodies);
+                    self.counters.partial_rebuilds += 1;
+                    self.counters.refreshed_bodies += bodies.len() as u64;
+                }
+                // After the bodies' refresh, which lists their wall contacts against the walls'
+                // references: those are moved to the walls' current positions now.
+                if walls {
+                    self.relist_wall_contacts();
+                    self.counters.wall_refreshes += 1;
+                }
             }
         }
-        self.refresh_hot_pairs();
         self.refresh_incidence();
         self.rebuild_requested = false;
         self.counters.rebuild += t0.elapsed();
@@ -320,27 +342,42 @@ impl Engine {
         let skin = self.params.skin;
         // The old list's history is kept compactly and the list freed before the new one is made: with
         // every interface broken the list holds ~40 pairs per body, and two copies would double the peak.
-        let history = history_of(&self.contacts, SubContact::key, |c| c.tangential);
-        self.contacts = Vec::new();
+        let live: Vec<&SubContact> = self.contacts.live().collect();
+        let history = history_of(&live, |c| c.key(), |c| c.tangential);
+        drop(live);
+        self.contacts = ContactList::default();
         let glued = &self.glued_pairs;
-        self.neighbours.rebuild(
-            &self.bodies,
-            &self.bounding_radius,
-            &self.walls,
-            skin,
-            |a, b| glued.binary_search(&(a, b)).is_err(),
-        );
         let pairs: Vec<RefreshedPair> = self
             .neighbours
-            .pairs
-            .iter()
-            .map(|&(a, b)| RefreshedPair { a, b, moved: 0.0 })
+            .rebuild(
+                &self.bodies,
+                &self.bounding_radius,
+                &self.walls,
+                skin,
+                |a, b| glued.binary_search(&(a, b)).is_err(),
+            )
+            .into_iter()
+            .map(|(a, b)| RefreshedPair { a, b, moved: 0.0 })
             .collect();
-        self.contacts = self.detect_feature_pairs(&pairs, &history);
+        let fresh = self.detect_feature_pairs(&pairs, &history);
         drop(history);
+        self.contacts.replace(self.bodies.len(), fresh);
         let wall_history = history_of(&self.wall_contacts, WallContact::key, |c| c.tangential);
         let everyone: Vec<u32> = (0..self.bodies.len() as u32).collect();
-        self.wall_contacts = self.detect_wall_contacts(&everyone, 0.0, &wall_history);
+        self.wall_contacts = self.detect_wall_contacts(&everyone, |_| 0.0, &wall_history);
+    }
+
+    /// Lists every body's wall contacts again from the walls' current positions, which become their
+    /// references. A body keeps its own reference, so its contacts are listed within the skin plus
+    /// the motion it made since then: the list then holds while its motion bound and the walls'
+    /// displacements stay below half the skin each, as after a full build.
+    fn relist_wall_contacts(&mut self) {
+        let wall_history = history_of(&self.wall_contacts, WallContact::key, |c| c.tangential);
+        let everyone: Vec<u32> = (0..self.bodies.len() as u32).collect();
+        let motion = &self.neighbours.motion;
+        self.wall_contacts =
+            self.detect_wall_contacts(&everyone, |i| motion[i as usize], &wall_history);
+        self.neighbours.reset_wall_references(&self.walls);
     }
 
     /// Refreshes the pairs and wall contacts of the bodies `moved` (sorted), whose references restart
@@ -350,18 +387,7 @@ impl Engine {
         for &i in moved {
             in_set[i as usize] = true;
         }
-        let involved = |a: u32, b: u32| in_set[a as usize] || in_set[b as usize];
-        let history = history_of(
-            &self
-                .contacts
-                .iter()
-                .filter(|c| involved(c.a, c.b))
-                .copied()
-                .collect::<Vec<_>>(),
-            SubContact::key,
-            |c| c.tangential,
-        );
-        self.contacts.retain(|c| !involved(c.a, c.b));
+        let history = self.contacts.retire_bodies(moved);
         let glued = &self.glued_pairs;
         let pairs = self.neighbours.refresh_bodies(
             &self.bodies,
@@ -372,7 +398,8 @@ impl Engine {
             |a, b| glued.binary_search(&(a, b)).is_err(),
         );
         let fresh = self.detect_feature_pairs(&pairs, &history);
-        self.contacts.extend_from_slice(&fresh);
+        self.contacts.append(&fresh);
+        self.contacts.squeeze_if_sparse();
         // The walls keep their references: a refreshed body's wall contacts are listed within the skin
         // plus the walls' displacement since then.
         let wall_motion = self.neighbours.wall_motion(&self.walls);
@@ -387,8 +414,11 @@ impl Engine {
             |c| c.tangential,
         );
         self.wall_contacts.retain(|c| !in_set[c.body as usize]);
-        let fresh_walls = self.detect_wall_contacts(moved, wall_motion, &wall_history);
+        let fresh_walls = self.detect_wall_contacts(moved, |_| wall_motion, &wall_history);
         self.wall_contacts.extend_from_slice(&fresh_walls);
+        // The list stays in key order (as a rebuild makes it), so that a wall sums its contacts' forces
+        // in the same order however the list was refreshed (the fresh run is merged in: a stable sort).
+        self.wall_contacts.sort_by_key(WallContact::key);
     }
 
     /// The bodies' kinematics for the geometry kernels (positions, velocities, world vertices).
@@ -437,20 +467,20 @@ impl Engine {
         fresh
     }
 
-    /// The wall contacts of `bodies`: every vertex sphere within the skin plus `wall_motion` of a wall,
-    /// wall by wall, with the tangential history of `history`.
+    /// The wall contacts of `bodies`: every vertex sphere of body i within the skin plus `margin(i)` of a
+    /// wall, wall by wall, with the tangential history of `history`.
     fn detect_wall_contacts(
         &self,
         bodies: &[u32],
-        wall_motion: f64,
+        margin: impl Fn(u32) -> f64,
         history: &[(WallContactKey, DVec3)],
     ) -> Vec<WallContact> {
-        let cutoff = self.params.skin + wall_motion;
         let k = self.kinematics();
         let law = &self.params.wall_contact;
         let mut fresh = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
             for &i in bodies {
+                let cutoff = self.params.skin + margin(i);
                 let shape = &self.shapes[self.bodies.shape[i as usize] as usize];
                 let reach = self.bounding_radius[self.bodies.shape[i as usize] as usize];
                 if wall.signed_distance(self.bodies.position[i as usize]) - reach >= cutoff {
@@ -487,27 +517,24 @@ impl Engine {
             self.counters.links += t1 - t0;
             let law = &self.params.sector_contact;
             let motion = &self.neighbours.motion;
-            debug_assert_eq!(self.touching.len(), self.contacts.len());
-            debug_assert_eq!(self.hot.len(), self.contacts.len());
-            debug_assert_eq!(self.normals.len(), self.contacts.len());
-            let update = |((h, c), (touching, normal)): PairItem| {
-                *touching = h.update(c, normal, &k, law, dt, motion);
+            let StepArrays {
+                records,
+                hot,
+                touching,
+                touches,
+            } = self.contacts.step_arrays();
+            let update = |((h, c), (touching, touch)): PairItem| {
+                *touching = h.update(c, touch, &k, law, dt, motion);
             };
-            if self.contacts.len() < PARALLEL_MIN {
-                self.hot
-                    .iter_mut()
-                    .zip(self.contacts.iter_mut())
-                    .zip(self.touching.iter_mut().zip(self.normals.iter_mut()))
+            if records.len() < PARALLEL_MIN {
+                hot.iter_mut()
+                    .zip(records.iter_mut())
+                    .zip(touching.iter_mut().zip(touches.iter_mut()))
                     .for_each(update);
             } else {
-                self.hot
-                    .par_iter_mut()
-                    .zip(self.contacts.par_iter_mut())
-                    .zip(
-                        self.touching
-                            .par_iter_mut()
-                            .zip(self.normals.par_iter_mut()),
-                    )
+                hot.par_iter_mut()
+                    .zip(records.par_iter_mut())
+                    .zip(touching.par_iter_mut().zip(touches.par_iter_mut()))
                     .with_min_len(256)
                     .for_each(update);
             }
@@ -537,7 +564,7 @@ impl Engine {
                 walls: &self.walls,
             },
             &self.links,
-            (&self.contacts, &self.touching, &self.normals),
+            &self.contacts,
             &self.wall_contacts,
         );
         for w in &mut self.walls {
@@ -572,49 +599,33 @@ impl Engine {
             &self.vertex_start,
             &self.world_vertices,
         );
+        let mut fresh: Vec<SubContact> = Vec::new();
         for &i in &self.broken_last_step {
             let s = &self.interfaces[i as usize];
             let (a, b) = (s.a.min(s.b), s.a.max(s.b));
             if let Ok(at) = self.glued_pairs.binary_search(&(a, b)) {
                 self.glued_pairs.remove(at);
             }
-            if self.neighbours.insert_pair(a, b) {
+            if !self.contacts.has_pair(a, b)
+                && !fresh.iter().any(|c| (c.a.min(c.b), c.a.max(c.b)) == (a, b))
+            {
                 let (ma, mb) = (self.bodies.mass[a as usize], self.bodies.mass[b as usize]);
                 let moved = self.neighbours.motion[a as usize] + self.neighbours.motion[b as usize];
                 let viscosity = self.params.sector_contact.viscosity(ma * mb / (ma + mb));
                 let skin = self.params.skin;
-                detect_kept_pairs(&k, a, b, skin, moved, viscosity, &mut self.contacts);
+                detect_kept_pairs(&k, a, b, skin, moved, viscosity, &mut fresh);
             }
         }
-        let listed = self.hot.len();
-        self.hot
-            .extend(self.contacts[listed..].iter().map(HotPair::of));
-        self.touching.resize(self.contacts.len(), false);
-        self.normals.resize(self.contacts.len(), Vec3::ZERO);
+        self.contacts.append(&fresh);
         self.refresh_incidence();
         self.counters.breaks += 1;
         self.counters.rebuild += t0.elapsed();
     }
 
-    /// Rebuilds the per-body lists of interactions the reduction reads, after any list changed.
+    /// Rebuilds the per-body table of links and wall contacts the reduction reads, after either list
+    /// changed.
     fn refresh_incidence(&mut self) {
-        self.incidence = Incidence::build(
-            self.bodies.len(),
-            &self.links,
-            &self.contacts,
-            &self.wall_contacts,
-        );
-    }
-
-    /// Rebuilds the compact per-step view of the sub-contacts and their touching flags.
-    fn refresh_hot_pairs(&mut self) {
-        self.hot.clear();
-        self.hot
-            .par_extend(self.contacts.par_iter().map(HotPair::of));
-        self.touching.clear();
-        self.touching.resize(self.contacts.len(), false);
-        self.normals.clear();
-        self.normals.resize(self.contacts.len(), Vec3::ZERO);
+        self.incidence = Incidence::build(self.bodies.len(), &self.links, &self.wall_contacts);
     }
 
     fn refresh_glued_pairs(&mut self) {
@@ -683,9 +694,15 @@ impl Engine {
         &self.links
     }
 
-    /// Sector-sector feature pairs in the current list (active or not).
+    /// Sector-sector feature pairs in the current list (active or not). Records retired by a refresh
+    /// and not yet squeezed out are among them, open and without force or history.
     pub fn contacts(&self) -> &[SubContact] {
-        &self.contacts
+        self.contacts.records()
+    }
+
+    /// Sector-sector feature pairs listed (retired records left out).
+    pub fn listed_contacts(&self) -> usize {
+        self.contacts.live_count()
     }
 
     /// Wall feature pairs in the current list.
@@ -698,9 +715,9 @@ impl Engine {
         &self.broken_last_step
     }
 
-    /// Number of body pairs in the neighbour list.
+    /// Body pairs with listed feature pairs.
     pub fn neighbour_pairs(&self) -> usize {
-        self.neighbours.pairs.len()
+        self.contacts.body_pairs()
     }
 
     /// Timing and event counters.
@@ -740,12 +757,9 @@ impl Engine {
             + bytes(&self.links)
             + bytes(&self.glued_pairs)
             + self.neighbours.memory_bytes()
-            + bytes(&self.contacts)
+            + self.contacts.memory_bytes()
             + bytes(&self.wall_contacts)
             + self.incidence.memory_bytes()
-            + bytes(&self.hot)
-            + bytes(&self.touching)
-            + bytes(&self.normals)
     }
 
     /// Kinetic energy of all bodies, J.
@@ -767,7 +781,7 @@ impl Engine {
         let cl = &self.params.sector_contact;
         let contacts: f64 = self
             .contacts
-            .iter()
+            .live()
             .filter(|c| c.overlap > 0.0)
             .map(|c| {
                 0.5 * cl.kn * c.overlap.powi(2) + c.tangential.length_squared() / (2.0 * cl.kt)
@@ -813,7 +827,7 @@ impl Engine {
                     yield_value: l.yield_value,
                 })
                 .collect(),
-            contacts: self.contacts.clone(),
+            contacts: self.contacts.live().copied().collect(),
             walls: self
                 .walls
                 .iter()
@@ -892,8 +906,8 @@ impl Engine {
             l.point = s.point;
             l.yield_value = s.yield_value;
         }
-        self.contacts = state.contacts.clone();
-        self.refresh_hot_pairs();
+        self.contacts
+            .replace(self.bodies.len(), state.contacts.clone());
         if !state.walls.is_empty() {
             for (w, s) in self.walls.iter_mut().zip(&state.walls) {
                 w.position = s.position;
@@ -955,7 +969,7 @@ impl Engine {
         for l in &self.links {
             carry(Some(l.a), l.b, l.force);
         }
-        for c in self.contacts.iter().filter(|c| c.overlap > 0.0) {
+        for c in self.contacts.live().filter(|c| c.overlap > 0.0) {
             carry(Some(c.a), c.b, c.force);
         }
         for c in self.wall_contacts.iter().filter(|c| c.overlap > 0.0) {

@@ -14,6 +14,8 @@ pub struct Counters {
     pub partial_rebuilds: u64,
     /// Bodies refreshed by those refreshes, in all.
     pub refreshed_bodies: u64,
+    /// Refreshes of the wall contacts after a wall moved by half the skin (body pairs kept).
+    pub wall_refreshes: u64,
     /// Steps in which interfaces broke (their pairs are added to the lists without a rebuild).
     pub breaks: u64,
     /// Time in neighbour-list rebuilds and refreshes and sub-contact detection (including the pairs of
@@ -42,6 +44,7 @@ impl Counters {
             rebuilds: self.rebuilds - earlier.rebuilds,
             partial_rebuilds: self.partial_rebuilds - earlier.partial_rebuilds,
             refreshed_bodies: self.refreshed_bodies - earlier.refreshed_bodies,
+            wall_refreshes: self.wall_refreshes - earlier.wall_refreshes,
             breaks: self.breaks - earlier.breaks,
             rebuild: self.rebuild - earlier.rebuild,
             neighbour_check: self.neighbour_check - earlier.neighbour_check,

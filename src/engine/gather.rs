@@ -1,17 +1,19 @@
 //! Deterministic parallel reduction of interaction forces onto bodies.
 //!
 //! Interactions (links, sector contacts, wall contacts) are evaluated in parallel into their own records.
-//! Each body then sums the records that touch it, in a fixed order: links, then contacts, then wall
-//! contacts, each in list order. That is the order of a serial scatter over the three lists, so the
-//! resultants are bit-identical to it and do not depend on the number of threads. The per-body index of
-//! records (a CSR table) changes only when a list changes: after a neighbour-list rebuild or a break.
+//! Each body then sums the records that touch it, in a fixed order: links in list order, then
+//! sub-contacts by the other body's index (each pair's feature pairs in list order), then wall contacts
+//! in list order (the wall-contact list is kept in key order). That order depends neither on the number
+//! of threads nor on how the lists were refreshed, so neither changes a result. The per-body index of
+//! links and wall contacts (a CSR table) changes only when one of those lists changes; the sub-contacts
+//! come in blocks that the contact list itself indexes per body (see [`ContactList`]).
 
 use super::bodies::BodyStore;
-use super::contacts::SubContact;
+use super::contact_list::ContactList;
 use super::implicit_damping::{DampingMatrix, KickBody, kick_forces};
 use super::links::Link;
 use super::wall_contacts::WallContact;
-use crate::math::{DVec3, Vec3};
+use crate::math::DVec3;
 use crate::model::walls::Wall;
 use rayon::prelude::*;
 
@@ -43,35 +45,23 @@ pub struct Environment<'a> {
     pub walls: &'a [Wall],
 }
 
-/// Sub-contact records with their touching flags and normals.
-pub type ContactView<'a> = (&'a [SubContact], &'a [bool], &'a [Vec3]);
-
-/// For every body, the interaction records that act on it, in reduction order (CSR tables).
+/// For every body, the links and wall contacts that act on it, in reduction order (a CSR table).
 ///
-/// Links and wall contacts are listed one by one. Sub-contacts come in blocks, one per body pair (the
-/// list holds each pair's feature pairs together), and a body lists its blocks: the reduction scans a
-/// block's touching flags, which are contiguous, and reads only the records that touch. With every
-/// interface broken a body has ~40 sub-contacts in a handful of blocks.
+/// Sub-contacts come in blocks, one per body pair, which the contact list indexes per body: the
+/// reduction scans a block's touching flags, which are contiguous, and reads only the records that
+/// touch. With every interface broken a body has ~40 sub-contacts in a handful of blocks.
 #[derive(Clone, Debug, Default)]
 pub struct Incidence {
     start: Vec<u32>,
     entries: Vec<u32>,
-    block_start: Vec<u32>,
-    blocks: Vec<u32>,
-    block_range: Vec<(u32, u32)>,
 }
 
 impl Incidence {
-    /// Builds the tables for `n_bodies` bodies (counting sorts that keep list order within each body).
-    pub fn build(
-        n_bodies: usize,
-        links: &[Link],
-        contacts: &[SubContact],
-        wall_contacts: &[WallContact],
-    ) -> Self {
+    /// Builds the table for `n_bodies` bodies (a counting sort that keeps list order within each body).
+    pub fn build(n_bodies: usize, links: &[Link], wall_contacts: &[WallContact]) -> Self {
         let total = 2 * links.len() + wall_contacts.len();
         assert!(
-            total < INDEX_MASK as usize && contacts.len() < INDEX_MASK as usize,
+            total < INDEX_MASK as usize,
             "more interactions than the force table can index"
         );
         // Links, then wall contacts, as (body, tag) in reduction order.
@@ -85,50 +75,19 @@ impl Incidence {
             }
         };
         let (start, entries) = counting_sort(n_bodies, total, visit);
-        // Runs of sub-contacts of one body pair.
-        let mut block_range: Vec<(u32, u32)> = Vec::new();
-        let key = |c: &SubContact| (c.a.min(c.b), c.a.max(c.b));
-        let mut k = 0;
-        while k < contacts.len() {
-            let first = k;
-            let pair = key(&contacts[k]);
-            while k < contacts.len() && key(&contacts[k]) == pair {
-                k += 1;
-            }
-            block_range.push((first as u32, k as u32));
-        }
-        let visit_blocks = |f: &mut dyn FnMut(u32, u32)| {
-            for (j, &(first, _)) in block_range.iter().enumerate() {
-                let (a, b) = key(&contacts[first as usize]);
-                f(a, j as u32);
-                f(b, j as u32);
-            }
-        };
-        let (block_start, blocks) = counting_sort(n_bodies, 2 * block_range.len(), visit_blocks);
-        Self {
-            start,
-            entries,
-            block_start,
-            blocks,
-            block_range,
-        }
+        Self { start, entries }
     }
 
-    /// Heap bytes of the tables.
+    /// Heap bytes of the table.
     pub fn memory_bytes(&self) -> usize {
-        (self.start.capacity()
-            + self.entries.capacity()
-            + self.block_start.capacity()
-            + self.blocks.capacity())
-            * std::mem::size_of::<u32>()
-            + self.block_range.capacity() * std::mem::size_of::<(u32, u32)>()
+        (self.start.capacity() + self.entries.capacity()) * std::mem::size_of::<u32>()
     }
 
     /// Sets every body's force to gravity plus the forces of its records, and its torque about the
     /// centre of mass, then applies Cundall's non-local damping with coefficient `cundall` to the free
     /// bodies (Rockable's vector form: each resultant scaled by 1 - alpha sign(F . v), the torque likewise
     /// with the angular velocity). Only sub-contacts flagged in `touching` and wall contacts with overlap
-    /// act. Per body: links, then sub-contacts, then wall contacts, each in list order.
+    /// act. Per body: links, then sub-contacts, then wall contacts (see the module's order).
     ///
     /// A free body with damped contacts then gets the force and torque of its damping-implicit kick (see
     /// [`super::implicit_damping`]): what the half kicks integrate, not the bare resultant (which
@@ -138,9 +97,10 @@ impl Incidence {
         bodies: &mut BodyStore,
         env: &Environment,
         links: &[Link],
-        (contacts, touching, normals): ContactView,
+        contact_list: &ContactList,
         wall_contacts: &[WallContact],
     ) {
+        let (touching, touches) = contact_list.touching();
         let BodyStore {
             position,
             orientation,
@@ -178,22 +138,22 @@ impl Incidence {
                     t -= (pk - x).cross(fk);
                 }
             }
-            for &j in &self.blocks[self.block_start[i] as usize..self.block_start[i + 1] as usize] {
-                let (first, end) = self.block_range[j as usize];
-                for k in first as usize..end as usize {
+            for block in contact_list.blocks_of(i) {
+                for k in block.first as usize..block.end as usize {
                     if !touching[k] {
                         continue;
                     }
-                    let c = &contacts[k];
-                    if c.b as usize == i {
-                        f += c.force;
-                        t += (c.point - x).cross(c.force);
+                    let c = &touches[k];
+                    let arm = c.point - x;
+                    if block.high {
+                        f += c.force_on_high;
+                        t += arm.cross(c.force_on_high);
                     } else {
-                        f -= c.force;
-                        t -= (c.point - x).cross(c.force);
+                        f -= c.force_on_high;
+                        t -= arm.cross(c.force_on_high);
                     }
-                    if c.viscosity > 0.0 {
-                        damping.add(c.viscosity, normals[k].as_dvec3(), c.point - x);
+                    if block.viscosity > 0.0 {
+                        damping.add(block.viscosity, c.normal.as_dvec3(), arm);
                     }
                 }
             }

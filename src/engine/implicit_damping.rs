@@ -113,70 +113,89 @@ pub fn kick_forces<const N: usize>(
         let rot = DMat3::from_quat(bodies[n].orientation);
         rot * DMat3::from_diagonal(bodies[n].inertia) * rot.transpose()
     });
-    let mut p: [[f64; 21]; N] = std::array::from_fn(|n| damping[n].lower.map(|x| h * x));
+    // Lane-minor layout (entry, then body): each operation of the solve is then one loop over the
+    // bodies on contiguous numbers, which the compiler turns into vector instructions.
+    let mut p: [[f64; N]; 21] =
+        std::array::from_fn(|e| std::array::from_fn(|n| h * damping[n].lower[e]));
     for n in 0..N {
         for k in 0..3 {
-            p[n][packed(k, k)] += bodies[n].mass;
+            p[packed(k, k)][n] += bodies[n].mass;
             for c in 0..=k {
-                p[n][packed(3 + k, 3 + c)] += inertia_world[n].col(c)[k];
+                p[packed(3 + k, 3 + c)][n] += inertia_world[n].col(c)[k];
             }
         }
     }
     let x = solve_spd(
         &mut p,
-        std::array::from_fn(|n| {
-            let (f, t) = (bodies[n].force, bodies[n].torque);
-            [f.x, f.y, f.z, t.x, t.y, t.z]
+        std::array::from_fn(|r| {
+            std::array::from_fn(|n| {
+                let (f, t) = (bodies[n].force, bodies[n].torque);
+                [f.x, f.y, f.z, t.x, t.y, t.z][r]
+            })
         }),
     );
     std::array::from_fn(|n| {
-        let a = DVec3::new(x[n][0], x[n][1], x[n][2]);
-        let alpha = DVec3::new(x[n][3], x[n][4], x[n][5]);
+        let a = DVec3::new(x[0][n], x[1][n], x[2][n]);
+        let alpha = DVec3::new(x[3][n], x[4][n], x[5][n]);
         (a * bodies[n].mass, inertia_world[n] * alpha)
     })
 }
 
 /// Solves A x = b for `N` symmetric positive definite 6x6 A, each given as its packed lower triangle
-/// (overwritten by its Cholesky factor), one operation of all `N` systems after another.
+/// (overwritten by its Cholesky factor), entry-major: `a[e][n]` is entry e of system n, `b[r][n]` row r
+/// of its right-hand side. One operation of all `N` systems after another; each system's arithmetic is
+/// that of a solve on its own.
 #[inline(always)]
-fn solve_spd<const N: usize>(a: &mut [[f64; 21]; N], b: [[f64; 6]; N]) -> [[f64; 6]; N] {
+fn solve_spd<const N: usize>(a: &mut [[f64; N]; 21], b: [[f64; N]; 6]) -> [[f64; N]; 6] {
     for j in 0..6 {
-        let mut d = [0.0; N];
-        for n in 0..N {
-            let a = &mut a[n];
-            let mut dn = a[packed(j, j)];
-            for k in 0..j {
-                dn -= a[packed(j, k)] * a[packed(j, k)];
-            }
-            d[n] = dn.sqrt();
-            a[packed(j, j)] = d[n];
-        }
-        for i in j + 1..6 {
+        let mut d = a[packed(j, j)];
+        for k in 0..j {
+            let ajk = a[packed(j, k)];
             for n in 0..N {
-                let a = &mut a[n];
-                let mut s = a[packed(i, j)];
-                for k in 0..j {
-                    s -= a[packed(i, k)] * a[packed(j, k)];
-                }
-                a[packed(i, j)] = s / d[n];
+                d[n] -= ajk[n] * ajk[n];
             }
+        }
+        for dn in &mut d {
+            *dn = dn.sqrt();
+        }
+        a[packed(j, j)] = d;
+        for i in j + 1..6 {
+            let mut s = a[packed(i, j)];
+            for k in 0..j {
+                let (aik, ajk) = (a[packed(i, k)], a[packed(j, k)]);
+                for n in 0..N {
+                    s[n] -= aik[n] * ajk[n];
+                }
+            }
+            for n in 0..N {
+                s[n] /= d[n];
+            }
+            a[packed(i, j)] = s;
         }
     }
     let mut y = b;
     for i in 0..6 {
-        for n in 0..N {
-            for k in 0..i {
-                y[n][i] -= a[n][packed(i, k)] * y[n][k];
+        for k in 0..i {
+            let (aik, yk) = (a[packed(i, k)], y[k]);
+            for n in 0..N {
+                y[i][n] -= aik[n] * yk[n];
             }
-            y[n][i] /= a[n][packed(i, i)];
+        }
+        let aii = a[packed(i, i)];
+        for n in 0..N {
+            y[i][n] /= aii[n];
         }
     }
     for i in (0..6).rev() {
-        for n in 0..N {
-            for k in i + 1..6 {
-                y[n][i] -= a[n][packed(k, i)] * y[n][k];
+        for k in i + 1..6 {
+            let (aki, yk) = (a[packed(k, i)], y[k]);
+            for n in 0..N {
+                y[i][n] -= aki[n] * yk[n];
             }
-            y[n][i] /= a[n][packed(i, i)];
+        }
+        let aii = a[packed(i, i)];
+        for n in 0..N {
+            y[i][n] /= aii[n];
         }
     }
     y

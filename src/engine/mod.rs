@@ -4,6 +4,7 @@
 //! pairs, as in sphero-polyhedral DEM (Rockable).
 
 pub mod bodies;
+pub mod contact_list;
 pub mod contacts;
 pub mod core;
 pub mod counters;

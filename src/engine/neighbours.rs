@@ -22,10 +22,17 @@ const FULL_REBUILD_FRACTION: f64 = 0.125;
 pub enum Refresh {
     /// Every listed pair is still valid.
     None,
-    /// Rebuild every list (first build, walls moved by half the skin, or many bodies to refresh).
+    /// Rebuild every list (first build, or many bodies to refresh).
     Full,
-    /// Refresh only the pairs of these bodies (sorted), whose motion used up their share of the skin.
-    Bodies(Vec<u32>),
+    /// Refresh the pairs of `bodies` (sorted, maybe none), whose motion used up their share of the
+    /// skin, and with `walls` (a wall moved by half the skin) list every body's wall contacts again
+    /// from the walls' current positions: body pairs do not depend on the walls.
+    Partial {
+        /// The bodies whose pairs are refreshed.
+        bodies: Vec<u32>,
+        /// Whether the wall contacts are listed again.
+        walls: bool,
+    },
 }
 
 /// A body pair found by a refresh, with the motion bound its bodies had since their references then
@@ -40,11 +47,11 @@ pub struct RefreshedPair {
     pub moved: f64,
 }
 
-/// Candidate body pairs and the reference state they were built from.
+/// The reference state of the lists: per body the pose its pairs were listed from, per wall its
+/// position, and the motion bounds since then. The body pairs themselves are the sub-contact list's
+/// blocks (see [`super::contact_list::ContactList`]).
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
-    /// Body pairs (a < b, sorted) whose bounding spheres are within the skin.
-    pub pairs: Vec<(u32, u32)>,
     /// Per body, the bound on the motion of its core points since the build (updated every step).
     pub motion: Vec<f64>,
     reference_position: Vec<DVec3>,
@@ -101,7 +108,8 @@ impl NeighbourList {
     /// skin, and a body and a wall while the body's bound plus the wall's displacement does: the lists
     /// hold while every body moved less than half the skin and the walls less than half the skin. When a
     /// body reaches half the skin only the pairs of the bodies past [`REFRESH_FRACTION`] of it are
-    /// refreshed; a wall past half the skin (or too many bodies) rebuilds everything.
+    /// refreshed (too many bodies rebuild everything); a wall past half the skin has the wall contacts
+    /// listed again.
     pub fn plan(
         &mut self,
         bodies: &BodyStore,
@@ -110,11 +118,19 @@ impl NeighbourList {
         skin: f64,
     ) -> Refresh {
         let (body, wall) = self.update_motion(bodies, vertex_reach, walls);
-        if 2.0 * body < skin {
-            return Refresh::None;
-        }
-        if !body.is_finite() || 2.0 * wall >= skin {
+        if !body.is_finite() {
             return Refresh::Full;
+        }
+        let walls = 2.0 * wall >= skin;
+        if 2.0 * body < skin {
+            return if walls {
+                Refresh::Partial {
+                    bodies: Vec::new(),
+                    walls,
+                }
+            } else {
+                Refresh::None
+            };
         }
         let moved: Vec<u32> = (0..self.motion.len() as u32)
             .filter(|&i| self.motion[i as usize] >= REFRESH_FRACTION * skin)
@@ -122,11 +138,19 @@ impl NeighbourList {
         if moved.len() as f64 > FULL_REBUILD_FRACTION * self.motion.len() as f64 {
             Refresh::Full
         } else {
-            Refresh::Bodies(moved)
+            Refresh::Partial {
+                bodies: moved,
+                walls,
+            }
         }
     }
 
-    /// Largest displacement of a wall since the last full build, m.
+    /// Takes the walls' current positions as their references (after their contacts were listed again).
+    pub fn reset_wall_references(&mut self, walls: &[Wall]) {
+        self.reference_wall_position = walls.iter().map(|w| w.position).collect();
+    }
+
+    /// Largest displacement of a wall since its contacts were listed, m.
     pub fn wall_motion(&self, walls: &[Wall]) -> f64 {
         walls
             .iter()
@@ -135,11 +159,10 @@ impl NeighbourList {
             .fold(0.0, f64::max)
     }
 
-    /// Refreshes the pairs of the bodies `refreshed` (sorted; `in_set` flags them): drops their pairs,
-    /// lists the pairs they now have (a pair with a body outside the set needs its bounding spheres
-    /// within the skin plus that body's motion bound, since that body keeps its reference), resets their
-    /// references and returns the pairs found, sorted, with the motion bound each was listed with. The
-    /// pair list stays sorted. Deterministic.
+    /// The pairs the bodies `refreshed` (sorted; `in_set` flags them) now have (a pair with a body
+    /// outside the set needs its bounding spheres within the skin plus that body's motion bound, since
+    /// that body keeps its reference), sorted, with the motion bound each is listed with; resets the
+    /// references of those bodies. Deterministic.
     pub fn refresh_bodies(
         &mut self,
         bodies: &BodyStore,
@@ -185,27 +208,6 @@ impl NeighbourList {
             .collect();
         let mut fresh: Vec<RefreshedPair> = found.into_iter().flatten().collect();
         fresh.sort_unstable_by_key(|p| (p.a, p.b));
-        // Both the kept pairs and the fresh ones are sorted: a merge keeps the list sorted in one pass
-        // (a sort of the whole list at every refresh took 7 % of a broken 200-tube compression).
-        let kept = std::mem::take(&mut self.pairs);
-        self.pairs.reserve(kept.len() + fresh.len());
-        let mut kept = kept
-            .into_iter()
-            .filter(|&(a, b)| !in_set[a as usize] && !in_set[b as usize])
-            .peekable();
-        let mut added = fresh.iter().map(|p| (p.a, p.b)).peekable();
-        while let (Some(&k), Some(&f)) = (kept.peek(), added.peek()) {
-            if k < f {
-                self.pairs.push(k);
-                kept.next();
-            } else {
-                self.pairs.push(f);
-                added.next();
-            }
-        }
-        self.pairs.extend(kept);
-        self.pairs.extend(added);
-        debug_assert!(self.pairs.windows(2).all(|w| w[0] < w[1]));
         for &i in refreshed {
             let i = i as usize;
             self.reference_position[i] = bodies.position[i];
@@ -215,21 +217,10 @@ impl NeighbourList {
         fresh
     }
 
-    /// Adds the pair (a < b) if absent, keeping the list sorted; returns whether it was added.
-    pub fn insert_pair(&mut self, a: u32, b: u32) -> bool {
-        match self.pairs.binary_search(&(a, b)) {
-            Ok(_) => false,
-            Err(at) => {
-                self.pairs.insert(at, (a, b));
-                true
-            }
-        }
-    }
-
     /// The list and its reference state, for an exact restore.
     pub fn snapshot(&self) -> NeighbourState {
         NeighbourState {
-            pairs: self.pairs.clone(),
+            earlier_pairs: serde::de::IgnoredAny,
             reference_position: self.reference_position.clone(),
             reference_orientation: self.reference_orientation.clone(),
             reference_wall_position: self.reference_wall_position.clone(),
@@ -257,20 +248,12 @@ impl NeighbourList {
                 s.reference_wall_position.len()
             ));
         }
-        let n = bodies as u32;
-        if let Some(p) = s.pairs.iter().find(|&&(a, b)| !(a < b && b < n)) {
-            return Err(format!("neighbours: pair {p:?} is not (a < b < {n})"));
-        }
-        if !s.pairs.windows(2).all(|w| w[0] < w[1]) {
-            return Err("neighbours: pairs are not sorted and unique".into());
-        }
         let finite = s.reference_position.iter().all(|p| p.is_finite())
             && s.reference_orientation.iter().all(|q| q.is_finite())
             && s.reference_wall_position.iter().all(|p| p.is_finite());
         if !finite {
             return Err("neighbours: a reference position or orientation is not finite".into());
         }
-        self.pairs = s.pairs.clone();
         self.reference_position = s.reference_position.clone();
         self.reference_orientation = s.reference_orientation.clone();
         self.reference_wall_position = s.reference_wall_position.clone();
@@ -281,15 +264,15 @@ impl NeighbourList {
 
     /// Heap bytes of the list and its reference state.
     pub fn memory_bytes(&self) -> usize {
-        self.pairs.capacity() * std::mem::size_of::<(u32, u32)>()
-            + self.motion.capacity() * std::mem::size_of::<f64>()
+        self.motion.capacity() * std::mem::size_of::<f64>()
             + self.reference_position.capacity() * std::mem::size_of::<DVec3>()
             + self.reference_orientation.capacity() * std::mem::size_of::<DQuat>()
             + self.reference_wall_position.capacity() * std::mem::size_of::<DVec3>()
     }
 
-    /// Rebuilds the pair list with a uniform grid on bounding spheres. `bounding` is the bounding radius
-    /// of each shape; pairs accepted by `keep` are stored. Deterministic: the output is sorted.
+    /// Takes every body's and wall's current pose as its reference and returns the body pairs whose
+    /// bounding spheres are within the skin (a uniform grid on bounding spheres; `bounding` is the
+    /// bounding radius of each shape) and which `keep` accepts. Deterministic: the output is sorted.
     pub fn rebuild(
         &mut self,
         bodies: &BodyStore,
@@ -297,16 +280,15 @@ impl NeighbourList {
         walls: &[Wall],
         skin: f64,
         keep: impl Fn(u32, u32) -> bool + Sync,
-    ) {
+    ) -> Vec<(u32, u32)> {
         let n = bodies.len();
         self.reference_position = bodies.position.clone();
         self.motion.clear();
         self.motion.resize(n, 0.0);
         self.reference_orientation = bodies.orientation.clone();
-        self.reference_wall_position = walls.iter().map(|w| w.position).collect();
-        self.pairs.clear();
+        self.reset_wall_references(walls);
         if n < 2 {
-            return;
+            return Vec::new();
         }
         let rmax = bounding.iter().copied().fold(0.0, f64::max);
         let grid = Grid::of(bodies, 2.0 * rmax + skin);
@@ -331,7 +313,7 @@ impl NeighbourList {
                 mine
             })
             .collect();
-        self.pairs = found.into_iter().flatten().collect();
+        found.into_iter().flatten().collect()
     }
 }
 
@@ -380,8 +362,9 @@ mod tests {
     use rand::rngs::StdRng;
     use rand::{Rng, SeedableRng};
 
-    /// After refreshes of a few bodies that moved, the pair list is sorted, has no duplicate, holds
-    /// every pair a fresh build finds, and no pair farther apart than the moves allow.
+    /// After refreshes of a few bodies that moved (their pairs dropped and the refreshed ones added, as
+    /// the contact list does), the pairs are unique, hold every pair a fresh build finds, and none
+    /// farther apart than the moves allow.
     #[test]
     fn refreshed_pair_list_is_sorted_and_holds_every_pair_a_fresh_build_finds() {
         let mut rng = StdRng::seed_from_u64(3);
@@ -406,7 +389,7 @@ mod tests {
         let (bounding, skin) = ([0.006], 0.002);
         let keep = |a: u32, b: u32| !(a + b).is_multiple_of(7);
         let mut list = NeighbourList::default();
-        list.rebuild(&bodies, &bounding, &[], skin, keep);
+        let mut pairs = list.rebuild(&bodies, &bounding, &[], skin, keep);
         for round in 0..20 {
             let moved: Vec<u32> = (0..bodies.len() as u32)
                 .filter(|i| (i * 31 + round) % 17 == 0)
@@ -422,22 +405,30 @@ mod tests {
                 bodies.position[i as usize] += dir.normalize_or(DVec3::X) * 0.4 * skin;
             }
             list.update_motion(&bodies, &[0.0], &[]);
-            list.refresh_bodies(&bodies, &bounding, skin, &moved, &in_set, keep);
+            let refreshed = list.refresh_bodies(&bodies, &bounding, skin, &moved, &in_set, keep);
             assert!(
-                list.pairs.windows(2).all(|w| w[0] < w[1]),
-                "round {round}: not sorted and unique"
+                refreshed
+                    .windows(2)
+                    .all(|w| (w[0].a, w[0].b) < (w[1].a, w[1].b)),
+                "round {round}: refreshed pairs not sorted and unique"
+            );
+            pairs.retain(|&(a, b)| !in_set[a as usize] && !in_set[b as usize]);
+            pairs.extend(refreshed.iter().map(|p| (p.a, p.b)));
+            pairs.sort_unstable();
+            assert!(
+                pairs.windows(2).all(|w| w[0] < w[1]),
+                "round {round}: a pair listed twice"
             );
             // Every pair within the skin is listed; every listed pair is within the skin plus the
             // motion its bodies may have made since their references.
-            let mut fresh = NeighbourList::default();
-            fresh.rebuild(&bodies, &bounding, &[], skin, keep);
-            for p in &fresh.pairs {
+            let fresh = NeighbourList::default().rebuild(&bodies, &bounding, &[], skin, keep);
+            for p in &fresh {
                 assert!(
-                    list.pairs.binary_search(p).is_ok(),
+                    pairs.binary_search(p).is_ok(),
                     "round {round}: {p:?} missing"
                 );
             }
-            for &(a, b) in &list.pairs {
+            for &(a, b) in &pairs {
                 let d = (bodies.position[a as usize] - bodies.position[b as usize]).length();
                 assert!(
                     d < 2.0 * bounding[0] + 3.0 * skin,

@@ -184,8 +184,10 @@ impl EngineState {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NeighbourState {
-    /// Body pairs (a < b, sorted).
-    pub pairs: Vec<(u32, u32)>,
+    /// The body-pair list that earlier versions kept (and wrote here): read and ignored, since the
+    /// sub-contact blocks say which body pairs are listed.
+    #[serde(default, rename = "pairs", skip_serializing)]
+    pub earlier_pairs: serde::de::IgnoredAny,
     /// Body positions at the build, m.
     pub reference_position: Vec<DVec3>,
     /// Body orientations at the build.
