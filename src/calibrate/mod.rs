@@ -17,7 +17,6 @@ pub mod strength_fits;
 pub mod synthetic;
 
 use crate::config::{ConfigError, read_table, resolve_over};
-use crate::io::run_record::RunClock;
 use crate::model::link_law::scaled_link_stiffness;
 use crate::scene::LINKS_PER_INTERFACE;
 use clap::Args;
@@ -187,23 +186,4 @@ pub fn calibrate(
         verification,
         shear,
     })
-}
-
-/// Runs `shellcrush calibrate`: the calibration, then its parameter file, report and figures.
-pub fn main(args: &CalibrateArgs) -> Result<(), String> {
-    let clock = RunClock::start();
-    let cfg = load(&args.config)?;
-    let cal = UrcMeasurements::read(&cfg.measurements.urc_csv)
-        .and_then(|meas| Ok((calibrate(&cfg, &meas, &args.out)?, meas)));
-    let steps = cal.as_ref().ok().map(|(c, _)| {
-        let runs = &c.stiffness_search.runs;
-        runs.iter().map(|r| r.steps).sum::<u64>() + c.verification.steps + c.shear.steps
-    });
-    let outcome = cal.as_ref().map(|_| ()).map_err(String::as_str);
-    clock.write(&args.out, "calibrate", &cfg, steps, outcome)?;
-    let (cal, meas) = cal?;
-    let files = report::write(&cal, &meas, &args.config, &args.out)?;
-    report::print(&cal);
-    println!("  outputs: {}", files.join(", "));
-    Ok(())
 }

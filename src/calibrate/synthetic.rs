@@ -94,15 +94,3 @@ pub fn synthetic_csv(a: &SyntheticArgs) -> Result<String, String> {
     }
     Ok(t)
 }
-
-/// Runs `shellcrush synthetic-shells`.
-pub fn main(a: &SyntheticArgs) -> Result<(), String> {
-    let text = synthetic_csv(a)?;
-    crate::io::write_text_atomic(&a.out, &text).map_err(|e| e.to_string())?;
-    println!(
-        "synthetic-shells: {} shells -> {}",
-        a.count,
-        a.out.display()
-    );
-    Ok(())
-}

@@ -1,10 +1,7 @@
-//! `shellcrush voxelize`: a sample rendered into a binary volume, and its truth CSV.
+//! The arguments of `shellcrush voxelize` (a sample rendered into a binary volume) and the truth CSV
+//! it writes; the command runs in `cli::voxelize`.
 
-use super::{
-    Imperfections, TiffBits, TubeTruth, VolumeFormat, VoxelizeOptions, voxelize, write_volume,
-};
-use crate::io::Sample;
-use crate::math::DVec3;
+use super::{TiffBits, TubeTruth};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `shellcrush voxelize`.
@@ -94,55 +91,4 @@ pub fn write_truth(path: &Path, truth: &[TubeTruth]) -> Result<(), String> {
         .map_err(|e| err(&e))?;
     }
     w.flush().map_err(|e| err(&e))
-}
-
-/// Runs `shellcrush voxelize`.
-pub fn voxelize_main(args: &VoxelizeArgs) -> Result<(), String> {
-    VolumeFormat::of(&args.out).map_err(|e| format!("--out {e}"))?;
-    let bounds = match args.bounds.as_deref() {
-        None => None,
-        Some(&[x0, y0, z0, x1, y1, z1]) => Some((DVec3::new(x0, y0, z0), DVec3::new(x1, y1, z1))),
-        Some(b) => {
-            return Err(format!(
-                "--box has {} values: give 6, xmin,ymin,zmin,xmax,ymax,zmax in m",
-                b.len()
-            ));
-        }
-    };
-    let sample = Sample::read(&args.sample)?;
-    let opts = VoxelizeOptions {
-        voxel: args.voxel,
-        bounds,
-        margin_voxels: args.margin,
-        remove_cut: args.remove_cut,
-        imperfections: Imperfections {
-            noise: args.noise,
-            blur_sigma: args.blur,
-            dents: args.dents,
-            dent_radius: args.dent_radius.unwrap_or(sample.tube.wall_thickness / 2.0),
-            thickness_sd: args.thickness_variation,
-        },
-        seed: args.seed,
-    };
-    let (volume, truth) = voxelize(&sample, &opts)?;
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        crate::io::ensure_dir(dir).map_err(|e| e.to_string())?;
-    }
-    write_volume(&volume, &args.out, args.bits)?;
-    let truth_path = args
-        .truth
-        .clone()
-        .unwrap_or_else(|| default_truth_path(&args.out));
-    write_truth(&truth_path, &truth)?;
-    let [nx, ny, nz] = volume.dims;
-    let kept = truth.iter().filter(|t| t.kept).count();
-    println!(
-        "voxelize: {nx} x {ny} x {nz} voxels of {} m, solid fraction {:.4}, {kept} of {} shells kept; wrote {} and {}",
-        volume.voxel_size,
-        volume.solid_fraction(),
-        truth.len(),
-        args.out.display(),
-        truth_path.display()
-    );
-    Ok(())
 }

@@ -15,9 +15,9 @@ pub mod volume;
 pub mod voxelize;
 
 pub use binarize::Binarizer;
-pub use command::{VoxelizeArgs, voxelize_main};
+pub use command::VoxelizeArgs;
 pub use find::{FindShellsArgs, find_shells_main};
-pub use import::{ImportShellsArgs, import_shells_main};
+pub use import::ImportShellsArgs;
 pub use raw::{RawHeader, read_raw, write_raw};
 pub use tiff_stack::{TiffBits, TiffReadOptions, read_tiff, write_tiff};
 pub use volume::BinaryVolume;
