@@ -340,6 +340,54 @@ fn a_fresh_run_of_ours_compares_with_the_native_run() {
         shipped[..fresh.len()],
         "the shipped rows, bit for bit"
     );
+    // Both definitions of b from the run's last checkpoint: the break times give the CSV's b at every
+    // row, the markers of the first definition are the summary's, and a ring of sectors is opened no
+    // later than it is fragmented.
+    let out = common::bin()
+        .arg("breakage")
+        .arg(&run)
+        .arg("--sample")
+        .arg(fixture("sample.json"))
+        .output()
+        .unwrap();
+    common::assert_success(&out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("equals the CSV's at all"));
+    let read_json = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let (markers, summary) = (
+        read_json(&run.join("breakage_definitions.json")),
+        read_json(&run.join("summary.json")),
+    );
+    assert_eq!(markers["fragmented"]["slope"], summary["breakage_slope"]);
+    assert!(summary["breakage_slope"][0].as_f64().unwrap() > 0.0);
+    let tubes = std::fs::read_to_string(run.join("tube_breaks.csv")).unwrap();
+    let mut fragmented = 0;
+    for line in tubes.lines().skip(1) {
+        let at: Vec<Option<f64>> = line.split(',').skip(1).map(|x| x.parse().ok()).collect();
+        if let Some(f) = at[0] {
+            fragmented += 1;
+            assert!(at[1].is_some_and(|o| o <= f), "tube {line}");
+        }
+    }
+    assert!(fragmented >= 2, "{tubes}");
+    // The run's own column of the second definition is the one recomputed from the break times.
+    let column = |file: &str, name: &str| {
+        shellcrush::io::Table::read(&run.join(file))
+            .unwrap()
+            .column(name)
+            .unwrap()
+    };
+    for name in ["breakage_ratio_opened", "modified_void_ratio_opened"] {
+        let (written, recomputed) = (
+            column("oedometer.csv", name),
+            column("breakage_definitions.csv", name),
+        );
+        assert_eq!(written.len(), recomputed.len());
+        for (w, r) in written.iter().zip(&recomputed) {
+            assert!((w - r).abs() <= 1e-12 * w.abs().max(1.0), "{name}: {w} vs {r}");
+        }
+    }
     let out = common::bin()
         .arg("compare")
         .arg(&run)

@@ -11,6 +11,13 @@ pub fn modified_void_ratio(total_volume: f64, solid_volume: f64, enclosed_void: 
     (total_volume - inaccessible) / inaccessible
 }
 
+/// e* from e, b and the tube-scale void ratio E0 = V_v^i / V_s^i (tubes all alike):
+/// e* = (e - (1 - b) E0) / (1 + (1 - b) E0), since V_tot = V_s (1 + e) and V* = (1 - b) E0 V_s.
+pub fn modified_void_ratio_of(void_ratio: f64, breakage_ratio: f64, tube_void_ratio: f64) -> f64 {
+    let enclosed = (1.0 - breakage_ratio) * tube_void_ratio;
+    (void_ratio - enclosed) / (1.0 + enclosed)
+}
+
 /// V* = (1 - b) sum_i V_v^i for tubes of equal enclosed void `void_per_tube`.
 pub fn enclosed_void(breakage_ratio: f64, n_tubes: usize, void_per_tube: f64) -> f64 {
     (1.0 - breakage_ratio) * n_tubes as f64 * void_per_tube
@@ -54,6 +61,15 @@ pub fn modified_void_ratio_extremes(curve: &[(f64, f64)]) -> ((f64, f64), (f64, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// e = 2, b = 0.5, E0 = 1: V_s = 1, V_tot = 3, V* = 0.5, e* = 1.5 / 1.5 = 1.
+    #[test]
+    fn modified_void_ratio_from_e_and_b_by_hand() {
+        assert_eq!(modified_void_ratio_of(2.0, 0.5, 1.0), 1.0);
+        assert_eq!(modified_void_ratio(3.0, 1.0, 0.5), 1.0);
+        // Every tube broken: e* = e.
+        assert_eq!(modified_void_ratio_of(2.7, 1.0, 1.06), 2.7);
+    }
 
     #[test]
     fn hand_calculation() {

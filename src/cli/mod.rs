@@ -3,6 +3,7 @@
 
 mod batch;
 mod bench;
+mod breakage;
 mod calibrate;
 mod common;
 mod compare;
@@ -99,6 +100,9 @@ enum Command {
     ImportShells(crate::xray::ImportShellsArgs),
     /// The paper's analytic model e*(strain) (Eqs. 23-27), alone or next to an oedometer run.
     Predict(predict::PredictArgs),
+    /// b and e* of a finished oedometer run by both definitions of a broken tube (two fragments, or a
+    /// whole generator cracked), from the break times its last checkpoint holds.
+    Breakage(breakage::BreakageArgs),
 }
 
 /// More worker threads than this per core only slow a run down (and thousands exhaust the machine).
@@ -209,5 +213,6 @@ fn run_command(cli: Cli) -> Result<(), String> {
         Command::FindShells(args) => find_shells::run(args),
         Command::ImportShells(args) => import_shells::run(args),
         Command::Predict(args) => predict::run(args),
+        Command::Breakage(args) => breakage::run(args),
     }
 }

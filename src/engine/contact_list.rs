@@ -327,7 +327,12 @@ mod tests {
     /// blocks: the reduction's sums do not depend on how the list was refreshed.
     #[test]
     fn a_body_sees_its_blocks_in_the_same_order_whatever_the_array_order() {
-        let blocks = [block(0, 3, 2), block(0, 1, 1), block(1, 3, 3), block(0, 2, 2)];
+        let blocks = [
+            block(0, 3, 2),
+            block(0, 1, 1),
+            block(1, 3, 3),
+            block(0, 2, 2),
+        ];
         let (mut forward, mut backward) = (ContactList::default(), ContactList::default());
         forward.replace(4, blocks.concat());
         backward.replace(4, blocks.iter().rev().cloned().collect::<Vec<_>>().concat());
@@ -341,7 +346,11 @@ mod tests {
             assert_eq!(contents(&forward, i), contents(&backward, i), "body {i}");
         }
         assert_eq!(
-            forward.blocks_of(0).iter().map(|r| r.other).collect::<Vec<_>>(),
+            forward
+                .blocks_of(0)
+                .iter()
+                .map(|r| r.other)
+                .collect::<Vec<_>>(),
             [1, 2, 3]
         );
     }

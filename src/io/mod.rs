@@ -50,6 +50,8 @@ pub fn check_output_dir(dir: &Path) -> Result<(), OutputError> {
 pub struct CsvSeries {
     path: PathBuf,
     writer: csv::Writer<BufWriter<File>>,
+    /// Columns of the file: a series resumed from an earlier version's file keeps its fewer columns.
+    width: usize,
 }
 
 impl CsvSeries {
@@ -66,12 +68,16 @@ impl CsvSeries {
         Ok(Self {
             path: path.to_path_buf(),
             writer,
+            width: header.len(),
         })
     }
 
-    /// Appends one row of numbers (full precision) and flushes it.
+    /// Appends one row of numbers (full precision; as many as the file has columns) and flushes it.
     pub fn row(&mut self, values: &[f64]) -> Result<(), OutputError> {
-        let rec: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
+        let rec: Vec<String> = values[..self.width.min(values.len())]
+            .iter()
+            .map(|v| format!("{v:e}"))
+            .collect();
         let path = &self.path;
         self.writer.write_record(&rec).map_err(|e| OutputError {
             path: path.clone(),
@@ -123,8 +129,9 @@ pub use sample::{CellGeometry, Sample};
 
 impl CsvSeries {
     /// Reopens an existing series to continue it: the file is cut to `bytes` (its length when the
-    /// checkpoint was written) and rows are appended after it. Its header must be `columns` (a series
-    /// written by another version cannot take this version's rows).
+    /// checkpoint was written) and rows are appended after it. Its header must be `columns`, or their
+    /// first ones: a series begun by an earlier version, before later columns were appended, goes on
+    /// with its own columns (a run is resumed whatever version began it, and its file stays one table).
     pub fn resume(path: &Path, bytes: u64, columns: &[&str]) -> Result<Self, OutputError> {
         let mut header = String::new();
         std::io::BufRead::read_line(
@@ -133,7 +140,8 @@ impl CsvSeries {
         )
         .map_err(wrap(path))?;
         let header = header.trim_end();
-        if header != columns.join(",") {
+        let width = header.split(',').count();
+        if width > columns.len() || header != columns[..width].join(",") {
             return Err(OutputError::new(
                 path,
                 std::io::Error::new(
@@ -158,6 +166,7 @@ impl CsvSeries {
         Ok(Self {
             path: path.to_path_buf(),
             writer,
+            width,
         })
     }
 
@@ -184,3 +193,36 @@ pub mod run_record;
 pub mod status;
 pub mod vtk;
 pub use status::StatusLine;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A series begun before later columns were appended goes on with its own columns; one whose
+    /// columns differ otherwise is refused.
+    #[test]
+    fn a_series_resumed_by_a_version_with_appended_columns_keeps_its_own() {
+        let dir = std::env::temp_dir().join(format!("shellcrush-csv-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("series.csv");
+        let mut old = CsvSeries::create(&path, &["a", "b"]).unwrap();
+        old.row(&[1.0, 2.0]).unwrap();
+        let bytes = old.bytes().unwrap();
+        old.row(&[9.0, 9.0]).unwrap();
+        drop(old);
+        let mut resumed = CsvSeries::resume(&path, bytes, &["a", "b", "c"]).unwrap();
+        resumed.row(&[3.0, 4.0, 5.0]).unwrap();
+        drop(resumed);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "a,b\n1e0,2e0\n3e0,4e0\n"
+        );
+        for other in [&["a", "c", "b"][..], &["a"]] {
+            let e = CsvSeries::resume(&path, bytes, other)
+                .err()
+                .expect("refused");
+            assert!(e.to_string().contains("another version"), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

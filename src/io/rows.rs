@@ -16,7 +16,8 @@ pub trait Row: Serialize + DeserializeOwned {
     /// The row's numbers in column order.
     fn values(&self) -> Vec<f64>;
 
-    /// The row of numbers in column order (as many as [`Row::COLUMNS`]).
+    /// The row of numbers in column order (as many as [`Row::COLUMNS`], or fewer: the columns a row
+    /// written before later ones were appended lacks are NaN).
     fn from_values(values: &[f64]) -> Self;
 }
 
@@ -48,9 +49,9 @@ macro_rules! csv_row {
             }
 
             fn from_values(values: &[f64]) -> Self {
-                assert_eq!(values.len(), Self::COLUMNS.len(), "{}: one number per column", stringify!($name));
+                assert!(values.len() <= Self::COLUMNS.len(), "{}: one number per column", stringify!($name));
                 let mut v = values.iter().copied();
-                Self { $($field: v.next().unwrap(),)+ }
+                Self { $($field: v.next().unwrap_or(f64::NAN),)+ }
             }
         }
     };
@@ -92,7 +93,19 @@ csv_row! {
         phase,
         /// Engine step.
         step,
+        /// b by the second definition: tubes with a whole generator of their wall cracked / all tubes
+        /// (NaN in files written before it was a column).
+        #[serde(default = "missing")]
+        breakage_ratio_opened,
+        /// e* with b by the second definition.
+        #[serde(default = "missing")]
+        modified_void_ratio_opened,
     }
+}
+
+/// A column that a file written before the column existed lacks.
+fn missing() -> f64 {
+    f64::NAN
 }
 
 csv_row! {

@@ -211,7 +211,13 @@ fn last_row(path: &Path, bytes: u64) -> Result<Option<OedometerRow>, String> {
     };
     let values: Result<Vec<f64>, _> = line.split(',').map(str::parse).collect();
     match values {
-        Ok(v) if v.len() == OedometerRow::COLUMNS.len() => Ok(Some(OedometerRow::from_values(&v))),
+        // A file begun before later columns were appended has fewer.
+        Ok(v)
+            if v.len() == head.lines().next().map_or(0, |h| h.split(',').count())
+                && v.len() <= OedometerRow::COLUMNS.len() =>
+        {
+            Ok(Some(OedometerRow::from_values(&v)))
+        }
         _ => Err(format!(
             "the row of {} before progress.csv_bytes = {bytes} is not a whole row: the CSV or the checkpoint was edited; run without --resume",
             path.display()

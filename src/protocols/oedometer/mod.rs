@@ -20,6 +20,7 @@
 //! [`programme`] (phase -> plate velocity, a pure function of what the plate observes), [`outputs`] (the
 //! CSV files), [`checkpoint`] and [`summary`]. [`run`] is the loop that drives them.
 
+pub mod breakage;
 mod cell;
 mod checkpoint;
 mod config;
@@ -451,8 +452,10 @@ impl<'a> Test<'a> {
             stress_top_pa: stress_top,
             stress_bottom_pa: -self.engine.walls()[BOTTOM].force.z / self.area,
             breakage_ratio: state.breakage_ratio,
+            breakage_ratio_opened: state.breakage_ratio_opened,
             void_ratio: state.void_ratio,
             modified_void_ratio: state.modified_void_ratio,
+            modified_void_ratio_opened: state.modified_void_ratio_opened,
             broken_interfaces: state.broken_interfaces as f64,
             bonded_fraction: state.bonded_fraction,
             coordination: state.coordination,
