@@ -272,13 +272,24 @@ fn interval((a, b): (f64, f64), digits: usize) -> String {
 
 /// report.md: every number and how it was obtained.
 pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]) -> String {
-    let cfg = &cal.config;
-    let f = &cal.peak_force;
-    let c = &cal.calibrated;
-    let t = &cfg.tube;
-    let conf = 100.0 * cfg.calibrate.confidence;
     let mut s = String::new();
-    let w = &mut s;
+    write_header(&mut s, config_path);
+    write_cluster_design(&mut s, cal);
+    write_measured_strengths(&mut s, cal);
+    write_shear_strength(&mut s, cal);
+    write_stiffness_search(&mut s, cal);
+    write_alpha(&mut s, cal);
+    write_checks(&mut s, cal);
+    write_against_paper(&mut s, cal);
+    write_figures(&mut s, figures);
+    s
+}
+
+// Each section of report.md below appends its text; writing to a String cannot fail, hence the
+// `let _ =`.
+
+/// The title and how the report was made.
+fn write_header(w: &mut String, config_path: &Path) {
     let _ = writeln!(w, "# Calibration report\n");
     let _ = writeln!(
         w,
@@ -287,6 +298,12 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
         program_version(),
         utc_iso8601(std::time::SystemTime::now())
     );
+}
+
+/// The cluster: tube geometry, sectors, links and contact laws.
+fn write_cluster_design(w: &mut String, cal: &Calibration) {
+    let cfg = &cal.config;
+    let t = &cfg.tube;
     let _ = writeln!(w, "## Cluster design\n");
     let _ = writeln!(
         w,
@@ -302,6 +319,13 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
         cfg.contact.sector.mu,
         cfg.contact.wall.mu
     );
+}
+
+/// Section 1: the measured strengths F_I, their two Weibull fits and the goodness of fit.
+fn write_measured_strengths(w: &mut String, cal: &Calibration) {
+    let cfg = &cal.config;
+    let f = &cal.peak_force;
+    let conf = 100.0 * cfg.calibrate.confidence;
     let _ = writeln!(w, "## 1. Measured URC strengths\n");
     let _ = writeln!(
         w,
@@ -353,6 +377,13 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
         g.anderson_darling_p_value,
         1.0 - cfg.calibrate.confidence
     );
+}
+
+/// Section 2: f_II* from the measured shear failure force.
+fn write_shear_strength(w: &mut String, cal: &Calibration) {
+    let cfg = &cal.config;
+    let c = &cal.calibrated;
+    let t = &cfg.tube;
     let _ = writeln!(w, "## 2. f_II* from the shear failure force\n");
     let _ = writeln!(
         w,
@@ -364,6 +395,11 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
         LINKS_PER_INTERFACE,
         t.n_axial
     );
+}
+
+/// Section 3: the search for k_I, run by run.
+fn write_stiffness_search(w: &mut String, cal: &Calibration) {
+    let cfg = &cal.config;
     let ss = &cal.stiffness_search;
     let _ = writeln!(w, "## 3. k_I from the shell stiffness\n");
     let _ = writeln!(
@@ -395,7 +431,13 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
             r.wall_time_s
         );
     }
-    let best = ss.best();
+}
+
+/// Section 4: alpha in the solution run and the f_I* law it gives.
+fn write_alpha(w: &mut String, cal: &Calibration) {
+    let f = &cal.peak_force;
+    let c = &cal.calibrated;
+    let best = cal.stiffness_search.best();
     let _ = writeln!(w, "\n## 4. alpha and the f_I* distribution\n");
     let _ = writeln!(
         w,
@@ -412,6 +454,12 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
             super::config::WeibullMethod::Regression => f.maximum_likelihood.law.scale,
         } / c.alpha
     );
+}
+
+/// Section 5: the URC and shear checks with the calibrated links.
+fn write_checks(w: &mut String, cal: &Calibration) {
+    let f = &cal.peak_force;
+    let ss = &cal.stiffness_search;
     let v = &cal.verification;
     let sh = &cal.shear;
     let _ = writeln!(w, "## 5. Checks\n");
@@ -435,6 +483,12 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
         100.0 * (sh.ratio - 1.0),
         sh.broken_at_deg
     );
+}
+
+/// Section 6: the calibrated values beside the paper's.
+fn write_against_paper(w: &mut String, cal: &Calibration) {
+    let c = &cal.calibrated;
+    let t = &cal.config.tube;
     let _ = writeln!(w, "## 6. Against the paper (its section 3)\n");
     let _ = writeln!(w, "| parameter | this calibration | paper |");
     let _ = writeln!(w, "|---|---|---|");
@@ -456,11 +510,14 @@ pub fn report_markdown(cal: &Calibration, config_path: &Path, figures: &[String]
     for ((what, paper, unit), o) in PAPER.iter().zip(ours) {
         let _ = writeln!(w, "| {what} | {o} {unit} | {paper} {unit} |");
     }
+}
+
+/// The figures, one image each.
+fn write_figures(w: &mut String, figures: &[String]) {
     let _ = writeln!(w, "\n## Figures\n");
     for fig in figures {
         let _ = writeln!(w, "![{fig}](plots/{fig}.png)\n");
     }
-    s
 }
 
 /// The console summary.

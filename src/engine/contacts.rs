@@ -353,46 +353,113 @@ pub fn detect_pair_since(
     let (sa, sb) = (k.shape_of(a), k.shape_of(b));
     let contact = sa.radius + sb.radius;
     let cutoff = contact + skin + moved;
-    let round_off = 1e-9 * cutoff;
+    let detection = PairDetection {
+        k,
+        contact,
+        cutoff,
+        moved,
+        round_off: 1e-9 * cutoff,
+        viscosity,
+    };
     let reach = |s: &SpheroPolyhedron| s.bounding_radius() - s.radius;
     let (reach_a, reach_b) = (reach(sa), reach(sb));
-    // A pair at feature distance d can touch only once its features have moved by d - r_a - r_b; the
-    // margin covers the round-off between this distance and the one the force evaluation computes.
-    // A pair whose closest points lie outside its features (a vertex beside an edge's end or beside a
-    // face, edges whose common perpendicular misses one of them) cannot touch before it is active,
-    // which needs the motion `budget` (see [`frame_factor`]); the larger of the two is the pair's gap.
-    let found = |x: u32, y: u32, kind: FeatureKind, fx: u16, fy: u16, d: f64, budget: f64| {
-        let touch = d - contact - moved - round_off;
-        let gap = if budget > 0.0 {
-            touch.max(budget - moved - round_off)
-        } else {
-            touch
-        };
-        SubContact {
-            gap,
-            ..SubContact::new(x, y, kind, fx, fy, viscosity)
-        }
-    };
     let (Some(fa), Some(fb)) = (
         FeatureMasks::near(k, a, b, cutoff),
         FeatureMasks::near(k, b, a, cutoff),
     ) else {
         return;
     };
-    // Vertex-vertex.
-    for va in fa.vertices() {
-        let pa = k.vertex(a, va);
-        for vb in fb.vertices() {
-            let d = (k.vertex(b, vb) - pa).length();
-            if d < cutoff {
-                out.push(found(a, b, FeatureKind::VertexVertex, va, vb, d, 0.0));
+    detection.vertex_vertex(a, b, &fa, &fb, out);
+    // Vertex-edge and vertex-face, with the vertex on either body.
+    detection.vertex_edge_and_face(a, b, &fa, &fb, reach_b, out);
+    detection.vertex_edge_and_face(b, a, &fb, &fa, reach_a, out);
+    detection.edge_edge(a, b, &fa, &fb, (reach_a, reach_b), out);
+}
+
+/// One body pair's detection in [`detect_pair_since`]: its cutoff, and how a pair found within it gets
+/// its gap. Each method appends the pairs of one feature kind, in the order of the plain loops.
+struct PairDetection<'k> {
+    k: &'k Kinematics<'k>,
+    /// r_a + r_b, m.
+    contact: f64,
+    /// Feature distance below which a pair is listed, m.
+    cutoff: f64,
+    /// Motion bounds of the two bodies since the list was built, summed, m.
+    moved: f64,
+    /// Margin for the round-off between the distances here and in the force evaluation, m.
+    round_off: f64,
+    viscosity: f64,
+}
+
+impl PairDetection<'_> {
+    /// The record of a pair found at feature distance `d` whose activation needs the motion `budget`.
+    ///
+    /// A pair at feature distance d can touch only once its features have moved by d - r_a - r_b; the
+    /// margin covers the round-off between this distance and the one the force evaluation computes.
+    /// A pair whose closest points lie outside its features (a vertex beside an edge's end or beside a
+    /// face, edges whose common perpendicular misses one of them) cannot touch before it is active,
+    /// which needs the motion `budget` (see [`frame_factor`]); the larger of the two is the pair's gap.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn found(
+        &self,
+        x: u32,
+        y: u32,
+        kind: FeatureKind,
+        fx: u16,
+        fy: u16,
+        d: f64,
+        budget: f64,
+    ) -> SubContact {
+        let touch = d - self.contact - self.moved - self.round_off;
+        let gap = if budget > 0.0 {
+            touch.max(budget - self.moved - self.round_off)
+        } else {
+            touch
+        };
+        SubContact {
+            gap,
+            ..SubContact::new(x, y, kind, fx, fy, self.viscosity)
+        }
+    }
+
+    /// Vertex-vertex pairs of a and b.
+    #[inline]
+    fn vertex_vertex(
+        &self,
+        a: u32,
+        b: u32,
+        fa: &FeatureMasks,
+        fb: &FeatureMasks,
+        out: &mut Vec<SubContact>,
+    ) {
+        let k = self.k;
+        for va in fa.vertices() {
+            let pa = k.vertex(a, va);
+            for vb in fb.vertices() {
+                let d = (k.vertex(b, vb) - pa).length();
+                if d < self.cutoff {
+                    out.push(self.found(a, b, FeatureKind::VertexVertex, va, vb, d, 0.0));
+                }
             }
         }
     }
-    // Vertex-edge and vertex-face, with the vertex on either body.
-    for (x, y, mx, my) in [(a, b, &fa, &fb), (b, a, &fb, &fa)] {
+
+    /// Vertex-edge and vertex-face pairs of a vertex of `x` and a feature of `y` (whose core reaches
+    /// `reach_y`): per vertex, its edges, then its faces.
+    #[inline]
+    fn vertex_edge_and_face(
+        &self,
+        x: u32,
+        y: u32,
+        mx: &FeatureMasks,
+        my: &FeatureMasks,
+        reach_y: f64,
+        out: &mut Vec<SubContact>,
+    ) {
+        let k = self.k;
         let sy = k.shape_of(y);
-        let factor = frame_factor(if y == a { reach_a } else { reach_b }, 0.0, cutoff);
+        let factor = frame_factor(reach_y, 0.0, self.cutoff);
         let start = k.vertex_start[y as usize] as usize;
         let verts = &k.world_vertices[start..start + sy.vertices.len()];
         for vx in mx.vertices() {
@@ -403,19 +470,11 @@ pub fn detect_pair_since(
                 }
                 let (t, q) = point_segment(p, verts[e0], verts[e1]);
                 let d = (p - q).length();
-                if d < cutoff {
+                if d < self.cutoff {
                     // Active while 0 < t < 1: the slab between the planes normal to the edge at its ends.
                     let outside = (verts[e1] - verts[e0]).length() * (-t).max(t - 1.0).max(0.0);
                     let budget = outside / factor;
-                    out.push(found(
-                        x,
-                        y,
-                        FeatureKind::VertexEdge,
-                        vx,
-                        ei as u16,
-                        d,
-                        budget,
-                    ));
+                    out.push(self.found(x, y, FeatureKind::VertexEdge, vx, ei as u16, d, budget));
                 }
             }
             for (fi, face) in sy.faces.iter().enumerate() {
@@ -424,11 +483,11 @@ pub fn detect_pair_since(
                 }
                 let n = k.orientation[y as usize] * face.normal;
                 let h = (p - verts[face.vertices[0]]).dot(n);
-                if h.abs() >= cutoff * (1.0 + 1e-9) {
+                if h.abs() >= self.cutoff * (1.0 + 1e-9) {
                     continue;
                 }
                 let (d, _) = point_polygon(p, verts, &face.vertices, n);
-                if d < cutoff {
+                if d < self.cutoff {
                     // Active above the face and over it: the half prism on the face. Below the plane
                     // its nearest point is on the face; above it, beside the face in the plane.
                     let outside = if h < 0.0 {
@@ -437,48 +496,57 @@ pub fn detect_pair_since(
                         point_polygon(p - n * h, verts, &face.vertices, n).0
                     };
                     let budget = outside / factor;
-                    out.push(found(
-                        x,
-                        y,
-                        FeatureKind::VertexFace,
-                        vx,
-                        fi as u16,
-                        d,
-                        budget,
-                    ));
+                    out.push(self.found(x, y, FeatureKind::VertexFace, vx, fi as u16, d, budget));
                 }
             }
         }
     }
-    // Edge-edge.
-    for (ea, &[a0, a1]) in sa.edges.iter().enumerate() {
-        if fa.edges & (1 << ea) == 0 {
-            continue;
-        }
-        let (pa0, pa1) = (k.vertex(a, a0 as u16), k.vertex(a, a1 as u16));
-        for (eb, &[b0, b1]) in sb.edges.iter().enumerate() {
-            if fb.edges & (1 << eb) == 0 {
+
+    /// Edge-edge pairs of a and b, whose cores reach `reach_a` and `reach_b`.
+    #[inline]
+    fn edge_edge(
+        &self,
+        a: u32,
+        b: u32,
+        fa: &FeatureMasks,
+        fb: &FeatureMasks,
+        (reach_a, reach_b): (f64, f64),
+        out: &mut Vec<SubContact>,
+    ) {
+        let k = self.k;
+        let cutoff = self.cutoff;
+        let (sa, sb) = (k.shape_of(a), k.shape_of(b));
+        for (ea, &[a0, a1]) in sa.edges.iter().enumerate() {
+            if fa.edges & (1 << ea) == 0 {
                 continue;
             }
-            let (pb0, pb1) = (k.vertex(b, b0 as u16), k.vertex(b, b1 as u16));
-            let d = segment_segment_distance(pa0, pa1, pb0, pb1);
-            if d < cutoff {
-                // The motion of a relative to b that could bring the closest point on a's line
-                // inside a's edge, and of b relative to a for b's.
-                let (ua, ub) = (pa1 - pa0, pb1 - pb0);
-                let on_a = before_start(pa0 - pb0, ua, ub).max(before_start(pa1 - pb0, -ua, ub));
-                let on_b = before_start(pb0 - pa0, ub, ua).max(before_start(pb1 - pa0, -ub, ua));
-                let budget = (on_a / frame_factor(reach_b, ua.length(), cutoff))
-                    .max(on_b / frame_factor(reach_a, ub.length(), cutoff));
-                out.push(found(
-                    a,
-                    b,
-                    FeatureKind::EdgeEdge,
-                    ea as u16,
-                    eb as u16,
-                    d,
-                    budget,
-                ));
+            let (pa0, pa1) = (k.vertex(a, a0 as u16), k.vertex(a, a1 as u16));
+            for (eb, &[b0, b1]) in sb.edges.iter().enumerate() {
+                if fb.edges & (1 << eb) == 0 {
+                    continue;
+                }
+                let (pb0, pb1) = (k.vertex(b, b0 as u16), k.vertex(b, b1 as u16));
+                let d = segment_segment_distance(pa0, pa1, pb0, pb1);
+                if d < cutoff {
+                    // The motion of a relative to b that could bring the closest point on a's line
+                    // inside a's edge, and of b relative to a for b's.
+                    let (ua, ub) = (pa1 - pa0, pb1 - pb0);
+                    let on_a =
+                        before_start(pa0 - pb0, ua, ub).max(before_start(pa1 - pb0, -ua, ub));
+                    let on_b =
+                        before_start(pb0 - pa0, ub, ua).max(before_start(pb1 - pa0, -ub, ua));
+                    let budget = (on_a / frame_factor(reach_b, ua.length(), cutoff))
+                        .max(on_b / frame_factor(reach_a, ub.length(), cutoff));
+                    out.push(self.found(
+                        a,
+                        b,
+                        FeatureKind::EdgeEdge,
+                        ea as u16,
+                        eb as u16,
+                        d,
+                        budget,
+                    ));
+                }
             }
         }
     }

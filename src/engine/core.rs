@@ -90,100 +90,11 @@ impl Engine {
     /// features, a force-driven wall without mass, a fixed dt above the sample's critical step) is an
     /// error.
     pub fn new(scene: Scene, params: EngineParams) -> Result<Self, EngineError> {
-        assert!(params.skin > 0.0, "skin = {} m must be > 0", params.skin);
-        assert!(
-            (0.0..1.0).contains(&params.cundall_damping),
-            "cundall_damping = {} must be in [0, 1)",
-            params.cundall_damping
-        );
-        if let Some(s) = scene
-            .shapes
-            .iter()
-            .find(|s| s.vertices.len().max(s.edges.len()).max(s.faces.len()) > MAX_FEATURES)
-        {
-            return Err(EngineError::Invalid(format!(
-                "a shape has {} vertices, {} edges and {} faces; the contact detection handles at most {MAX_FEATURES} of each",
-                s.vertices.len(),
-                s.edges.len(),
-                s.faces.len()
-            )));
-        }
-        let mut bodies = BodyStore::default();
-        for b in &scene.bodies {
-            bodies.push(
-                b.position,
-                b.orientation,
-                b.velocity,
-                b.angular_velocity,
-                b.mass,
-                b.inertia,
-                b.shape,
-                b.cluster,
-            );
-        }
-        for w in &scene.walls {
-            let force_driven = w
-                .drive
-                .iter()
-                .any(|d| matches!(d, crate::model::walls::AxisDrive::Force(_)));
-            if force_driven && !(w.mass.is_finite() && w.mass > 0.0) {
-                return Err(EngineError::Invalid(format!(
-                    "wall {}: mass = {} kg must be a positive number for a force-driven axis",
-                    w.name, w.mass
-                )));
-            }
-        }
-        let k_max = params.max_vertex_stiffness();
-        // The lightest body of each shape sets that shape's step (the bodies of one shape may differ in
-        // mass, as an imported sample's can).
-        let mut lightest = vec![None; scene.shapes.len()];
-        for b in &scene.bodies {
-            let slot = &mut lightest[b.shape as usize];
-            if slot.is_none_or(|l: &crate::scene::SceneBody| b.mass < l.mass) {
-                *slot = Some(b);
-            }
-        }
-        let m_min = scene
-            .bodies
-            .iter()
-            .map(|b| b.mass)
-            .fold(f64::INFINITY, f64::min);
-        let critical_dt = scene
-            .shapes
-            .iter()
-            .zip(&lightest)
-            .filter_map(|(shape, b)| b.map(|b| critical_time_step(shape, b.mass, b.inertia, k_max)))
-            .fold(f64::INFINITY, f64::min);
-        let dt = match params.time_step {
-            TimeStep::Auto { safety } => {
-                assert!(
-                    safety > 0.0 && safety <= 1.0,
-                    "dt_safety = {safety} must be in (0, 1]"
-                );
-                safety * critical_dt
-            }
-            TimeStep::Fixed(dt) => {
-                assert!(dt > 0.0, "dt = {dt} s must be > 0");
-                if dt > critical_dt {
-                    return Err(EngineError::TimeStepTooLarge {
-                        dt,
-                        critical: critical_dt,
-                        k_max,
-                        m_min,
-                    });
-                }
-                dt
-            }
-        };
-        let mut vertex_start = Vec::with_capacity(bodies.len());
-        let mut vertex_owner = Vec::new();
-        for (i, &s) in bodies.shape.iter().enumerate() {
-            vertex_start.push(vertex_owner.len() as u32);
-            vertex_owner.extend(std::iter::repeat_n(
-                i as u32,
-                scene.shapes[s as usize].vertices.len(),
-            ));
-        }
+        assert_params_in_range(&params);
+        check_scene(&scene)?;
+        let bodies = body_store(&scene);
+        let (dt, critical_dt) = time_step(&scene, &params)?;
+        let (vertex_start, vertex_owner) = vertex_index(&bodies, &scene.shapes);
         let (interfaces, links) = build_links(&scene.interfaces);
         let mut engine = Self {
             dt,
@@ -1076,6 +987,126 @@ fn carry_history<T: Send, K: Ord + Copy + Send + Sync>(
             set(c, history[i].1);
         }
     });
+}
+
+/// Panics on a parameter the config should have refused (see [`Engine::new`]).
+fn assert_params_in_range(params: &EngineParams) {
+    assert!(params.skin > 0.0, "skin = {} m must be > 0", params.skin);
+    assert!(
+        (0.0..1.0).contains(&params.cundall_damping),
+        "cundall_damping = {} must be in [0, 1)",
+        params.cundall_damping
+    );
+}
+
+/// Refuses a scene the engine cannot run: a shape with more features than the contact detection's
+/// masks hold, or a force-driven wall without a positive mass to accelerate.
+fn check_scene(scene: &Scene) -> Result<(), EngineError> {
+    if let Some(s) = scene
+        .shapes
+        .iter()
+        .find(|s| s.vertices.len().max(s.edges.len()).max(s.faces.len()) > MAX_FEATURES)
+    {
+        return Err(EngineError::Invalid(format!(
+            "a shape has {} vertices, {} edges and {} faces; the contact detection handles at most {MAX_FEATURES} of each",
+            s.vertices.len(),
+            s.edges.len(),
+            s.faces.len()
+        )));
+    }
+    for w in &scene.walls {
+        let force_driven = w
+            .drive
+            .iter()
+            .any(|d| matches!(d, crate::model::walls::AxisDrive::Force(_)));
+        if force_driven && !(w.mass.is_finite() && w.mass > 0.0) {
+            return Err(EngineError::Invalid(format!(
+                "wall {}: mass = {} kg must be a positive number for a force-driven axis",
+                w.name, w.mass
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The scene's bodies in the engine's store, in scene order.
+fn body_store(scene: &Scene) -> BodyStore {
+    let mut bodies = BodyStore::default();
+    for b in &scene.bodies {
+        bodies.push(
+            b.position,
+            b.orientation,
+            b.velocity,
+            b.angular_velocity,
+            b.mass,
+            b.inertia,
+            b.shape,
+            b.cluster,
+        );
+    }
+    bodies
+}
+
+/// The step and the critical step of the scene: `(dt, critical_dt)`, dt picked as a fraction of the
+/// critical step or the config's fixed one, refused when above it.
+fn time_step(scene: &Scene, params: &EngineParams) -> Result<(f64, f64), EngineError> {
+    let k_max = params.max_vertex_stiffness();
+    // The lightest body of each shape sets that shape's step (the bodies of one shape may differ in
+    // mass, as an imported sample's can).
+    let mut lightest = vec![None; scene.shapes.len()];
+    for b in &scene.bodies {
+        let slot = &mut lightest[b.shape as usize];
+        if slot.is_none_or(|l: &crate::scene::SceneBody| b.mass < l.mass) {
+            *slot = Some(b);
+        }
+    }
+    let m_min = scene
+        .bodies
+        .iter()
+        .map(|b| b.mass)
+        .fold(f64::INFINITY, f64::min);
+    let critical_dt = scene
+        .shapes
+        .iter()
+        .zip(&lightest)
+        .filter_map(|(shape, b)| b.map(|b| critical_time_step(shape, b.mass, b.inertia, k_max)))
+        .fold(f64::INFINITY, f64::min);
+    let dt = match params.time_step {
+        TimeStep::Auto { safety } => {
+            assert!(
+                safety > 0.0 && safety <= 1.0,
+                "dt_safety = {safety} must be in (0, 1]"
+            );
+            safety * critical_dt
+        }
+        TimeStep::Fixed(dt) => {
+            assert!(dt > 0.0, "dt = {dt} s must be > 0");
+            if dt > critical_dt {
+                return Err(EngineError::TimeStepTooLarge {
+                    dt,
+                    critical: critical_dt,
+                    k_max,
+                    m_min,
+                });
+            }
+            dt
+        }
+    };
+    Ok((dt, critical_dt))
+}
+
+/// Where each body's vertices start in the world-vertex array, and the owner of each vertex there.
+fn vertex_index(bodies: &BodyStore, shapes: &[SpheroPolyhedron]) -> (Vec<u32>, Vec<u32>) {
+    let mut vertex_start = Vec::with_capacity(bodies.len());
+    let mut vertex_owner = Vec::new();
+    for (i, &s) in bodies.shape.iter().enumerate() {
+        vertex_start.push(vertex_owner.len() as u32);
+        vertex_owner.extend(std::iter::repeat_n(
+            i as u32,
+            shapes[s as usize].vertices.len(),
+        ));
+    }
+    (vertex_start, vertex_owner)
 }
 
 fn build_links(spec: &[SceneInterface]) -> (Vec<Interface>, Vec<Link>) {

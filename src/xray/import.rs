@@ -13,8 +13,9 @@
 //! links, without gravity by default (see [`ImportParams::gravity`]).
 
 use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
-use crate::geometry::TubeGeometry;
+use crate::engine::EngineParams;
 use crate::geometry::overlap::{deepest_overlap, overlap_hull};
+use crate::geometry::{SectorPlacement, TubeGeometry};
 use crate::io::{Sample, ensure_dir, write_json_atomic};
 use crate::math::{DQuat, DVec3, median};
 use crate::protocols::RunOptions;
@@ -433,74 +434,26 @@ pub fn import_shells(
 ) -> Result<(Sample, ImportSummary, Vec<TubeMotion>), String> {
     let started = Instant::now();
     let params = cfg.validate()?;
-    let geom = &cfg.tube;
-    let body = geom.sector_body().map_err(|e| format!("tube: {e}"))?;
-    let placements = geom.placements(&body, 0.0);
+    let body = cfg.tube.sector_body().map_err(|e| format!("tube: {e}"))?;
+    let placements = cfg.tube.placements(&body, 0.0);
     let per_tube = placements.len();
-    let mut rng = StdRng::seed_from_u64(cfg.import.seed);
-    let poses: Vec<(DQuat, DVec3)> = detections
-        .iter()
-        .map(|d| {
-            let drawn: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-            (tube_orientation(d.axis, d.spin.unwrap_or(drawn)), d.centre)
-        })
-        .collect();
-    let sectors_of = |poses: &[(DQuat, DVec3)]| -> Vec<(DVec3, DQuat)> {
-        poses
-            .iter()
-            .flat_map(|&(q, x)| {
-                placements
-                    .iter()
-                    .map(move |p| (x + q * p.position, (q * p.orientation).normalize()))
-            })
-            .collect()
-    };
-    let sectors = sectors_of(&poses);
+    let poses = detected_poses(detections, cfg.import.seed);
+    let sectors = sector_poses(&poses, &placements);
     let n = detections.len();
     let (centre, radius, bottom) =
         fit_cell(cfg, detections, &sectors, per_tube, &body.shape.vertices)?;
     let shift = DVec3::new(-centre[0], -centre[1], 0.0);
     let (shape, reach) = overlap_hull(&body.shape).ok_or("tube: degenerate sector hull")?;
     let (before, a, b) = deepest_overlap(&shape, reach, &sectors, per_tube);
-    let gross = cfg.import.gross_overlap_fraction * geom.wall_thickness;
-    if before > gross {
-        return Err(format!(
-            "{}: shells {} and {} overlap by {:.3} mm, more than import.gross_overlap_fraction x wall thickness = {:.3} mm: a duplicate or wrong detection, not a detection error (remove one of them)",
-            source.display(),
-            detections[a].id,
-            detections[b].id,
-            before * 1e3,
-            gross * 1e3
-        ));
-    }
-    let mut settle = cfg.settle.clone();
-    if before <= cfg.import.max_overlap {
-        settle.engine = DepositEngine::Dem;
-    }
-    let shifted: Vec<(DQuat, DVec3)> = poses.iter().map(|&(q, x)| (q, x + shift)).collect();
+    refuse_gross_overlap(cfg, detections, source, (before, a, b))?;
+    let settle = settle_params(cfg, before);
+    let cell = Cell {
+        radius,
+        bottom,
+        lid: None,
+    };
     let settled = settle_poses(
-        &SettleInput {
-            tube: geom,
-            params,
-            contact: &cfg.contact,
-            settle: &settle,
-            cell: Cell {
-                radius,
-                bottom,
-                lid: None,
-            },
-            wall_tolerance: cfg.import.max_overlap,
-            poses: shifted,
-            velocities: vec![DVec3::ZERO; n],
-            section: "settle",
-            provenance: serde_json::json!({
-                "command": "import-shells",
-                "detections": source,
-                "config": cfg,
-                "translation_m": [shift.x, shift.y],
-                "program_version": env!("CARGO_PKG_VERSION"),
-            }),
-        },
+        &settle_input(cfg, params, &settle, &poses, shift, cell, source),
         out,
         &RunOptions {
             progress,
@@ -549,14 +502,114 @@ pub fn import_shells(
     }
     sample.check()?;
     if let Some(dir) = out {
-        ensure_dir(dir).map_err(|e| e.to_string())?;
-        sample
-            .write(&dir.join("sample.json"))
-            .map_err(|e| e.to_string())?;
-        write_json_atomic(&dir.join("summary.json"), &summary).map_err(|e| e.to_string())?;
-        write_motions(&dir.join("tubes.csv"), &motions)?;
+        write_import(dir, &sample, &summary, &motions)?;
     }
     Ok((sample, summary, motions))
+}
+
+/// Every detected tube's pose (rotation, centre): its axis, and its spin about it, the file's or drawn
+/// from `seed` in row order (a drawn spin is drawn for every row, so that a file's spins do not shift
+/// the others').
+fn detected_poses(detections: &[Detection], seed: u64) -> Vec<(DQuat, DVec3)> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    detections
+        .iter()
+        .map(|d| {
+            let drawn: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            (tube_orientation(d.axis, d.spin.unwrap_or(drawn)), d.centre)
+        })
+        .collect()
+}
+
+/// The world poses (centre of mass, orientation) of every tube's sectors, tube by tube, for tubes at
+/// `poses` with their sectors at `placements` in the tube frame.
+fn sector_poses(poses: &[(DQuat, DVec3)], placements: &[SectorPlacement]) -> Vec<(DVec3, DQuat)> {
+    poses
+        .iter()
+        .flat_map(|&(q, x)| {
+            placements
+                .iter()
+                .map(move |p| (x + q * p.position, (q * p.orientation).normalize()))
+        })
+        .collect()
+}
+
+/// Refuses detections whose deepest overlap `(depth, tube, tube)` is beyond what a detection error
+/// explains (import.gross_overlap_fraction of the wall thickness).
+fn refuse_gross_overlap(
+    cfg: &ImportConfig,
+    detections: &[Detection],
+    source: &Path,
+    (before, a, b): (f64, usize, usize),
+) -> Result<(), String> {
+    let gross = cfg.import.gross_overlap_fraction * cfg.tube.wall_thickness;
+    if before > gross {
+        return Err(format!(
+            "{}: shells {} and {} overlap by {:.3} mm, more than import.gross_overlap_fraction x wall thickness = {:.3} mm: a duplicate or wrong detection, not a detection error (remove one of them)",
+            source.display(),
+            detections[a].id,
+            detections[b].id,
+            before * 1e3,
+            gross * 1e3
+        ));
+    }
+    Ok(())
+}
+
+/// The config's settling, with the DEM engine alone when the deepest overlap `before` is within
+/// import.max_overlap: there is nothing for Rapier to resolve.
+fn settle_params(cfg: &ImportConfig, before: f64) -> DepositParams {
+    let mut settle = cfg.settle.clone();
+    if before <= cfg.import.max_overlap {
+        settle.engine = DepositEngine::Dem;
+    }
+    settle
+}
+
+/// The settling of the detected tubes at `poses`, shifted by `shift` into the sample's frame (cell
+/// axis at x = y = 0), at rest in `cell`.
+fn settle_input<'a>(
+    cfg: &'a ImportConfig,
+    params: EngineParams,
+    settle: &'a DepositParams,
+    poses: &[(DQuat, DVec3)],
+    shift: DVec3,
+    cell: Cell,
+    source: &Path,
+) -> SettleInput<'a> {
+    SettleInput {
+        tube: &cfg.tube,
+        params,
+        contact: &cfg.contact,
+        settle,
+        cell,
+        wall_tolerance: cfg.import.max_overlap,
+        poses: poses.iter().map(|&(q, x)| (q, x + shift)).collect(),
+        velocities: vec![DVec3::ZERO; poses.len()],
+        section: "settle",
+        provenance: serde_json::json!({
+            "command": "import-shells",
+            "detections": source,
+            "config": cfg,
+            "translation_m": [shift.x, shift.y],
+            "program_version": env!("CARGO_PKG_VERSION"),
+        }),
+    }
+}
+
+/// Writes sample.json, summary.json and tubes.csv into `dir`.
+fn write_import(
+    dir: &Path,
+    sample: &Sample,
+    summary: &ImportSummary,
+    motions: &[TubeMotion],
+) -> Result<(), String> {
+    ensure_dir(dir).map_err(|e| e.to_string())?;
+    sample
+        .write(&dir.join("sample.json"))
+        .map_err(|e| e.to_string())?;
+    write_json_atomic(&dir.join("summary.json"), summary).map_err(|e| e.to_string())?;
+    write_motions(&dir.join("tubes.csv"), motions)
 }
 
 /// The cell around the detected tubes at `sectors` (per tube, its `per_tube` sectors' poses;

@@ -15,6 +15,7 @@ pub mod rapier_settle;
 use self::checkpoint::SettleCheckpoint;
 use self::placement::{OrientationMode, cylindrical_grid, draw_orientation};
 use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
+use super::oedometer::push_floor_and_side;
 use super::packing::{PackingScene, tube_scene};
 use super::{RunEnd, RunError, RunOptions};
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
@@ -625,15 +626,7 @@ fn dem_engine(
     for (i, b) in scene.bodies.iter_mut().enumerate() {
         b.velocity = velocities[i / n];
     }
-    scene
-        .walls
-        .push(Wall::plane("bottom", DVec3::Z * cell.bottom, DVec3::Z));
-    scene.walls.push(Wall::cylinder_inside(
-        "cell",
-        DVec3::ZERO,
-        DVec3::Z,
-        cell.radius,
-    ));
+    push_floor_and_side(&mut scene.walls, cell.radius, cell.bottom);
     if let Some(z) = cell.lid {
         scene
             .walls
