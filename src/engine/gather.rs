@@ -10,10 +10,11 @@
 
 use super::bodies::BodyStore;
 use super::contact_list::ContactList;
+use super::contacts::TouchRecord;
 use super::implicit_damping::{DampingMatrix, KickBody, kick_forces};
 use super::links::Link;
 use super::wall_contacts::WallContact;
-use crate::math::DVec3;
+use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use rayon::prelude::*;
 
@@ -119,104 +120,24 @@ impl Incidence {
             dt,
             walls,
         } = *env;
-        // The resultant of body i with Cundall damping applied, and its dashpots.
-        let resultant = |i: usize, damping: &mut DampingMatrix| {
-            let x = position[i];
-            let mut f = gravity * mass[i];
-            let mut t = DVec3::ZERO;
-            let entries = &self.entries[self.start[i] as usize..self.start[i + 1] as usize];
-            // Links come first in the table, wall contacts last.
-            let walls_from = entries.partition_point(|tag| tag >> KIND_SHIFT == LINK);
-            for &tag in &entries[..walls_from] {
-                let k = (tag & INDEX_MASK) as usize;
-                let (fk, pk) = (links[k].force, links[k].point);
-                if tag & OPPOSITE == 0 {
-                    f += fk;
-                    t += (pk - x).cross(fk);
-                } else {
-                    f -= fk;
-                    t -= (pk - x).cross(fk);
-                }
-            }
-            for block in contact_list.blocks_of(i) {
-                for k in block.first as usize..block.end as usize {
-                    if !touching[k] {
-                        continue;
-                    }
-                    let c = &touches[k];
-                    let arm = c.point - x;
-                    if block.high {
-                        f += c.force_on_high;
-                        t += arm.cross(c.force_on_high);
-                    } else {
-                        f -= c.force_on_high;
-                        t -= arm.cross(c.force_on_high);
-                    }
-                    if block.viscosity > 0.0 {
-                        damping.add(block.viscosity, c.normal.as_dvec3(), arm);
-                    }
-                }
-            }
-            for &tag in &entries[walls_from..] {
-                let c = &wall_contacts[(tag & INDEX_MASK) as usize];
-                if c.overlap > 0.0 {
-                    f += c.force;
-                    t += (c.point - x).cross(c.force);
-                    if c.viscosity > 0.0 {
-                        let (_, n) = walls[c.wall as usize].distance_and_normal(c.point);
-                        damping.add(c.viscosity, n, c.point - x);
-                    }
-                }
-            }
-            if !driven[i] && cundall != 0.0 {
-                f *= 1.0 - cundall * sign(f.dot(velocity[i]));
-                t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
-            }
-            (f, t)
-        };
-        // The bodies from `first` on: resultants one by one, then the kicks of the free bodies with
-        // dashpots, KICK_LANES at a time.
-        let group = |first: usize, f_out: &mut [DVec3], t_out: &mut [DVec3]| {
-            let mut damping = [DampingMatrix::default(); GROUP];
-            let mut kicked = [0usize; GROUP];
-            let mut n_kicked = 0;
-            for (j, (f, t)) in f_out.iter_mut().zip(t_out.iter_mut()).enumerate() {
-                let i = first + j;
-                (*f, *t) = resultant(i, &mut damping[j]);
-                if !driven[i] && !damping[j].is_zero() {
-                    kicked[n_kicked] = j;
-                    n_kicked += 1;
-                }
-            }
-            let body = |j: usize, f: DVec3, t: DVec3| KickBody {
-                mass: mass[first + j],
-                orientation: orientation[first + j],
-                inertia: principal_inertia[first + j],
-                force: f,
-                torque: t,
-            };
-            let mut lanes = kicked[..n_kicked].chunks_exact(KICK_LANES);
-            for js in lanes.by_ref() {
-                let kicks = kick_forces::<KICK_LANES>(
-                    std::array::from_fn(|n| &damping[js[n]]),
-                    dt,
-                    std::array::from_fn(|n| body(js[n], f_out[js[n]], t_out[js[n]])),
-                );
-                for (&j, kick) in js.iter().zip(kicks) {
-                    (f_out[j], t_out[j]) = kick;
-                }
-            }
-            for &j in lanes.remainder() {
-                let i = first + j;
-                (f_out[j], t_out[j]) = damping[j].kick_force(
-                    dt,
-                    mass[i],
-                    orientation[i],
-                    principal_inertia[i],
-                    f_out[j],
-                    t_out[j],
-                );
-            }
+        let reduction = Reduction {
+            incidence: self,
+            position,
+            orientation,
+            velocity,
+            angular_velocity,
+            mass,
+            principal_inertia,
+            driven,
+            gravity,
+            cundall,
+            dt,
+            walls,
+            links,
+            contact_list,
+            touching,
+            touches,
+            wall_contacts,
         };
         if force.len() < PARALLEL_MIN {
             for (g, (f, t)) in force
@@ -224,7 +145,7 @@ impl Incidence {
                 .zip(torque.chunks_mut(GROUP))
                 .enumerate()
             {
-                group(g * GROUP, f, t);
+                reduction.reduce_group(g * GROUP, f, t);
             }
         } else {
             force
@@ -232,7 +153,161 @@ impl Incidence {
                 .zip(torque.par_chunks_mut(GROUP))
                 .enumerate()
                 .with_min_len(256 / GROUP)
-                .for_each(|(g, (f, t))| group(g * GROUP, f, t));
+                .for_each(|(g, (f, t))| reduction.reduce_group(g * GROUP, f, t));
+        }
+    }
+}
+
+/// What [`Incidence::reduce`] reads: the bodies' state (their forces and torques, which it writes, are
+/// apart), the environment and the interaction records.
+struct Reduction<'a> {
+    incidence: &'a Incidence,
+    position: &'a [DVec3],
+    orientation: &'a [DQuat],
+    velocity: &'a [DVec3],
+    angular_velocity: &'a [DVec3],
+    mass: &'a [f64],
+    principal_inertia: &'a [DVec3],
+    driven: &'a [bool],
+    gravity: DVec3,
+    cundall: f64,
+    dt: f64,
+    walls: &'a [Wall],
+    links: &'a [Link],
+    contact_list: &'a ContactList,
+    touching: &'a [bool],
+    touches: &'a [TouchRecord],
+    wall_contacts: &'a [WallContact],
+}
+
+impl Reduction<'_> {
+    /// The resultant of body i with Cundall damping applied; its dashpots are added to `damping`.
+    #[inline]
+    fn resultant(&self, i: usize, damping: &mut DampingMatrix) -> (DVec3, DVec3) {
+        // The inputs as locals, as the closure this was captured them: the loops read plain slices.
+        let Reduction {
+            incidence,
+            position,
+            velocity,
+            angular_velocity,
+            mass,
+            driven,
+            gravity,
+            cundall,
+            walls,
+            links,
+            contact_list,
+            touching,
+            touches,
+            wall_contacts,
+            ..
+        } = *self;
+        let x = position[i];
+        let mut f = gravity * mass[i];
+        let mut t = DVec3::ZERO;
+        let entries =
+            &incidence.entries[incidence.start[i] as usize..incidence.start[i + 1] as usize];
+        // Links come first in the table, wall contacts last.
+        let walls_from = entries.partition_point(|tag| tag >> KIND_SHIFT == LINK);
+        for &tag in &entries[..walls_from] {
+            let k = (tag & INDEX_MASK) as usize;
+            let (fk, pk) = (links[k].force, links[k].point);
+            if tag & OPPOSITE == 0 {
+                f += fk;
+                t += (pk - x).cross(fk);
+            } else {
+                f -= fk;
+                t -= (pk - x).cross(fk);
+            }
+        }
+        for block in contact_list.blocks_of(i) {
+            for k in block.first as usize..block.end as usize {
+                if !touching[k] {
+                    continue;
+                }
+                let c = &touches[k];
+                let arm = c.point - x;
+                if block.high {
+                    f += c.force_on_high;
+                    t += arm.cross(c.force_on_high);
+                } else {
+                    f -= c.force_on_high;
+                    t -= arm.cross(c.force_on_high);
+                }
+                if block.viscosity > 0.0 {
+                    damping.add(block.viscosity, c.normal.as_dvec3(), arm);
+                }
+            }
+        }
+        for &tag in &entries[walls_from..] {
+            let c = &wall_contacts[(tag & INDEX_MASK) as usize];
+            if c.overlap > 0.0 {
+                f += c.force;
+                t += (c.point - x).cross(c.force);
+                if c.viscosity > 0.0 {
+                    let (_, n) = walls[c.wall as usize].distance_and_normal(c.point);
+                    damping.add(c.viscosity, n, c.point - x);
+                }
+            }
+        }
+        if !driven[i] && cundall != 0.0 {
+            f *= 1.0 - cundall * sign(f.dot(velocity[i]));
+            t *= 1.0 - cundall * sign(t.dot(angular_velocity[i]));
+        }
+        (f, t)
+    }
+
+    /// The forces and torques of the bodies from `first` on, into `f_out` and `t_out`: resultants one
+    /// by one, then the kicks of the free bodies with dashpots, KICK_LANES at a time.
+    #[inline]
+    fn reduce_group(&self, first: usize, f_out: &mut [DVec3], t_out: &mut [DVec3]) {
+        let Reduction {
+            orientation,
+            mass,
+            principal_inertia,
+            driven,
+            dt,
+            ..
+        } = *self;
+        let mut damping = [DampingMatrix::default(); GROUP];
+        let mut kicked = [0usize; GROUP];
+        let mut n_kicked = 0;
+        for (j, (f, t)) in f_out.iter_mut().zip(t_out.iter_mut()).enumerate() {
+            let i = first + j;
+            (*f, *t) = self.resultant(i, &mut damping[j]);
+            if !driven[i] && !damping[j].is_zero() {
+                kicked[n_kicked] = j;
+                n_kicked += 1;
+            }
+        }
+        let body = |j: usize, f: DVec3, t: DVec3| KickBody {
+            mass: mass[first + j],
+            orientation: orientation[first + j],
+            inertia: principal_inertia[first + j],
+            force: f,
+            torque: t,
+        };
+        let mut lanes = kicked[..n_kicked].chunks_exact(KICK_LANES);
+        for js in lanes.by_ref() {
+            let kicks = kick_forces::<KICK_LANES>(
+                std::array::from_fn(|n| &damping[js[n]]),
+                dt,
+                std::array::from_fn(|n| body(js[n], f_out[js[n]], t_out[js[n]])),
+            );
+            for (&j, kick) in js.iter().zip(kicks) {
+                (f_out[j], t_out[j]) = kick;
+            }
+        }
+        for &j in lanes.remainder() {
+            let i = first + j;
+            (f_out[j], t_out[j]) = damping[j].kick_force(
+                dt,
+                mass[i],
+                orientation[i],
+                principal_inertia[i],
+                f_out[j],
+                t_out[j],
+            );
         }
     }
 }
