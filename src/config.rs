@@ -249,6 +249,68 @@ pub fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
     })
 }
 
+/// Plausible ranges of the physical keys (docs/config.md, "Plausible ranges"), as (lowest, highest):
+/// generous enough for any shell a user could test, so that a value outside one is a unit error or a
+/// typo, and would give a run nobody can read physically.
+pub mod ranges {
+    /// Stiffnesses (`[links] k_normal`, `k_tangential`, `[contact.*] kn`, `kt`), N/m.
+    pub const STIFFNESS: (f64, f64) = (1.0, 1e12);
+    /// Link strengths (`[links] strength_normal`, `strength_tangential`) and measured forces, N.
+    pub const STRENGTH: (f64, f64) = (1e-6, 1e9);
+    /// `[links] strength_ratio`, f_I*/f_II*.
+    pub const STRENGTH_RATIO: (f64, f64) = (1e-3, 1e3);
+    /// `[links] q`, the exponent of the yield function.
+    pub const YIELD_EXPONENT: (f64, f64) = (0.1, 100.0);
+    /// `[links] weibull_modulus`.
+    pub const WEIBULL_MODULUS: (f64, f64) = (0.1, 1e3);
+    /// Friction coefficients (`[contact.*] mu`).
+    pub const FRICTION: (f64, f64) = (0.0, 10.0);
+    /// Stresses of a test (the oedometer's seat, load, unload and hold stresses, `stress_levels`), Pa.
+    pub const STRESS: (f64, f64) = (0.0, 1e10);
+    /// An explicit time step (`[engine] dt`), s; a step above the critical one is refused separately.
+    pub const TIME_STEP: (f64, f64) = (1e-12, 1.0);
+    /// The Verlet skin (`[engine] skin`), m.
+    pub const SKIN: (f64, f64) = (1e-9, 0.1);
+    /// Each component of `[engine] gravity`, m/s^2 (in absolute value: 10,000 g).
+    pub const GRAVITY: f64 = 1e5;
+    /// A plate's travel in a single-shell test (`max_displacement`, `collapse_window`), m: at most
+    /// the largest tube.
+    pub const PLATE_TRAVEL: (f64, f64) = (0.0, crate::geometry::tube::MAX_LENGTH);
+    /// The inertial number a rate-controlled test keeps (`[oedometer] inertial_target`).
+    pub const INERTIAL_NUMBER: (f64, f64) = (1e-9, 1.0);
+}
+
+/// Requires a finite number within `range` (both ends included); the message names the key, the
+/// value, the range and the unit.
+pub fn in_range(name: &str, v: f64, range: (f64, f64), unit: &str) -> Result<(), String> {
+    let (lo, hi) = range;
+    check(v.is_finite() && v >= lo && v <= hi, || {
+        let (v, lo, hi) = (bound(v), bound(lo), bound(hi));
+        if unit.is_empty() {
+            format!("{name} = {v} is outside the plausible range [{lo}, {hi}] (docs/config.md)")
+        } else {
+            format!(
+                "{name} = {v} {unit} is outside the plausible range [{lo}, {hi}] {unit} (docs/config.md): values are in {unit}"
+            )
+        }
+    })
+}
+
+/// A number as the docs write it: 0.1, 10, 1e12, 1e-6 (NaN and infinities as Rust prints them).
+fn bound(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e4).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Requires a finite number > 0 and at most the top of `range`.
+pub fn positive_in_range(name: &str, v: f64, range: (f64, f64), unit: &str) -> Result<(), String> {
+    positive(name, v, unit)?;
+    in_range(name, v, range, unit)
+}
+
 /// The fastest plate a test takes, m/s: faster is an impact, not a quasi-static test (the paper's
 /// plates move at 0.01 to 0.5 m/s).
 pub const MAX_PLATE_VELOCITY: f64 = 10.0;
@@ -301,9 +363,9 @@ pub mod flags {
 
 impl ContactConfig {
     fn law(&self, name: &str) -> Result<ContactLaw, String> {
-        positive(&format!("{name}.kn"), self.kn, "N/m")?;
-        positive(&format!("{name}.kt"), self.kt, "N/m")?;
-        non_negative(&format!("{name}.mu"), self.mu, "friction coefficient")?;
+        in_range(&format!("{name}.kn"), self.kn, ranges::STIFFNESS, "N/m")?;
+        in_range(&format!("{name}.kt"), self.kt, ranges::STIFFNESS, "N/m")?;
+        in_range(&format!("{name}.mu"), self.mu, ranges::FRICTION, "")?;
         let damping = match (self.restitution_squared, self.damping_ratio) {
             (Some(_), Some(_)) => {
                 return Err(format!(
@@ -354,9 +416,14 @@ impl<'a> Model<'a> {
     pub fn engine_params(&self) -> Result<EngineParams, String> {
         self.tube.validate("tube.")?;
         let l = self.links;
-        positive("links.k_normal", l.k_normal, "N/m")?;
-        positive("links.k_tangential", l.k_tangential, "N/m")?;
-        positive("links.q", l.q, "yield exponent")?;
+        in_range("links.k_normal", l.k_normal, ranges::STIFFNESS, "N/m")?;
+        in_range(
+            "links.k_tangential",
+            l.k_tangential,
+            ranges::STIFFNESS,
+            "N/m",
+        )?;
+        in_range("links.q", l.q, ranges::YIELD_EXPONENT, "")?;
         check(l.reference_n_circ > 0, || {
             "links.reference_n_circ must be >= 1".into()
         })?;
@@ -372,10 +439,19 @@ impl<'a> Model<'a> {
             }
             (DtSetting::Fixed(dt), None) => TimeStep::Fixed(dt),
         };
-        check(e.gravity.iter().all(|g| g.is_finite()), || {
-            "engine.gravity must be finite".into()
-        })?;
-        positive("engine.skin", e.skin, "m")?;
+        check(
+            e.gravity
+                .iter()
+                .all(|g| g.is_finite() && g.abs() <= ranges::GRAVITY),
+            || {
+                format!(
+                    "engine.gravity = {:?} m/s^2 is outside the plausible range: each component within [-{g:e}, {g:e}] m/s^2 (docs/config.md)",
+                    e.gravity,
+                    g = ranges::GRAVITY
+                )
+            },
+        )?;
+        positive_in_range("engine.skin", e.skin, ranges::SKIN, "m")?;
         check((0.0..1.0).contains(&e.cundall_damping), || {
             format!(
                 "engine.cundall_damping = {} must be in [0, 1) (the paper's 0.3)",
@@ -388,7 +464,7 @@ impl<'a> Model<'a> {
             })?;
         }
         if let TimeStep::Fixed(dt) = time_step {
-            positive("engine.dt", dt, "s")?;
+            positive_in_range("engine.dt", dt, ranges::TIME_STEP, "s")?;
         }
         let n = self.tube.n_circ;
         Ok(EngineParams {
@@ -415,7 +491,12 @@ impl<'a> Model<'a> {
     /// The nominal link strength after the axial scaling rule (f_I* / N_axial relative to the reference).
     pub fn nominal_strength(&self) -> Result<LinkStrength, String> {
         let l = self.links;
-        positive("links.strength_normal", l.strength_normal, "N")?;
+        positive_in_range(
+            "links.strength_normal",
+            l.strength_normal,
+            ranges::STRENGTH,
+            "N",
+        )?;
         check(l.reference_n_axial > 0, || {
             "links.reference_n_axial must be >= 1".into()
         })?;
@@ -434,12 +515,12 @@ impl<'a> Model<'a> {
                 Err("links: give strength_tangential or strength_ratio, not both".into())
             }
             (None, Some(r)) => {
-                positive("links.strength_ratio", r, "f_I*/f_II*")?;
+                positive_in_range("links.strength_ratio", r, ranges::STRENGTH_RATIO, "")?;
                 Ok(TangentialStrength::Ratio(r))
             }
             (t, None) => {
                 let t = t.unwrap_or(DEFAULT_STRENGTH_TANGENTIAL);
-                positive("links.strength_tangential", t, "N")?;
+                positive_in_range("links.strength_tangential", t, ranges::STRENGTH, "N")?;
                 Ok(TangentialStrength::Fixed(t))
             }
         }
@@ -455,7 +536,7 @@ impl<'a> Model<'a> {
                     .into(),
             ),
             (Some(m), seed, scatter) => {
-                positive("links.weibull_modulus", m, "Weibull shape")?;
+                positive_in_range("links.weibull_modulus", m, ranges::WEIBULL_MODULUS, "")?;
                 Ok(StrengthModel::weibull(
                     s.normal,
                     m,
@@ -553,7 +634,48 @@ pub fn merge_tables(base: &mut toml::Table, over: toml::Table) {
 /// Builds a config from a table (unknown keys are errors); `origin` names the source in messages.
 pub fn from_table<T: DeserializeOwned>(table: toml::Table, origin: &str) -> Result<T, ConfigError> {
     T::deserialize(toml::Value::Table(table))
-        .map_err(|e| ConfigError(format!("{origin}: {}", e.message().replace('\n', " "))))
+        .map_err(|e| ConfigError(format!("{origin}: {}", keyed_message(&e))))
+}
+
+/// The dotted key an error of deserializing a `toml::Value` arose in (`calibrate.weibull_fit`), which
+/// toml records but prints only in its multi-line display (as its last line, "in `a.b`").
+fn error_key(e: &toml::de::Error) -> Option<String> {
+    let shown = e.to_string();
+    let last = shown.lines().rev().find(|l| !l.trim().is_empty())?;
+    let key = last.strip_prefix("in `")?.strip_suffix('`')?;
+    (!key.is_empty()).then(|| key.to_string())
+}
+
+/// The error's message on one line, led by the key it arose in when toml knows it: serde's messages
+/// for an enum (`unknown variant `moments`, expected ...`) or a type name no key.
+fn keyed_message(e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match error_key(e) {
+        Some(key) => format!("{key}: {msg}"),
+        None => msg,
+    }
+}
+
+/// An error of parsing `text` (the file at `path`) into a config, with its line; `table`, the same
+/// text as a table, is deserialized again to find the key toml does not print for a located error.
+fn located_in<T: DeserializeOwned>(
+    path: &Path,
+    text: &str,
+    table: &toml::Table,
+    e: &toml::de::Error,
+) -> ConfigError {
+    let key = T::deserialize(toml::Value::Table(table.clone()))
+        .err()
+        .filter(|again| again.message() == e.message())
+        .and_then(|again| error_key(&again));
+    let ConfigError(msg) = located(path, text, e);
+    match key {
+        Some(key) => {
+            let (place, what) = msg.split_at(msg.find(": ").unwrap_or(0));
+            ConfigError(format!("{place}: {key}{what}"))
+        }
+        None => ConfigError(msg),
+    }
 }
 
 fn located(path: &Path, text: &str, e: &toml::de::Error) -> ConfigError {
@@ -647,7 +769,7 @@ pub fn load<T: Serialize + DeserializeOwned + Default>(
         let origin = format!("{} (with its includes)", path.display());
         return resolve(read_table(path)?, &origin);
     }
-    toml::from_str::<T>(&text).map_err(|e| located(path, &text, &e))?;
+    toml::from_str::<T>(&text).map_err(|e| located_in::<T>(path, &text, &table, &e))?;
     resolve(table, &path.display().to_string())
 }
 

@@ -171,6 +171,39 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             Box::new(|v| v["tube"]["length"] = Value::from(17.0)),
             vec!["tube.length", "metres"],
         ),
+        // Fields of the state one entry short: blamed on the sample's field, not on the config.
+        (
+            "broken-at.json",
+            Box::new(|v| {
+                v["state"]["broken_at"].as_array_mut().unwrap().pop();
+            }),
+            vec!["state.broken_at", "one per interface"],
+        ),
+        (
+            "links.json",
+            Box::new(|v| {
+                v["state"]["links"].as_array_mut().unwrap().pop();
+            }),
+            vec!["state.links", "per interface that holds"],
+        ),
+        // A tube geometry that does not fit the sample's own sectors: wider (the sectors of one tube
+        // overlap), narrower (glued sectors apart). Blamed on the sample's [tube], not on a config key.
+        (
+            "doubled.json",
+            Box::new(|v| {
+                let d = v["tube"]["outer_diameter"].as_f64().unwrap();
+                v["tube"]["outer_diameter"] = Value::from(2.0 * d);
+            }),
+            vec!["tube 0", "overlap each other", "[tube]", "outer_diameter"],
+        ),
+        (
+            "narrowed.json",
+            Box::new(|v| {
+                let d = v["tube"]["outer_diameter"].as_f64().unwrap();
+                v["tube"]["outer_diameter"] = Value::from(0.8 * d);
+            }),
+            vec!["tube 0", "glued", "apart", "[tube]"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let p = spoiled(&d, name, &good, edit);
@@ -204,6 +237,34 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             &[name],
         );
     }
+    // What a command finds wrong with a sample after reading it names the sample, not the config
+    // (nor "built-in defaults"): a URC sample without its plates, an oedometer export without a cell.
+    let out = refused(
+        &[
+            os("urc"),
+            os("--sample"),
+            good_path.as_os_str(),
+            os("--out"),
+            d.join("urc").as_os_str(),
+        ],
+        &["sample", "good.json", "0 walls"],
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("built-in defaults"));
+    assert!(!d.join("urc/urc.csv").exists(), "urc: nothing written");
+    let no_cell = spoiled(&d, "no-cell.json", &good, |v| {
+        v.as_object_mut().unwrap().remove("cell");
+    });
+    let out = refused(
+        &[
+            os("export-rockable"),
+            no_cell.as_os_str(),
+            os("--oedometer"),
+            os("--out"),
+            d.join("native").as_os_str(),
+        ],
+        &["sample", "no-cell.json", "no cell"],
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("built-in defaults"));
     let text = std::fs::read_to_string(&good_path).unwrap();
     let cut = d.join("truncated.json");
     std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
@@ -456,7 +517,7 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     (
         "urc",
         "[links]\nk_normal = \"stiff\"\n",
-        &["invalid type", ":2"],
+        &["invalid type", ":2", "links.k_normal"],
     ),
     ("urc", "[engine]\ndt = 1.0\n", &["engine.dt", "critical"]),
     (
@@ -486,7 +547,11 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     ("shear", "[shaer]\nvelocity = 0.1\n", &["shaer"]),
     ("deposit", "[packing]\ntubes = 0\n", &["packing.tubes"]),
     ("deposit", "[cell]\ndiameter = 0.02\n", &["cell.diameter"]),
-    ("deposit", "[deposit]\nengine = \"bullet\"\n", &["bullet"]),
+    (
+        "deposit",
+        "[deposit]\nengine = \"bullet\"\n",
+        &["deposit.engine", "bullet", "rapier"],
+    ),
     (
         "deposit",
         "[contact.wall]\ndamping_ratio = 2.0\n",
@@ -598,6 +663,186 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
         "[tube]\ndensity = 2e6\n",
         &["tube.density", "kg/m^3"],
     ),
+    // Plausible ranges of the other physical keys: the key, the value, the range and the unit.
+    (
+        "urc",
+        "[links]\nk_normal = 5.5e13\n",
+        &["links.k_normal = 5.5e13 N/m", "[1, 1e12] N/m"],
+    ),
+    (
+        "shear",
+        "[links]\nk_tangential = 0.5\n",
+        &["links.k_tangential", "[1, 1e12] N/m"],
+    ),
+    (
+        "urc",
+        "[contact.sector]\nkn = 1e15\n",
+        &["contact.sector.kn", "1e12", "N/m"],
+    ),
+    (
+        "deposit",
+        "[contact.wall]\nkt = 1e300\n",
+        &["contact.wall.kt", "1e12", "N/m"],
+    ),
+    (
+        "urc",
+        "[links]\nstrength_normal = 1e12\n",
+        &["links.strength_normal", "1e9", "N"],
+    ),
+    (
+        "urc",
+        "[links]\nstrength_tangential = 1e308\n",
+        &["links.strength_tangential", "1e9", "N"],
+    ),
+    (
+        "oedometer",
+        "[links]\nstrength_ratio = 1e-5\n",
+        &["links.strength_ratio", "[0.001, 1000]"],
+    ),
+    ("urc", "[links]\nq = 1e6\n", &["links.q", "[0.1, 100]"]),
+    (
+        "oedometer",
+        "[links]\nweibull_modulus = 1e9\n",
+        &["links.weibull_modulus", "1000"],
+    ),
+    (
+        "oedometer",
+        "[contact.sector]\nmu = 30.0\n",
+        &["contact.sector.mu = 30", "[0, 10]"],
+    ),
+    (
+        "deposit",
+        "[contact.wall]\nmu = 1e308\n",
+        &["contact.wall.mu", "[0, 10]"],
+    ),
+    (
+        "deposit",
+        "[contact.sector]\ndamping_ratio = 1.5\n",
+        &["contact.sector.damping_ratio", "[0, 1]"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e12 }, { action = \"load\", until_strain = 0.1 }]\n",
+        &["oedometer.phases[0].stress", "1e10", "Pa"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"seat\", stress = 1e4, approach = { velocity = 0.25, until_stress = 1e300 } }, { action = \"load\", until_strain = 0.1 }]\n",
+        &["oedometer.phases[0].approach.until_stress", "1e10", "Pa"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"load\", until_stress = 1e11 }]\n",
+        &["oedometer.phases[0].until_stress", "1e10", "Pa"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"load\", until_strain = 0.1 }, { action = \"unload\", until_stress = 1e11 }]\n",
+        &["oedometer.phases[1].until_stress", "1e10", "Pa"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nphases = [{ action = \"load\", until_strain = 0.1 }, { action = \"hold\", stress = 1e11, duration = 0.01 }]\n",
+        &["oedometer.phases[1].stress", "1e10", "Pa"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\nstress_levels = [1e4, 1e12]\n",
+        &["oedometer.stress_levels = 1e12 Pa", "1e10"],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\ncontrol = \"inertial\"\ninertial_target = 100.0\n",
+        &["oedometer.inertial_target", "[1e-9, 1]"],
+    ),
+    (
+        "urc",
+        "[engine]\ndt = 1e-20\n",
+        &["engine.dt = 1e-20 s", "1e-12"],
+    ),
+    (
+        "shear",
+        "[engine]\nskin = 10.0\n",
+        &["engine.skin", "0.1", "m"],
+    ),
+    (
+        "deposit",
+        "[engine]\ngravity = [0.0, 0.0, -1e308]\n",
+        &["engine.gravity", "m/s^2"],
+    ),
+    (
+        "urc",
+        "[urc]\nmax_displacement = 1e308\n",
+        &["urc.max_displacement", "m"],
+    ),
+    (
+        "shear",
+        "[shear]\ncollapse_window = 5.0\n",
+        &["shear.collapse_window", "m"],
+    ),
+    (
+        "calibrate",
+        concat!(
+            "[measurements]\nurc_csv = \"",
+            env!("CARGO_MANIFEST_DIR"),
+            "/calibration/urc-shells.csv\"\nshear_failure_force = 2000.0\n[calibrate]\ntarget_stiffness = 1e20\n"
+        ),
+        &["calibrate.target_stiffness", "1e12", "N/m"],
+    ),
+    (
+        "calibrate",
+        concat!(
+            "[measurements]\nurc_csv = \"",
+            env!("CARGO_MANIFEST_DIR"),
+            "/calibration/urc-shells.csv\"\nshear_failure_force = 2e12\n"
+        ),
+        &["measurements.shear_failure_force", "1e9", "N"],
+    ),
+    // The model a calibration simulates is checked as urc's is, before any work and naming the file.
+    (
+        "calibrate",
+        concat!(
+            "[measurements]\nurc_csv = \"",
+            env!("CARGO_MANIFEST_DIR"),
+            "/calibration/urc-shells.csv\"\nshear_failure_force = 2000.0\n[links]\nk_normal = 1e13\n"
+        ),
+        &["links.k_normal", "1e12", "N/m"],
+    ),
+    // Enum keys given a value they do not take: the key and the values it takes.
+    (
+        "calibrate",
+        concat!(
+            "[measurements]\nurc_csv = \"",
+            env!("CARGO_MANIFEST_DIR"),
+            "/calibration/urc-shells.csv\"\nshear_failure_force = 2000.0\n[calibrate]\nweibull_fit = \"moments\"\n"
+        ),
+        &[
+            "calibrate.weibull_fit",
+            "moments",
+            "maximum-likelihood",
+            "regression",
+        ],
+    ),
+    (
+        "oedometer",
+        "[oedometer]\ncontrol = \"fast\"\n",
+        &["oedometer.control", "fast", "constant", "inertial", ":2"],
+    ),
+    (
+        "urc",
+        "[urc]\norientation = \"diagonal\"\n",
+        &["urc.orientation", "interface", "sector"],
+    ),
+    (
+        "urc",
+        "[links]\nweibull_modulus = 3.0\nstrength_scatter = \"tube\"\n",
+        &["links.strength_scatter", "cluster"],
+    ),
+    (
+        "deposit",
+        "[packing]\norientation = \"sideways\"\n",
+        &["packing.orientation", "random"],
+    ),
     (
         "urc",
         "[urc]\nplate_velocity = 1e308\n",
@@ -639,6 +884,10 @@ fn bad_configs_of_every_command_are_refused_before_any_work() {
             !out.join("deposit").exists(),
             "{command} {text}: work started"
         );
+        // A calibration is refused before its run is recorded (its model included).
+        if *command == "calibrate" {
+            assert!(!out.join("run.json").exists(), "{command} {text}: a record");
+        }
     }
 }
 
@@ -723,6 +972,7 @@ fn bad_files_of_the_other_parsers_are_refused() {
     for (rows, needles) in [
         ("0,0.1,0.2,0.05,0,0,1,0.1,-3\n", &["n_zoi"][..]),
         ("0,100.0,200.0,50.0,0,0,1,0.1,3\n", &["x_m", "metres"][..]),
+        ("0,1e308,0.2,0.05,0,0,1,0.1,3\n", &["x_m", "metres"][..]),
     ] {
         std::fs::write(
             &det,

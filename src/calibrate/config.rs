@@ -143,11 +143,12 @@ impl CalibrationConfig {
 
     /// Checks what serde cannot: positive numbers, a usable tolerance and budget.
     pub fn validate(&self) -> Result<(), String> {
-        use crate::config::positive;
+        use crate::config::{positive, positive_in_range, ranges};
         let m = &self.measurements;
-        positive(
+        positive_in_range(
             "measurements.shear_failure_force",
             m.shear_failure_force,
+            ranges::STRENGTH,
             "N",
         )?;
         if m.shear_cracks == 0 {
@@ -167,7 +168,7 @@ impl CalibrationConfig {
             ));
         }
         if let Some(k) = c.target_stiffness {
-            positive("calibrate.target_stiffness", k, "N/m")?;
+            positive_in_range("calibrate.target_stiffness", k, ranges::STIFFNESS, "N/m")?;
         }
         if !(c.stiffness_tolerance > 0.0 && c.stiffness_tolerance < 0.5) {
             return Err(format!(
@@ -191,6 +192,23 @@ impl CalibrationConfig {
         if self.urc.stop_fragments == 0 {
             return Err("urc.stop_fragments = 0 runs every URC to max_displacement; the calibration needs only primary breakage: use 2".into());
         }
-        Ok(())
+        // The model and the two tests the calibration simulates, checked as `urc` and `shear` check
+        // theirs, before any work.
+        let urc = crate::protocols::urc::UrcConfig {
+            tube: self.tube.clone(),
+            links: self.links.clone(),
+            contact: self.contact.clone(),
+            engine: self.engine.clone(),
+            urc: self.urc.clone(),
+        };
+        urc.validate()?;
+        let shear = crate::protocols::shear::ShearConfig {
+            tube: self.tube.clone(),
+            links: self.links.clone(),
+            contact: self.contact.clone(),
+            engine: self.engine.clone(),
+            shear: self.shear.clone(),
+        };
+        shear.validate()
     }
 }

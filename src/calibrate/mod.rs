@@ -94,7 +94,8 @@ pub fn load(path: &Path) -> Result<CalibrationConfig, String> {
         let dir = path.parent().unwrap_or(Path::new(""));
         cfg.measurements.urc_csv = dir.join(&cfg.measurements.urc_csv);
     }
-    cfg.validate()?;
+    cfg.validate()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(cfg)
 }
 
@@ -129,7 +130,12 @@ pub fn calibrate(
     let links_per_crack = LINKS_PER_INTERFACE * tube.n_axial;
     let strength_tangential = cfg.measurements.shear_failure_force
         / (cfg.measurements.shear_cracks * links_per_crack) as f64;
-    crate::config::positive("links.strength_normal", cfg.links.strength_normal, "N")?;
+    crate::config::positive_in_range(
+        "links.strength_normal",
+        cfg.links.strength_normal,
+        crate::config::ranges::STRENGTH,
+        "N",
+    )?;
     let start = TrialLinks {
         k_normal: scaled_link_stiffness(
             cfg.links.k_normal,
@@ -143,7 +149,12 @@ pub fn calibrate(
         ),
         strength_tangential,
     };
-    crate::config::positive("links.k_normal", start.k_normal, "N/m")?;
+    crate::config::in_range(
+        "links.k_normal",
+        cfg.links.k_normal,
+        crate::config::ranges::STIFFNESS,
+        "N/m",
+    )?;
     crate::io::ensure_dir(out).map_err(|e| e.to_string())?;
     let search =
         shell_tests::find_link_stiffness(cfg, start, target.0, &out.join("stiffness-search"))?;

@@ -59,6 +59,19 @@ pub fn run_error(config: &Option<std::path::PathBuf>, e: crate::protocols::RunEr
     }
 }
 
+/// A run's error on `sample` (the file of `--sample`): one the sample caused names that file, the
+/// others are as [`run_error`] puts them.
+pub fn run_error_on(
+    config: &Option<std::path::PathBuf>,
+    sample: &std::path::Path,
+    e: crate::protocols::RunError,
+) -> String {
+    match e {
+        crate::protocols::RunError::Sample(m) => format!("sample {}: {m}", sample.display()),
+        other => run_error(config, other),
+    }
+}
+
 /// The instant `--stop-after-minutes` stops at, counted from `started`.
 fn stop_instant(
     started: std::time::Instant,

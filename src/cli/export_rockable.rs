@@ -1,7 +1,7 @@
 //! `shellcrush export-rockable`: a sample written as a Rockable case (a URC, or with --oedometer the
 //! oedometer test).
 
-use super::common::{recorded, run_error};
+use super::common::{recorded, run_error_on};
 use crate::config::{flags, load};
 use crate::io::Sample;
 use crate::io::run_record::RunClock;
@@ -44,18 +44,19 @@ pub fn run(args: ExportRockableArgs, clock: &RunClock) -> Result<(), String> {
         tmax,
         out,
     } = args;
-    let sample = Sample::read(&sample)?;
+    let sample_file = sample;
+    let sample = Sample::read(&sample_file)?;
     let r = if oedometer {
         let cfg: oedometer::OedometerConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
         let r = rockable::export::export_oedometer(&sample, &cfg, snapshot_strain, &out)
-            .map_err(|e| run_error(&config, e));
+            .map_err(|e| run_error_on(&config, &sample_file, e));
         let status = r.as_ref().map(|_| None).map_err(String::clone);
         recorded(clock, &out, "export-rockable", &cfg, status)?;
         r
     } else {
         let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
-        let r =
-            rockable::export::export(&sample, &cfg, tmax, &out).map_err(|e| run_error(&config, e));
+        let r = rockable::export::export(&sample, &cfg, tmax, &out)
+            .map_err(|e| run_error_on(&config, &sample_file, e));
         let status = r.as_ref().map(|_| None).map_err(String::clone);
         recorded(clock, &out, "export-rockable", &cfg, status)?;
         r

@@ -44,6 +44,9 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
     cfg.validate(None).map_err(|e| in_config(&config, e))?;
     check_output_dir(&out).map_err(|e| e.to_string())?;
     let deposit_cfg = deposit::DepositConfig::default();
+    let sample_file = sample
+        .clone()
+        .unwrap_or_else(|| out.join("deposit").join("sample.json"));
     let Some(sample) = oedometer_sample(sample.as_deref(), &out, &deposit_cfg, &mut opts, clock)?
     else {
         deposit_stopped("oedometer", &out.join("deposit"));
@@ -52,6 +55,9 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
     let r = oedometer::run(&cfg, &sample, &out, &opts).map_err(|e| match e {
         // The time step (the config's) against the sample's sectors.
         crate::protocols::RunError::Engine(_) => in_config(&config, e.to_string()),
+        crate::protocols::RunError::Sample(m) => {
+            format!("sample {}: {m}", sample_file.display())
+        }
         other => other.to_string(),
     });
     let steps = r.as_ref().map(|s| Some(s.steps)).map_err(String::clone);

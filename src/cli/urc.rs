@@ -1,6 +1,8 @@
 //! `shellcrush urc`: uniaxial radial compression of one shell between two plates (mode-I calibration).
 
-use super::common::{draw_plots_recorded, in_config, print_summary, recorded, run_error};
+use super::common::{
+    draw_plots_recorded, in_config, print_summary, recorded, run_error, run_error_on,
+};
 use crate::config::load;
 use crate::io::Sample;
 use crate::io::check_output_dir;
@@ -30,10 +32,13 @@ pub fn run(args: UrcArgs, progress: bool, clock: &RunClock) -> Result<(), String
     } = args;
     let cfg: urc::UrcConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate().map_err(|e| in_config(&config, e))?;
-    let sample = sample.map(|p| Sample::read(&p)).transpose()?;
+    let sample_file = sample;
+    let sample = sample_file.as_deref().map(Sample::read).transpose()?;
     check_output_dir(&out).map_err(|e| e.to_string())?;
-    let s =
-        urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| run_error(&config, e));
+    let s = urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| match &sample_file {
+        Some(p) => run_error_on(&config, p, e),
+        None => run_error(&config, e),
+    });
     let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
     recorded(clock, &out, "urc", &cfg, steps)?;
     let s = s?;

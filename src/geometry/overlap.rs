@@ -86,3 +86,101 @@ pub fn check_tubes_apart(
     }
     Ok(())
 }
+
+/// Requires the sectors of each tube to fit the tube geometry they are read with: no two sectors of
+/// one tube overlapping each other by more than the sphere radius (a wider or thicker `[tube]` than
+/// the one they were placed with), and the two sectors of every holding interface (`holds`, in the
+/// scene's interface order: per axial slice, each circumferential interface then the axial one above
+/// it) no further apart than the sphere radius (a narrower one: their links would start torn). The
+/// error names the tube and its two sectors; `geometry` describes the `[tube]` for the message.
+pub fn check_tubes_whole(
+    shape: &SpheroPolyhedron,
+    (n_circ, n_axial): (usize, usize),
+    sectors: &[(DVec3, DQuat)],
+    holds: &[bool],
+    geometry: &str,
+) -> Result<(), String> {
+    const MM: f64 = 1e-3;
+    let per_tube = n_circ * n_axial;
+    if per_tube == 0 {
+        return Ok(());
+    }
+    let (hull, reach) = overlap_hull(shape).ok_or("tube: degenerate sector hull")?;
+    let pose = |i: usize| Pose::from_parts(sectors[i].0 / MM, sectors[i].1);
+    let r = shape.radius;
+    let unfit = |t: usize, i: usize, j: usize, what: String| {
+        format!(
+            "tube {t}: its sectors {} and {} {what}: the sample's [tube] ({geometry}) is not the one its sectors were placed with; correct its tube geometry or make the sample again",
+            i % per_tube,
+            j % per_tube
+        )
+    };
+    let interfaces_per_tube = n_circ * n_axial + n_circ * (n_axial - 1);
+    for (t, tube) in sectors.chunks(per_tube).enumerate() {
+        let first = t * per_tube;
+        for a in 0..tube.len() {
+            for b in a + 1..tube.len() {
+                let (i, j) = (first + a, first + b);
+                if (sectors[j].0 - sectors[i].0).length() > 2.0 * reach {
+                    continue;
+                }
+                if let Ok(Some(c)) = parry3d_f64::query::contact(
+                    &pose(i),
+                    hull.as_ref(),
+                    &pose(j),
+                    hull.as_ref(),
+                    0.0,
+                ) {
+                    let depth = -c.dist * MM;
+                    if depth > r {
+                        return Err(unfit(
+                            t,
+                            i,
+                            j,
+                            format!(
+                                "overlap each other by {:.3} mm, more than the sphere radius {} mm",
+                                depth / MM,
+                                r / MM
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        // The scene's interfaces of this tube, in order, with the sectors they glue.
+        let index = |circ: usize, axial: usize| first + axial * n_circ + circ;
+        let mut k = t * interfaces_per_tube;
+        for axial in 0..n_axial {
+            for circ in 0..n_circ {
+                let mut pairs = vec![(index(circ, axial), index((circ + 1) % n_circ, axial))];
+                if axial + 1 < n_axial {
+                    pairs.push((index(circ, axial), index(circ, axial + 1)));
+                }
+                for (i, j) in pairs {
+                    if holds.get(k).copied().unwrap_or(false)
+                        && let Ok(d) = parry3d_f64::query::distance(
+                            &pose(i),
+                            hull.as_ref(),
+                            &pose(j),
+                            hull.as_ref(),
+                        )
+                        && d.distance * MM > r
+                    {
+                        return Err(unfit(
+                            t,
+                            i,
+                            j,
+                            format!(
+                                "are glued but {:.3} mm apart, more than the sphere radius {} mm",
+                                d.distance,
+                                r / MM
+                            ),
+                        ));
+                    }
+                    k += 1;
+                }
+            }
+        }
+    }
+    Ok(())
+}

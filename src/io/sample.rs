@@ -12,7 +12,7 @@
 use super::{OutputError, write_json_atomic};
 use crate::engine::EngineState;
 use crate::geometry::TubeGeometry;
-use crate::geometry::overlap::check_tubes_apart;
+use crate::geometry::overlap::{check_tubes_apart, check_tubes_whole};
 use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use crate::scene::Scene;
@@ -171,6 +171,26 @@ impl Sample {
             ));
         }
         self.state.check().map_err(|e| format!("state: {e}"))?;
+        // The interfaces and links the tube geometry gives the scene the state is restored into.
+        let (nc, na) = (self.tube.n_circ, self.tube.n_axial);
+        let interfaces = self.n_tubes * (nc * na + nc * (na - 1));
+        if self.state.broken_at.len() != interfaces {
+            return Err(format!(
+                "state.broken_at has {} entries, expected {interfaces}: one per interface, {} tubes of {} (n_circ {nc} x n_axial {na} circumferential, n_circ x (n_axial - 1) axial)",
+                self.state.broken_at.len(),
+                self.n_tubes,
+                interfaces / self.n_tubes
+            ));
+        }
+        let holding = self.state.broken_at.iter().filter(|b| b.is_none()).count();
+        if self.state.links.len() != holding * crate::scene::LINKS_PER_INTERFACE {
+            return Err(format!(
+                "state.links has {} entries, expected {}: {} per interface that holds (state.broken_at null), {holding} of {interfaces}",
+                self.state.links.len(),
+                holding * crate::scene::LINKS_PER_INTERFACE,
+                crate::scene::LINKS_PER_INTERFACE
+            ));
+        }
         // Sectors of their own mass properties (an imported native case) have their own body frames,
         // not the tube's: their shapes are the engine's to place.
         let shape = match self.sector_mass {
@@ -243,6 +263,18 @@ impl Sample {
                     .iter()
                     .map(|b| (b.position, b.orientation))
                     .collect();
+                let t = &self.tube;
+                let geometry = format!(
+                    "outer_diameter {} m, wall_thickness {} m, length {} m, n_circ {}, n_axial {}, sphere_radius {} m",
+                    t.outer_diameter,
+                    t.wall_thickness,
+                    t.length,
+                    t.n_circ,
+                    t.n_axial,
+                    t.sphere_radius
+                );
+                let holds: Vec<bool> = self.state.broken_at.iter().map(Option::is_none).collect();
+                check_tubes_whole(&shape, (nc, na), &sectors, &holds, &geometry)?;
                 check_tubes_apart(&shape, n, &sectors)
             }
             None => Ok(()),

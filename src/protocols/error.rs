@@ -22,6 +22,10 @@ pub enum RunError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The sample a run was given (`--sample`) is not what the run needs or contradicts itself; the
+    /// command names the file.
+    #[error("{0}")]
+    Sample(String),
     /// Invalid sector shape.
     #[error("sector shape: {0}")]
     Shape(#[from] ShapeError),

@@ -47,7 +47,7 @@ pub fn scene_from_state(
         strengths,
     )?;
     if p.scene.bodies.len() != state.bodies.len() {
-        return Err(RunError::Config(format!(
+        return Err(RunError::Sample(format!(
             "state has {} sectors, {n_tubes} tubes have {}",
             state.bodies.len(),
             p.scene.bodies.len()

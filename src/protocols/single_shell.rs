@@ -328,7 +328,10 @@ fn test_engine(
     scene.walls = walls;
     let mut engine = Engine::new(scene, params)?;
     if let Some(s) = initial {
-        engine.restore(s)?;
+        // The state of a sample (`urc --sample`) against the scene of its own tubes.
+        engine
+            .restore(s)
+            .map_err(|e| RunError::Sample(e.to_string()))?;
     }
     for &(i, v) in grips {
         engine.drive_body(i, v);
@@ -387,7 +390,6 @@ impl TestControl {
 
     /// Checks the stopping and output settings of section `[section]`.
     pub fn validate(&self, section: &str) -> Result<(), RunError> {
-        use crate::config::positive;
         let name = |k: &str| format!("{section}.{k}");
         let velocity_key = if section == "urc" {
             "plate_velocity"
@@ -396,9 +398,21 @@ impl TestControl {
         };
         crate::config::plate_velocity(&name(velocity_key), self.velocity)
             .map_err(RunError::Config)?;
-        positive(&name("max_displacement"), self.max_displacement, "m")
-            .map_err(RunError::Config)?;
-        positive(&name("collapse_window"), self.collapse_window, "m").map_err(RunError::Config)?;
+        use crate::config::{positive_in_range, ranges};
+        positive_in_range(
+            &name("max_displacement"),
+            self.max_displacement,
+            ranges::PLATE_TRAVEL,
+            "m",
+        )
+        .map_err(RunError::Config)?;
+        positive_in_range(
+            &name("collapse_window"),
+            self.collapse_window,
+            ranges::PLATE_TRAVEL,
+            "m",
+        )
+        .map_err(RunError::Config)?;
         let f = self.collapse_force_fraction;
         if !(f.is_finite() && (0.0..1.0).contains(&f)) {
             return Err(RunError::Config(format!(

@@ -169,13 +169,13 @@ pub fn setup_from_sample(
     let model = cfg.model();
     let params = model.engine_params().map_err(RunError::Config)?;
     let [bottom, top] = sample.walls.as_slice() else {
-        return Err(RunError::Config(format!(
+        return Err(RunError::Sample(format!(
             "the sample has {} walls; the URC needs two plates (bottom then top), as an imported native URC has",
             sample.walls.len()
         )));
     };
     if !(bottom.normal.abs_diff_eq(DVec3::Y, 1e-12) && top.normal.abs_diff_eq(-DVec3::Y, 1e-12)) {
-        return Err(RunError::Config(
+        return Err(RunError::Sample(
             "the sample's plates are not normal to y (bottom +y, top -y), as the URC measures along y".into(),
         ));
     }

@@ -208,9 +208,9 @@ pub fn export_oedometer(
     let refuse = |m: String| Err(RunError::Config(m));
     let o = &cfg.oedometer;
     let Some(cell) = sample.cell else {
-        return refuse(
+        return Err(RunError::Sample(
             "the sample has no cell: an oedometer export needs a sample made by `deposit`".into(),
-        );
+        ));
     };
     if o.control != RateControl::Constant {
         return refuse("oedometer.control = \"inertial\": the native driving system moves the plate at one constant velocity; use control = \"constant\"".into());
@@ -307,7 +307,7 @@ fn write_case(
         ));
     }
     if sample.n_tubes == 0 {
-        return Err(RunError::Config(
+        return Err(RunError::Sample(
             "the sample has no tubes: nothing to export".into(),
         ));
     }
@@ -315,7 +315,10 @@ fn write_case(
     let scene = packing.scene.clone();
     let link_law = params.link_law;
     let mut engine = Engine::new(packing.scene, params)?;
-    engine.restore(&sample.state)?;
+    // The sample's state against the scene of its own tubes: a fault of the sample.
+    engine
+        .restore(&sample.state)
+        .map_err(|e| RunError::Sample(e.to_string()))?;
     let geom = &sample.tube;
 
     let (wall_shapes, mut particles) = driven_bodies(sample, &scene);

@@ -2,8 +2,8 @@
 
 use crate::analysis::inertial_number::InertialNumber;
 use crate::config::{
-    ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
-    plate_velocity, positive,
+    ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, in_range,
+    non_negative, plate_velocity, positive, positive_in_range, ranges,
 };
 use crate::io::Sample;
 use crate::scene::StrengthScatter;
@@ -215,7 +215,12 @@ impl OedometerConfig {
         }
         let o = &self.oedometer;
         plate_velocity("oedometer.plate_velocity", o.plate_velocity)?;
-        positive("oedometer.inertial_target", o.inertial_target, "-")?;
+        positive_in_range(
+            "oedometer.inertial_target",
+            o.inertial_target,
+            ranges::INERTIAL_NUMBER,
+            "",
+        )?;
         plate_velocity("oedometer.min_plate_velocity", o.min_plate_velocity)?;
         plate_velocity("oedometer.max_plate_velocity", o.max_plate_velocity)?;
         if o.min_plate_velocity > o.max_plate_velocity {
@@ -250,7 +255,7 @@ impl OedometerConfig {
         };
         within("oedometer.max_strain".into(), o.max_strain)?;
         for &s in &o.stress_levels {
-            positive("oedometer.stress_levels", s, "Pa")?;
+            positive_in_range("oedometer.stress_levels", s, ranges::STRESS, "Pa")?;
         }
         for (k, p) in o.phases.iter().enumerate() {
             p.validate(k, o, &within)?;
@@ -282,7 +287,7 @@ impl Phase {
                     within(name("until_strain"), *s)?;
                 }
                 if let Some(s) = until_stress {
-                    positive(&name("until_stress"), *s, "Pa")?;
+                    positive_in_range(&name("until_stress"), *s, ranges::STRESS, "Pa")?;
                 }
             }
             Phase::Unload {
@@ -301,7 +306,7 @@ impl Phase {
                     ));
                 }
                 if let Some(s) = until_stress {
-                    non_negative(&name("until_stress"), *s, "Pa")?;
+                    in_range(&name("until_stress"), *s, ranges::STRESS, "Pa")?;
                 }
                 if let Some(f) = until_stress_fraction
                     && !(0.0..1.0).contains(f)
@@ -316,7 +321,7 @@ impl Phase {
                 }
             }
             Phase::Hold { stress, duration } => {
-                positive(&name("stress"), *stress, "Pa")?;
+                positive_in_range(&name("stress"), *stress, ranges::STRESS, "Pa")?;
                 positive(&name("duration"), *duration, "s")?;
             }
             Phase::Seat { stress, approach } => {
@@ -325,10 +330,15 @@ impl Phase {
                         "oedometer.phases[{k}] is a seat: only the first phase can seat the plate; move it first or drop it"
                     ));
                 }
-                positive(&name("stress"), *stress, "Pa")?;
+                positive_in_range(&name("stress"), *stress, ranges::STRESS, "Pa")?;
                 if let Some(a) = approach {
                     positive(&name("approach.velocity"), a.velocity, "m/s")?;
-                    positive(&name("approach.until_stress"), a.until_stress, "Pa")?;
+                    positive_in_range(
+                        &name("approach.until_stress"),
+                        a.until_stress,
+                        ranges::STRESS,
+                        "Pa",
+                    )?;
                     if a.velocity > o.max_plate_velocity {
                         return Err(format!(
                             "{} = {} m/s is above oedometer.max_plate_velocity = {} m/s, the bound of every plate speed; lower it or raise max_plate_velocity",
