@@ -385,7 +385,10 @@ fn a_fresh_run_of_ours_compares_with_the_native_run() {
         );
         assert_eq!(written.len(), recomputed.len());
         for (w, r) in written.iter().zip(&recomputed) {
-            assert!((w - r).abs() <= 1e-12 * w.abs().max(1.0), "{name}: {w} vs {r}");
+            assert!(
+                (w - r).abs() <= 1e-12 * w.abs().max(1.0),
+                "{name}: {w} vs {r}"
+            );
         }
     }
     let out = common::bin()

@@ -174,7 +174,9 @@ impl Sample {
         // The interfaces and links the tube geometry gives the scene the state is restored into.
         let (nc, na) = (self.tube.n_circ, self.tube.n_axial);
         let interfaces = self.n_tubes * (nc * na + nc * (na - 1));
-        if self.state.broken_at.len() != interfaces {
+        // A sample of poses alone (no interface or link state at all) is what `voxelize` reads.
+        let poses_only = self.state.broken_at.is_empty() && self.state.links.is_empty();
+        if !poses_only && self.state.broken_at.len() != interfaces {
             return Err(format!(
                 "state.broken_at has {} entries, expected {interfaces}: one per interface, {} tubes of {} (n_circ {nc} x n_axial {na} circumferential, n_circ x (n_axial - 1) axial)",
                 self.state.broken_at.len(),
@@ -183,7 +185,7 @@ impl Sample {
             ));
         }
         let holding = self.state.broken_at.iter().filter(|b| b.is_none()).count();
-        if self.state.links.len() != holding * crate::scene::LINKS_PER_INTERFACE {
+        if !poses_only && self.state.links.len() != holding * crate::scene::LINKS_PER_INTERFACE {
             return Err(format!(
                 "state.links has {} entries, expected {}: {} per interface that holds (state.broken_at null), {holding} of {interfaces}",
                 self.state.links.len(),

@@ -59,6 +59,16 @@ impl Wall {
         )
     }
 
+    /// The floor and side of a cylindrical cell about the z axis: the plane "bottom" at height
+    /// `bottom` facing up, then the inside of the cylinder "cell" of `radius`. The deposit's settling
+    /// and the oedometer both use them, so that a settled sample sits in the cell it is compressed in.
+    pub fn cell_floor_and_side(radius: f64, bottom: f64) -> [Self; 2] {
+        [
+            Self::plane("bottom", DVec3::Z * bottom, DVec3::Z),
+            Self::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius),
+        ]
+    }
+
     /// A fixed cylindrical cavity of `radius` around the axis through `position` along `axis`.
     pub fn cylinder_inside(name: &str, position: DVec3, axis: DVec3, radius: f64) -> Self {
         Self::fixed(

@@ -15,7 +15,6 @@ pub mod rapier_settle;
 use self::checkpoint::SettleCheckpoint;
 use self::placement::{OrientationMode, cylindrical_grid, draw_orientation};
 use self::rapier_settle::{Cell, RapierSettleParams, RigidTubeModel, TubePose};
-use super::oedometer::push_floor_and_side;
 use super::packing::{PackingScene, tube_scene};
 use super::{RunEnd, RunError, RunOptions};
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
@@ -626,7 +625,9 @@ fn dem_engine(
     for (i, b) in scene.bodies.iter_mut().enumerate() {
         b.velocity = velocities[i / n];
     }
-    push_floor_and_side(&mut scene.walls, cell.radius, cell.bottom);
+    scene
+        .walls
+        .extend(Wall::cell_floor_and_side(cell.radius, cell.bottom));
     if let Some(z) = cell.lid {
         scene
             .walls

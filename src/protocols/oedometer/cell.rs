@@ -57,7 +57,10 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
     let e0 = cell.volume_to(cell.top) / solid - 1.0;
     cfg.validate(Some(e0)).map_err(RunError::Config)?;
-    push_floor_and_side(&mut scene.walls, cell.radius, cell.bottom);
+    // The floor is wall BOTTOM: the scene has no wall before it.
+    scene
+        .walls
+        .extend(Wall::cell_floor_and_side(cell.radius, cell.bottom));
     scene
         .walls
         .push(Wall::plane("top", DVec3::Z * cell.top, -DVec3::Z));
@@ -78,13 +81,4 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
         e0,
         tube_scale,
     })
-}
-
-/// Appends the cell's floor and side to `walls`: the plane "bottom" at height `bottom` facing up (wall
-/// [`BOTTOM`] when `walls` starts empty) and the inside of the cylinder "cell" of `radius` about the z
-/// axis (the next one). The deposit's settling and the oedometer share them, so that a settled sample
-/// sits in the same cell it is compressed in.
-pub fn push_floor_and_side(walls: &mut Vec<Wall>, radius: f64, bottom: f64) {
-    walls.push(Wall::plane("bottom", DVec3::Z * bottom, DVec3::Z));
-    walls.push(Wall::cylinder_inside("cell", DVec3::ZERO, DVec3::Z, radius));
 }

@@ -29,7 +29,7 @@ mod outputs;
 pub mod programme;
 mod summary;
 
-pub use cell::{BOTTOM, CellSetup, TOP, build_cell, push_floor_and_side};
+pub use cell::{BOTTOM, CellSetup, TOP, build_cell};
 pub use config::{Approach, OedometerConfig, OedometerParams, Phase, RateControl};
 use cost::CostRecord;
 pub use cost::RunCost;
