@@ -153,15 +153,17 @@ impl Checkpoint {
                     .into(),
             );
         }
+        // A run begun before later columns were appended has fewer in its file, and in the seat
+        // rows it buffered then (those buffered since have all of them; the file takes its own).
+        let width = csv_width(csv).unwrap_or(OedometerRow::COLUMNS.len());
         if let Some(k) = p
             .seat_rows
             .iter()
-            .position(|r| r.len() != OedometerRow::COLUMNS.len())
+            .position(|r| r.len() < width || r.len() > OedometerRow::COLUMNS.len())
         {
             return Err(format!(
-                "progress.seat_rows[{k}] has {} numbers for the {} columns of oedometer.csv",
+                "progress.seat_rows[{k}] has {} numbers for the {width} columns of oedometer.csv",
                 p.seat_rows[k].len(),
-                OedometerRow::COLUMNS.len()
             ));
         }
         self.state.check().map_err(|e| format!("state: {e}"))?;
@@ -202,6 +204,14 @@ impl Checkpoint {
 }
 
 /// The last row in the first `bytes` bytes of the oedometer.csv at `path`, if it has one.
+/// The number of columns in the header of the CSV at `path`, if it can be read.
+fn csv_width(path: &Path) -> Option<usize> {
+    let file = std::fs::File::open(path).ok()?;
+    let mut header = String::new();
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(file), &mut header).ok()?;
+    Some(header.trim_end().split(',').count())
+}
+
 fn last_row(path: &Path, bytes: u64) -> Result<Option<OedometerRow>, String> {
     let text = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let head = usize::try_from(bytes).map_or(&text[..], |n| &text[..n.min(text.len())]);
