@@ -11,8 +11,8 @@
 
 use super::{OutputError, write_json_atomic};
 use crate::engine::EngineState;
-use crate::geometry::TubeGeometry;
 use crate::geometry::overlap::{check_tubes_apart, check_tubes_whole};
+use crate::geometry::{SpheroPolyhedron, TubeGeometry};
 use crate::math::{DQuat, DVec3};
 use crate::model::walls::Wall;
 use crate::scene::Scene;
@@ -205,41 +205,7 @@ impl Sample {
             Some(_) => None,
         };
         if let Some(c) = &self.cell {
-            if !(c.radius > 0.0 && c.top > c.bottom) {
-                return Err(format!(
-                    "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom",
-                    c.radius, c.bottom, c.top
-                ));
-            }
-            // Centres lie inside the cell: a sector's core is within the walls, its surface at most
-            // r beyond them (an overlap).
-            let inside =
-                |p: DVec3| p.truncate().length() < c.radius && p.z > c.bottom && p.z < c.top;
-            if let Some(i) = self.state.bodies.iter().position(|b| !inside(b.position)) {
-                let p = self.state.bodies[i].position;
-                return Err(format!(
-                    "sector {i} at {:?} m lies outside the cell (radius {} m, z from {} to {} m)",
-                    p.to_array(),
-                    c.radius,
-                    c.bottom,
-                    c.top
-                ));
-            }
-            // Their cores too, within the sphere radius a contact with a wall never reaches.
-            let core_inside =
-                |p: DVec3| p.truncate().length() <= c.radius && p.z >= c.bottom && p.z <= c.top;
-            let vertices = shape.iter().flat_map(|s| &s.vertices);
-            if let Some(i) = (0..self.state.bodies.len()).find(|&i| {
-                let b = &self.state.bodies[i];
-                vertices
-                    .clone()
-                    .any(|v| !core_inside(b.position + b.orientation * *v))
-            }) {
-                return Err(format!(
-                    "sector {i} reaches beyond the cell (radius {} m, z from {} to {} m) by more than its sphere radius: the sample's [tube] is not the one its sectors were placed with, or its cell is too small",
-                    c.radius, c.bottom, c.top
-                ));
-            }
+            self.check_in_cell(c, shape.as_ref())?;
         }
         for w in &self.walls {
             if !(w.point.is_finite()
@@ -281,6 +247,50 @@ impl Sample {
             }
             None => Ok(()),
         }
+    }
+
+    /// The cell is a cell, and every sector's centre lies inside it and its core within its sphere
+    /// radius of the walls.
+    fn check_in_cell(
+        &self,
+        c: &CellGeometry,
+        shape: Option<&SpheroPolyhedron>,
+    ) -> Result<(), String> {
+        if !(c.radius > 0.0 && c.top > c.bottom) {
+            return Err(format!(
+                "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom",
+                c.radius, c.bottom, c.top
+            ));
+        }
+        // Centres lie inside the cell: a sector's core is within the walls, its surface at most
+        // r beyond them (an overlap).
+        let inside = |p: DVec3| p.truncate().length() < c.radius && p.z > c.bottom && p.z < c.top;
+        if let Some(i) = self.state.bodies.iter().position(|b| !inside(b.position)) {
+            let p = self.state.bodies[i].position;
+            return Err(format!(
+                "sector {i} at {:?} m lies outside the cell (radius {} m, z from {} to {} m)",
+                p.to_array(),
+                c.radius,
+                c.bottom,
+                c.top
+            ));
+        }
+        // Their cores too, within the sphere radius a contact with a wall never reaches.
+        let core_inside =
+            |p: DVec3| p.truncate().length() <= c.radius && p.z >= c.bottom && p.z <= c.top;
+        let vertices = shape.iter().flat_map(|s| &s.vertices);
+        if let Some(i) = (0..self.state.bodies.len()).find(|&i| {
+            let b = &self.state.bodies[i];
+            vertices
+                .clone()
+                .any(|v| !core_inside(b.position + b.orientation * *v))
+        }) {
+            return Err(format!(
+                "sector {i} reaches beyond the cell (radius {} m, z from {} to {} m) by more than its sphere radius: the sample's [tube] is not the one its sectors were placed with, or its cell is too small",
+                c.radius, c.bottom, c.top
+            ));
+        }
+        Ok(())
     }
 
     /// A digest of the sample (FNV-1a over its JSON form), recorded by checkpoints so that a run is
