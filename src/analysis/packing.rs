@@ -109,10 +109,7 @@ pub fn measure(engine: &Engine, layout: &TubeLayout, total_volume: f64) -> Packi
     let solid = layout.solid_per_tube * layout.n_tubes as f64;
     let vstar = enclosed_void(b, layout.n_tubes, layout.void_per_tube);
     let interfaces = engine.interfaces();
-    let opened = tube_breaks(interfaces, layout)
-        .iter()
-        .filter(|t| t.opened_at.is_some())
-        .count();
+    let opened = opened_tubes(interfaces, layout);
     let b_opened = breakage_ratio(opened, layout.n_tubes);
     let vstar_opened = enclosed_void(b_opened, layout.n_tubes, layout.void_per_tube);
     let broken = interfaces.iter().filter(|i| !i.holds()).count();
@@ -178,6 +175,33 @@ pub struct TubeBreaks {
 /// [`TubeLayout`]): a run's last state holds its whole breakage history.
 pub fn tube_breaks(interfaces: &[Interface], layout: &TubeLayout) -> Vec<TubeBreaks> {
     let n = layout.sectors_per_tube();
+    interfaces_by_tube(interfaces, layout)
+        .iter()
+        .enumerate()
+        .map(|(t, own)| TubeBreaks {
+            fragmented_at: fragmented_at(own, t * n, n),
+            opened_at: opened_at(own, t * n, layout),
+        })
+        .collect()
+}
+
+/// Tubes opened so far (a whole generator cracked): what a row needs, without the fragmentation
+/// times that [`tube_breaks`] also finds.
+pub fn opened_tubes(interfaces: &[Interface], layout: &TubeLayout) -> usize {
+    let n = layout.sectors_per_tube();
+    interfaces_by_tube(interfaces, layout)
+        .iter()
+        .enumerate()
+        .filter(|(t, own)| opened_at(own, t * n, layout).is_some())
+        .count()
+}
+
+/// Each tube's own interfaces (both bodies in the tube).
+fn interfaces_by_tube<'a>(
+    interfaces: &'a [Interface],
+    layout: &TubeLayout,
+) -> Vec<Vec<&'a Interface>> {
+    let n = layout.sectors_per_tube();
     let mut of_tube: Vec<Vec<&Interface>> = vec![Vec::new(); layout.n_tubes];
     for i in interfaces {
         let tube = i.a as usize / n;
@@ -186,13 +210,6 @@ pub fn tube_breaks(interfaces: &[Interface], layout: &TubeLayout) -> Vec<TubeBre
         }
     }
     of_tube
-        .iter()
-        .enumerate()
-        .map(|(t, own)| TubeBreaks {
-            fragmented_at: fragmented_at(own, t * n, n),
-            opened_at: opened_at(own, t * n, layout),
-        })
-        .collect()
 }
 
 /// The first break time after which the tube's holding interfaces (bodies first..first + n) leave

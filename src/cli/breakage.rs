@@ -1,6 +1,7 @@
 //! `shellcrush breakage`: b and e* by both definitions of a broken tube over a whole oedometer run,
 //! from its last checkpoint (a finished run is not run again).
 
+use crate::analysis::packing::TubeBreaks;
 use crate::analysis::void_ratio::modified_void_ratio_of;
 use crate::io::{OedometerRow, Sample, read_rows};
 use crate::protocols::oedometer::breakage::{breakage_markers, run_breakage};
@@ -29,56 +30,17 @@ pub fn run(args: BreakageArgs) -> Result<(), String> {
     let history = run_breakage(&args.run, &sample).map_err(|e| e.to_string())?;
     let csv = args.run.join("oedometer.csv");
     let rows: Vec<OedometerRow> = read_rows(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
-    let n = history.tubes.len() as f64;
-    let count = |at: &dyn Fn(usize) -> Option<f64>, t: f64| {
-        (0..history.tubes.len())
-            .filter(|&k| at(k).is_some_and(|x| x <= t))
-            .count() as f64
-            / n
-    };
-    let fragmented = |k: usize| history.tubes[k].fragmented_at;
-    let opened = |k: usize| history.tubes[k].opened_at;
-    let mut out = String::from(
-        "time_s,strain_axial,stress_top_pa,void_ratio,breakage_ratio,breakage_ratio_opened,modified_void_ratio,modified_void_ratio_opened,phase,step\n",
-    );
-    let mut differing = Vec::new();
-    for (k, r) in rows.iter().enumerate() {
-        let (b, b_opened) = (count(&fragmented, r.time_s), count(&opened, r.time_s));
-        if b != r.breakage_ratio {
-            differing.push(k + 2);
-        }
-        let e0 = history.tube_void_ratio;
-        let values = [
-            r.time_s,
-            r.strain_axial,
-            r.stress_top_pa,
-            r.void_ratio,
-            b,
-            b_opened,
-            modified_void_ratio_of(r.void_ratio, b, e0),
-            modified_void_ratio_of(r.void_ratio, b_opened, e0),
-            r.phase,
-            r.step,
-        ];
-        let line: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
-        out.push_str(&line.join(","));
-        out.push('\n');
-    }
-    // The history must give the b the run wrote, row by row: else the state and the CSV disagree.
-    if let Some(first) = differing.first() {
-        return Err(format!(
-            "{}: the checkpoint's break times give another b than the CSV at {} of {} rows (first: row {first}): is the checkpoint this run's last one?",
-            csv.display(),
-            differing.len(),
-            rows.len()
-        ));
-    }
-    write(&args.run.join("breakage_definitions.csv"), &out)?;
     let e0 = history.tube_void_ratio;
-    let series = |b: &dyn Fn(f64) -> f64| -> Vec<(f64, f64, f64)> {
+    // Per row: (strain, b, e*) by each definition, b counted from the tubes' break times.
+    let by = |at: fn(&TubeBreaks) -> Option<f64>| -> Vec<(f64, f64, f64)> {
         rows.iter()
             .map(|r| {
-                let b = b(r.time_s);
+                let broken = history
+                    .tubes
+                    .iter()
+                    .filter(|t| at(t).is_some_and(|x| x <= r.time_s))
+                    .count();
+                let b = broken as f64 / history.tubes.len() as f64;
                 (
                     r.strain_axial,
                     b,
@@ -87,12 +49,47 @@ pub fn run(args: BreakageArgs) -> Result<(), String> {
             })
             .collect()
     };
+    let (fragmented, opened) = (by(|t| t.fragmented_at), by(|t| t.opened_at));
+    // The history must give the b the run wrote, row by row: else the state and the CSV disagree.
+    let differing: Vec<usize> = (0..rows.len())
+        .filter(|&k| fragmented[k].1 != rows[k].breakage_ratio)
+        .map(|k| k + 2)
+        .collect();
+    if let Some(first) = differing.first() {
+        return Err(format!(
+            "{}: the checkpoint's break times give another b than the CSV at {} of {} rows (first: row {first}): is the checkpoint this run's last one?",
+            csv.display(),
+            differing.len(),
+            rows.len()
+        ));
+    }
+    let mut out = String::from(
+        "time_s,strain_axial,stress_top_pa,void_ratio,breakage_ratio,breakage_ratio_opened,modified_void_ratio,modified_void_ratio_opened,phase,step\n",
+    );
+    for ((r, f), o) in rows.iter().zip(&fragmented).zip(&opened) {
+        let values = [
+            r.time_s,
+            r.strain_axial,
+            r.stress_top_pa,
+            r.void_ratio,
+            f.1,
+            o.1,
+            f.2,
+            o.2,
+            r.phase,
+            r.step,
+        ];
+        let line: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
+        out.push_str(&line.join(","));
+        out.push('\n');
+    }
+    write(&args.run.join("breakage_definitions.csv"), &out)?;
     let markers = serde_json::json!({
         "run": args.run,
         "tubes": history.tubes.len(),
         "tube_void_ratio": e0,
-        "fragmented": breakage_markers(&series(&|t| count(&fragmented, t))),
-        "opened": breakage_markers(&series(&|t| count(&opened, t))),
+        "fragmented": breakage_markers(&fragmented),
+        "opened": breakage_markers(&opened),
     });
     let json = args.run.join("breakage_definitions.json");
     crate::io::write_json_atomic(&json, &markers).map_err(|e| e.to_string())?;
@@ -106,19 +103,14 @@ pub fn run(args: BreakageArgs) -> Result<(), String> {
         ));
     }
     write(&args.run.join("tube_breaks.csv"), &tubes)?;
-    let last = |at: &dyn Fn(usize) -> Option<f64>| {
-        history
-            .tubes
-            .iter()
-            .enumerate()
-            .filter(|&(k, _)| at(k).is_some())
-            .count()
+    let happened = |at: fn(&TubeBreaks) -> Option<f64>| {
+        history.tubes.iter().filter(|t| at(t).is_some()).count()
     };
     println!(
         "breakage: {} tubes, {} fragmented and {} opened at the checkpoint; b from the break times equals the CSV's at all {} rows; outputs: {}",
         history.tubes.len(),
-        last(&fragmented),
-        last(&opened),
+        happened(|t| t.fragmented_at),
+        happened(|t| t.opened_at),
         rows.len(),
         args.run.display()
     );
