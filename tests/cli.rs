@@ -350,6 +350,75 @@ fn sigterm_checkpoints_the_oedometer_and_a_resume_writes_the_uninterrupted_rows(
     assert!(bytes("straight") == bytes("builtin"), "rows differ");
 }
 
+/// The README's main job, `oedometer` on its built-in defaults (the built-in deposit of 2,000 tubes),
+/// as far as a test's time allows: `--stop-after-minutes` stops it inside its deposit's Rapier fall
+/// (which takes about 14 minutes on 2 cores) with status 0, leaving the deposit's run.json and no
+/// checkpoint; the same command with `--resume` makes the fall again; SIGTERM during the fall ends
+/// it at once with status 143.
+#[test]
+fn the_main_job_on_its_defaults_stops_inside_its_deposit_fall_and_makes_it_again() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let dir = scratch("main-job");
+    let out = dir.join("run");
+    let _ = std::fs::remove_dir_all(&out);
+    let main_job = |extra: &[&str]| {
+        let mut c = bin();
+        c.arg("--quiet").arg("oedometer").arg("--out").arg(&out);
+        c.args(extra);
+        c
+    };
+    let started = Instant::now();
+    let first = main_job(&["--stop-after-minutes", "0.2"]).output().unwrap();
+    assert_success(&first);
+    let err = String::from_utf8_lossy(&first.stderr);
+    assert!(err.contains("making the built-in deposit"), "{err}");
+    assert!(
+        err.contains("the deposit stopped on request during its Rapier fall"),
+        "{err}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(120),
+        "a 12 s limit stopped the fall only after {:?}",
+        started.elapsed()
+    );
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("deposit").join("run.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(record["steps"].as_u64(), Some(0), "{record}");
+    assert_eq!(record["config"]["packing"]["tubes"].as_u64(), Some(2000));
+    let checkpoint = out.join("deposit").join("settle-checkpoint.cbor.zst");
+    assert!(!checkpoint.exists() && !out.join("deposit").join("sample.json").exists());
+
+    let child = main_job(&["--resume"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(10));
+    let signalled = Instant::now();
+    // SAFETY: kill(2) on the child's pid, which has not been waited for.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let cut = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&cut.stderr);
+    assert_eq!(cut.status.code(), Some(143), "{err}");
+    assert!(
+        err.contains("no checkpoint (the settling stopped during its Rapier fall"),
+        "{err}"
+    );
+    assert!(
+        err.contains("the deposit stopped by SIGTERM during its Rapier fall"),
+        "{err}"
+    );
+    assert!(
+        signalled.elapsed() < Duration::from_secs(60),
+        "SIGTERM ended the fall only after {:?}",
+        signalled.elapsed()
+    );
+    assert!(!checkpoint.exists());
+}
+
 /// SIGTERM during a deposit's DEM relaxation stops it after its current step with its checkpoint and
 /// status 143; --resume then writes the sample of the deposit made without a stop.
 #[test]

@@ -81,7 +81,16 @@ fn rigid_tubes_settle_inside_the_cell_deterministically() {
     };
     let start = Instant::now();
     let mut calls = 0;
-    let report = settle(&model, &CELL, &initial, &params, &mut |_, _| calls += 1).unwrap();
+    let report = settle(
+        &model,
+        &CELL,
+        &initial,
+        &params,
+        &mut |_, _| calls += 1,
+        &|| true,
+    )
+    .unwrap()
+    .expect("never asked to stop");
     let elapsed = start.elapsed();
     assert!(
         report.settled,
@@ -154,7 +163,9 @@ fn rigid_tubes_settle_inside_the_cell_deterministically() {
         "top tube centre at {top} m, initially {initial_top} m"
     );
 
-    let again = settle(&model, &CELL, &initial, &params, &mut |_, _| {}).unwrap();
+    let again = settle(&model, &CELL, &initial, &params, &mut |_, _| {}, &|| true)
+        .unwrap()
+        .expect("never asked to stop");
     assert_eq!(again.poses, report.poses);
     assert_eq!(
         (again.steps, again.time.to_bits()),
@@ -191,6 +202,30 @@ fn rigid_tube_mass_properties() {
     );
 }
 
+/// A fall asked to stop is abandoned after the step it was asked at: no report, and the asking is
+/// done after every step (not only at the progress reports, every 100).
+#[test]
+fn a_fall_asked_to_stop_is_abandoned_after_that_step() {
+    let model = RigidTubeModel::new(&geometry(), 0.0).unwrap();
+    let asked = std::cell::Cell::new(0);
+    let stop_at_third = || {
+        asked.set(asked.get() + 1);
+        asked.get() < 3
+    };
+    let params = RapierSettleParams::default();
+    let end = settle(
+        &model,
+        &CELL,
+        &initial_poses(),
+        &params,
+        &mut |_, _| {},
+        &stop_at_third,
+    )
+    .unwrap();
+    assert!(end.is_none(), "a stopped fall gave a report");
+    assert_eq!(asked.get(), 3);
+}
+
 #[test]
 fn non_positive_dt_is_rejected() {
     let model = RigidTubeModel::new(&geometry(), 0.0).unwrap();
@@ -200,7 +235,7 @@ fn non_positive_dt_is_rejected() {
             dt,
             ..Default::default()
         };
-        let err = settle(&model, &CELL, initial, &params, &mut |_, _| {})
+        let err = settle(&model, &CELL, initial, &params, &mut |_, _| {}, &|| true)
             .err()
             .unwrap();
         assert!(err.starts_with("dt = "), "{err}");
@@ -215,6 +250,7 @@ fn non_positive_dt_is_rejected() {
         &outside,
         &RapierSettleParams::default(),
         &mut |_, _| {},
+        &|| true,
     )
     .err()
     .unwrap();

@@ -4,8 +4,9 @@ use super::common::{SplitArgs, in_config, recorded, run_error};
 use crate::config::load;
 use crate::io::check_output_dir;
 use crate::io::run_record::RunClock;
-use crate::protocols::{RunEnd, deposit};
-use std::path::PathBuf;
+use crate::protocols::deposit::checkpoint::SETTLE_CHECKPOINT_FILE;
+use crate::protocols::{RunEnd, RunOptions, deposit};
+use std::path::{Path, PathBuf};
 
 /// `shellcrush deposit` arguments.
 #[derive(clap::Args, Debug)]
@@ -27,6 +28,10 @@ pub fn run(args: DepositArgs, progress: bool, clock: &RunClock) -> Result<(), St
     let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate().map_err(|e| in_config(&config, e))?;
     check_output_dir(&out).map_err(|e| e.to_string())?;
+    let opts = RunOptions {
+        resume: settling_resumes(&out, opts.resume),
+        ..opts
+    };
     let r = deposit::run_with(&cfg, Some(&out), &opts).map_err(|e| run_error(&config, e));
     let steps = r.as_ref().map(deposit_steps).map_err(String::clone);
     recorded(clock, &out, "deposit", &cfg, steps)?;
@@ -81,21 +86,43 @@ fn print_summary(s: &deposit::DepositSummary, out: &std::path::Path) {
     println!("  outputs: {}", out.display());
 }
 
-/// Says that a deposit stopped with its checkpoint in `dir`, and ends the process with 128 + the
-/// signal's number if a signal stopped it (as a shell reports a killed command), else returns.
-pub fn deposit_stopped(command: &str, dir: &std::path::Path) {
+/// Says that a deposit stopped, with its checkpoint in `dir` (or during its Rapier fall, which keeps
+/// none), and ends the process with 128 + the signal's number if a signal stopped it (as a shell
+/// reports a killed command), else returns.
+pub fn deposit_stopped(command: &str, dir: &Path) {
     let signal = crate::interrupt::caught();
     let why = match signal {
         Some((_, name)) => format!("by {name}"),
         None => "on request".to_string(),
     };
-    eprintln!(
-        "{command}: the deposit stopped {why} after writing its checkpoint in {}; --resume continues",
-        dir.display()
-    );
+    if dir.join(SETTLE_CHECKPOINT_FILE).exists() {
+        eprintln!(
+            "{command}: the deposit stopped {why} after writing its checkpoint in {}; --resume continues",
+            dir.display()
+        );
+    } else {
+        eprintln!(
+            "{command}: the deposit stopped {why} during its Rapier fall, which keeps no checkpoint: the same command (with or without --resume) makes the fall again"
+        );
+    }
     if let Some((number, _)) = signal {
         std::process::exit(128 + number);
     }
+}
+
+/// Whether `--resume` (`resume`) continues the settling in `dir`: not one stopped during its Rapier
+/// fall (its run.json written, neither a checkpoint nor a sample), which is made again from its start.
+pub fn settling_resumes(dir: &Path, resume: bool) -> bool {
+    let fall_stopped = dir.join("run.json").exists()
+        && !dir.join(SETTLE_CHECKPOINT_FILE).exists()
+        && !dir.join("sample.json").exists();
+    if resume && fall_stopped {
+        eprintln!(
+            "{}: no checkpoint (the settling stopped during its Rapier fall, which keeps none): making it from its start",
+            dir.display()
+        );
+    }
+    resume && !fall_stopped
 }
 
 /// The DEM steps a deposit took in total, finished or stopped (for its run.json).

@@ -53,8 +53,9 @@ enum Command {
     /// Sample preparation: tubes fall under gravity into a cylindrical cell and settle.
     ///
     /// The DEM relaxation after the Rapier fall keeps a checkpoint in OUT (when the fall ends, every 10
-    /// minutes, and on a stop); Ctrl-C (SIGINT) or SIGTERM stops it after the current step (during the
-    /// fall: when the fall ends), with status 130 or 143, and --resume continues exactly. The
+    /// minutes, and on a stop); Ctrl-C (SIGINT) or SIGTERM stops it after the current step, with
+    /// status 130 or 143, and --resume continues exactly. A stop during the fall abandons the fall,
+    /// which keeps no checkpoint: the same command, with or without --resume, makes it again. The
     /// checkpoint is removed once sample.json is written.
     Deposit(deposit::DepositArgs),
     /// Oedometric compression of a sample, with unload-reload and the paper's state variables.

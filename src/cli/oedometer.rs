@@ -38,7 +38,7 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
     } = args;
     // Time counted from here: the deposit and the sample's reading are part of the
     // invocation. A signal stops the run after its current step, checkpointed (the
-    // deposit's Rapier fall: when the fall ends).
+    // deposit's Rapier fall is abandoned, to be made again).
     let mut opts = split.options(std::time::Instant::now(), progress)?;
     let cfg: oedometer::OedometerConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate(None).map_err(|e| in_config(&config, e))?;
@@ -181,6 +181,7 @@ fn oedometer_sample(
             // --stop-after-steps counts the compression's steps: the deposit ignores it.
             let deposit_opts = RunOptions {
                 stop_after_steps: None,
+                resume: super::deposit::settling_resumes(&deposit_dir, resume_asked),
                 ..opts.clone()
             };
             let r = deposit::run_with(deposit_cfg, Some(&deposit_dir), &deposit_opts)
@@ -224,7 +225,7 @@ mod tests {
         serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap()
     }
 
-    /// `oedometer` without --sample: a deposit stopped by a signal leaves its checkpoint and its
+    /// `oedometer` without --sample: a deposit stopped by a signal after its fall leaves its checkpoint and its
     /// run.json and no sample; a resume with another seed fails and is recorded in run.json as an
     /// error; --resume continues it from that checkpoint (past --stop-after-steps, which counts the
     /// compression's steps) to its sample and starts the compression from step 0; resumed again
@@ -233,11 +234,20 @@ mod tests {
     /// --sample.
     #[test]
     fn oedometer_without_sample_stops_and_continues_its_deposit() {
-        static RAISED: AtomicBool = AtomicBool::new(true);
+        static RAISED: AtomicBool = AtomicBool::new(false);
         let cfg = deposit20();
         let clock = RunClock::start();
         let out = scratch("built-in-deposit");
         let dir = out.join("deposit");
+        // Signalled once the fall has ended (its checkpoint written): a signal during the fall
+        // abandons it, with no checkpoint.
+        let first_checkpoint = dir.join(deposit::checkpoint::SETTLE_CHECKPOINT_FILE);
+        std::thread::spawn(move || {
+            while !first_checkpoint.exists() {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            RAISED.store(true, std::sync::atomic::Ordering::Relaxed);
+        });
         let mut signalled = RunOptions {
             stop_flag: Some(&RAISED),
             ..RunOptions::default()

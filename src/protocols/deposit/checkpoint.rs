@@ -3,8 +3,8 @@
 //! output directory, removed once sample.json is written.
 //!
 //! The Rapier fall has no checkpoint of its own (Rapier's solver state is not ours to restore bit for
-//! bit); it is short beside the DEM relaxation (40 s against 3.3 min for 200 tubes on one thread), and
-//! a checkpoint is written as soon as it ends, before the first DEM step.
+//! bit): a stop during it abandons it, to be made again. A checkpoint is written as soon as it ends,
+//! before the first DEM step.
 
 use super::RapierSummary;
 use crate::engine::state::EngineState;

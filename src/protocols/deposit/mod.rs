@@ -476,8 +476,9 @@ pub struct Settled {
 ///
 /// When `opts` may stop it (or resumes it), it keeps a checkpoint in `out` (see [`checkpoint`]):
 /// written when the Rapier fall ends, every [`CHECKPOINT_INTERVAL`] of wall time at a criterion
-/// check, and when `opts` asks it to stop, which it does after the current DEM step (during the Rapier
-/// fall: when the fall ends) and returns [`RunEnd::Stopped`]. A new settling that keeps checkpoints removes the
+/// check, and when `opts` asks it to stop, which it does after the current DEM step and returns
+/// [`RunEnd::Stopped`]; a stop asked during the Rapier fall abandons the fall, writing nothing (see
+/// [`rapier_fall`]), and returns [`RunEnd::Stopped`] at step 0. A new settling that keeps checkpoints removes the
 /// sample.json and summary.json of an earlier one in `out` when it writes its first checkpoint. With
 /// `opts.resume` it goes on from the checkpoint exactly: the resumed run takes its criterion checks at
 /// the same steps. The caller removes the checkpoint once the sample is written.
@@ -505,7 +506,9 @@ pub fn settle_poses(
             cp.wall_time_s,
         ),
         None if d.engine == DepositEngine::Rapier => {
-            let (poses, velocities, rapier) = rapier_fall(input, opts, &mut status)?;
+            let Some((poses, velocities, rapier)) = rapier_fall(input, opts, &mut status)? else {
+                return Ok(RunEnd::Stopped { steps: 0 });
+            };
             (poses, velocities, rapier, 0.0)
         }
         None => (input.poses.clone(), input.velocities.clone(), None, 0.0),
@@ -599,10 +602,14 @@ fn resume_point<'o>(
         )?),
         None => None,
     };
-    if let (Some(dir), false) = (checkpoint_dir, opts.resume) {
-        // What an earlier settling left here is not this one's: a resume must not take its sample for
-        // this settling's, finished, nor go on from its checkpoint.
-        SettleCheckpoint::remove_earlier(dir)?;
+    if let Some(dir) = checkpoint_dir {
+        // Made now, so that a settling stopped during its fall still has its run record there.
+        ensure_dir(dir)?;
+        if !opts.resume {
+            // What an earlier settling left here is not this one's: a resume must not take its
+            // sample for this settling's, finished, nor go on from its checkpoint.
+            SettleCheckpoint::remove_earlier(dir)?;
+        }
     }
     Ok((checkpoint_dir, resumed))
 }
@@ -739,13 +746,18 @@ impl Checkpoints<'_> {
     }
 }
 
+/// A fall's poses, velocities (zero) and summary.
+type Fallen = (Vec<(DQuat, DVec3)>, Vec<DVec3>, Option<RapierSummary>);
+
 /// The Rapier fall of the rigid tubes from their grid poses (the cell widened by the wall tolerance):
-/// the poses it ends in, zero velocities, and its summary.
+/// the poses it ends in, zero velocities, and its summary. None when `opts` asked for a stop by the
+/// clock or a signal during the fall (its step count asks for none: it counts DEM steps), which is
+/// then abandoned: it keeps no checkpoint, and the next run makes it again from the start.
 fn rapier_fall(
     input: &SettleInput,
     opts: &RunOptions,
     status: &mut StatusLine,
-) -> Result<(Vec<(DQuat, DVec3)>, Vec<DVec3>, Option<RapierSummary>), RunError> {
+) -> Result<Option<Fallen>, RunError> {
     let (d, cell) = (input.settle, input.cell);
     let model = RigidTubeModel::new(input.tube, 0.0).map_err(RunError::Config)?;
     let initial: Vec<TubePose> = input
@@ -776,21 +788,28 @@ fn rapier_fall(
         bottom: cell.bottom - tol,
         lid: cell.lid.map(|z| z + tol),
     };
-    let mut signalled = false;
-    let report = rapier_settle::settle(&model, &widened, &initial, &rp, &mut |t, ke| {
-        if !signalled && opts.stop_flag.is_some_and(|f| f.load(Ordering::Relaxed)) {
-            signalled = true;
-            eprintln!(
-                "{}: stopping when the Rapier fall ends (the fall has no checkpoint; a second signal ends the process at once)",
-                input.section
+    let keep_going = || {
+        !(opts.stop_at.is_some_and(|t| Instant::now() >= t)
+            || opts.stop_flag.is_some_and(|f| f.load(Ordering::Relaxed)))
+    };
+    let report = rapier_settle::settle(
+        &model,
+        &widened,
+        &initial,
+        &rp,
+        &mut |t, ke| {
+            status.update(
+                format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
+                None,
             );
-        }
-        status.update(
-            format!("rapier settle: t = {t:.3} s, kinetic energy {ke:.3e} J"),
-            None,
-        );
-    })
+        },
+        &keep_going,
+    )
     .map_err(RunError::Config)?;
+    let Some(report) = report else {
+        status.finish();
+        return Ok(None);
+    };
     let poses: Vec<(DQuat, DVec3)> = report
         .poses
         .iter()
@@ -802,7 +821,7 @@ fn rapier_fall(
         steps: report.steps,
         settled: report.settled,
     };
-    Ok((poses, velocities, Some(summary)))
+    Ok(Some((poses, velocities, Some(summary))))
 }
 
 /// The DEM relaxation: steps in blocks of `check_every` until the kinetic energy (over

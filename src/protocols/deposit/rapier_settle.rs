@@ -186,14 +186,17 @@ const WALL_SEGMENTS: usize = 128;
 /// How often the Rapier stage reports its time and kinetic energy, Rapier steps.
 const PROGRESS_EVERY: Cadence = Cadence::every(100);
 
-/// Runs the rigid deposit. `progress(time_s, kinetic_energy_j)` is called every ~100 steps.
+/// Runs the rigid deposit. `progress(time_s, kinetic_energy_j)` is called every ~100 steps;
+/// `keep_going()` after every step, and when it returns false the fall is abandoned: `Ok(None)`
+/// (Rapier's state is not kept, so an abandoned fall can only be made again from the start).
 pub fn settle(
     model: &RigidTubeModel,
     cell: &Cell,
     initial: &[TubePose],
     params: &RapierSettleParams,
     progress: &mut dyn FnMut(f64, f64),
-) -> Result<SettleReport, String> {
+    keep_going: &dyn Fn() -> bool,
+) -> Result<Option<SettleReport>, String> {
     validate(model, cell, initial, params)?;
     let unit = params.length_unit;
     let s = 1.0 / unit;
@@ -232,6 +235,9 @@ pub fn settle(
                 .sum();
             progress(steps as f64 * params.dt, energy * unit * unit);
         }
+        if !keep_going() {
+            return Ok(None);
+        }
     }
 
     let poses = handles
@@ -247,13 +253,13 @@ pub fn settle(
             }
         })
         .collect();
-    Ok(SettleReport {
+    Ok(Some(SettleReport {
         poses,
         time: steps as f64 * params.dt,
         steps,
         max_speed,
         settled: calm_steps >= rest_steps.max(1),
-    })
+    }))
 }
 
 /// The Rapier world of the deposit: the cell's walls, then one rigid body per tube (in the order of
