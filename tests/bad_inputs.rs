@@ -992,6 +992,41 @@ fn bad_files_of_the_other_parsers_are_refused() {
         );
         assert!(!d.join("i").exists(), "{rows}: an output");
     }
+    // An import's cell out of any plausible size or place (named with the config), or cutting a
+    // shell (named with the detections' line).
+    std::fs::write(
+        &det,
+        "shell,x_m,y_m,z_m,axis_x,axis_y,axis_z,error,n_zoi\n0,0,0,0.05,0,0,1,0.1,3\n1,0.3,0,0.05,0,0,1,0.1,3\n",
+    )
+    .unwrap();
+    let import_cfg = d.join("import-cell.toml");
+    for (cell, needles) in [
+        (
+            "diameter = 1e308",
+            &["import-cell.toml", "cell.diameter", "range"][..],
+        ),
+        (
+            "centre = [1e300, 0.0]",
+            &["import-cell.toml", "cell.centre[0]"][..],
+        ),
+        ("bottom = nan", &["import-cell.toml", "cell.bottom"][..]),
+        ("diameter = 0.1", &["cell.diameter", "detections.csv:2"][..]),
+        ("bottom = 0.2", &["cell.bottom", "detections.csv:2"][..]),
+    ] {
+        std::fs::write(&import_cfg, format!("[cell]\n{cell}\n")).unwrap();
+        refused(
+            &[
+                os("import-shells"),
+                det.as_os_str(),
+                os("--config"),
+                import_cfg.as_os_str(),
+                os("--out"),
+                d.join("i").as_os_str(),
+            ],
+            needles,
+        );
+        assert!(!d.join("i").exists(), "[cell] {cell}: an output");
+    }
     // Counts announced beyond what a file holds or memory takes: a Rockable block, raw image dims.
     let conf = d.join("conf1");
     std::fs::write(

@@ -8,6 +8,9 @@ use crate::xray::import::{ImportConfig, ImportShellsArgs, import_shells, read_de
 pub fn run(args: ImportShellsArgs) -> Result<(), String> {
     let cfg: ImportConfig =
         crate::config::load(args.config.as_deref()).map_err(|e| e.to_string())?;
+    // Its errors name the config file (those of a run with it are checked again inside).
+    cfg.validate()
+        .map_err(|e| super::common::in_config(&args.config, e))?;
     let detections = read_detections(&args.detections)?;
     let progress = crate::io::status::progress_mode() == crate::io::status::ProgressMode::Auto
         && std::io::IsTerminal::is_terminal(&std::io::stderr());

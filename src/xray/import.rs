@@ -12,7 +12,10 @@
 //! deposit's settling ([`settle_poses`]): rigid tubes in Rapier, then the DEM engine with unbreakable
 //! links, without gravity by default (see [`ImportParams::gravity`]).
 
-use crate::config::{ContactsConfig, EngineConfig, LinkConfig, Model, non_negative, positive};
+use crate::config::{
+    ContactsConfig, EngineConfig, LinkConfig, Model, in_range, non_negative, positive,
+    positive_in_range,
+};
 use crate::engine::EngineParams;
 use crate::geometry::overlap::{deepest_overlap, overlap_hull};
 use crate::geometry::{SectorPlacement, TubeGeometry};
@@ -149,18 +152,17 @@ impl ImportConfig {
     pub fn validate(&self) -> Result<crate::engine::EngineParams, String> {
         let mut params =
             Model::new(&self.tube, &self.links, &self.contact, &self.engine).engine_params()?;
+        // A cell is at most MAX_CELL_DIAMETER across, and stands within that of the origin.
+        let within = (-MAX_CELL_DIAMETER, MAX_CELL_DIAMETER);
         if let Some(d) = self.cell.diameter {
-            positive("cell.diameter", d, "m")?;
+            positive_in_range("cell.diameter", d, (0.0, MAX_CELL_DIAMETER), "m")?;
         }
-        if let Some(c) = self.cell.centre
-            && !c.iter().all(|v| v.is_finite())
-        {
-            return Err(format!("cell.centre = {c:?} must be finite (m)"));
+        if let Some(c) = self.cell.centre {
+            in_range("cell.centre[0]", c[0], within, "m")?;
+            in_range("cell.centre[1]", c[1], within, "m")?;
         }
-        if let Some(b) = self.cell.bottom
-            && !b.is_finite()
-        {
-            return Err(format!("cell.bottom = {b} must be finite (m)"));
+        if let Some(b) = self.cell.bottom {
+            in_range("cell.bottom", b, within, "m")?;
         }
         non_negative("cell.gap", self.cell.gap, "m")?;
         positive("import.max_overlap", self.import.max_overlap, "m")?;
@@ -190,6 +192,8 @@ pub struct Detection {
     pub axis: DVec3,
     /// Spin about the axis, rad, when the file gives it (`spin_deg`, see [`tube_orientation`]).
     pub spin: Option<f64>,
+    /// Its line in the file, from 1 (named in errors).
+    pub line: usize,
 }
 
 /// The tube-frame rotation of a tube of axis `axis` (unit) and spin `spin` (rad): the shortest rotation
@@ -314,6 +318,7 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
             centre: DVec3::new(v[0], v[1], v[2]),
             axis: axis / len,
             spin,
+            line,
         });
     }
     if out.is_empty() {
@@ -440,8 +445,13 @@ pub fn import_shells(
     let poses = detected_poses(detections, cfg.import.seed);
     let sectors = sector_poses(&poses, &placements);
     let n = detections.len();
-    let (centre, radius, bottom) =
-        fit_cell(cfg, detections, &sectors, per_tube, &body.shape.vertices)?;
+    let (centre, radius, bottom) = fit_cell(
+        cfg,
+        (detections, source),
+        &sectors,
+        per_tube,
+        &body.shape.vertices,
+    )?;
     let shift = DVec3::new(-centre[0], -centre[1], 0.0);
     let (shape, reach) = overlap_hull(&body.shape).ok_or("tube: degenerate sector hull")?;
     let (before, a, b) = deepest_overlap(&shape, reach, &sectors, per_tube);
@@ -617,7 +627,7 @@ fn write_import(
 /// cuts a tube by more than import.max_overlap), else fitted around the tubes with cell.gap to spare.
 fn fit_cell(
     cfg: &ImportConfig,
-    detections: &[Detection],
+    (detections, source): (&[Detection], &Path),
     sectors: &[(DVec3, DQuat)],
     per_tube: usize,
     sector_vertices: &[DVec3],
@@ -648,8 +658,12 @@ fn fit_cell(
                 let reach = reach_xy(t);
                 if reach > d / 2.0 + cfg.import.max_overlap {
                     return Err(format!(
-                        "cell.diameter = {d} m cuts shell {}: it reaches {reach:.6} m from the cell axis ({}, {}) m",
-                        det.id, centre[0], centre[1]
+                        "cell.diameter = {d} m cuts shell {} of {}:{}: it reaches {reach:.4} m from the cell axis ({:.4}, {:.4}) m; widen cell.diameter or leave it out (the cell is then fitted)",
+                        det.id,
+                        source.display(),
+                        det.line,
+                        centre[0],
+                        centre[1]
                     ));
                 }
             }
@@ -663,8 +677,10 @@ fn fit_cell(
                 let low = lowest(t);
                 if low < b - cfg.import.max_overlap {
                     return Err(format!(
-                        "cell.bottom = {b} m cuts shell {}: its lowest point is at {low:.6} m",
-                        det.id
+                        "cell.bottom = {b} m cuts shell {} of {}:{}: its lowest point is at {low:.4} m; lower cell.bottom or leave it out (the floor is then fitted)",
+                        det.id,
+                        source.display(),
+                        det.line
                     ));
                 }
             }
