@@ -80,6 +80,38 @@ impl ContactList {
         self.blocks.clear();
         self.blocks.resize(n_bodies, SmallVec::new());
         self.index_blocks(0);
+        self.order_by_pair();
+    }
+
+    /// Puts the records (all live) in the order of their body pairs, lower body first, and indexes
+    /// the blocks again: the force loop then reads the bodies' vertices, and the reduction each body's
+    /// records as the pair's lower body, nearly in sequence, instead of in the order the refreshes
+    /// appended them. In place, by following the permutation's cycles.
+    fn order_by_pair(&mut self) {
+        debug_assert_eq!(self.dead, 0);
+        let mut destination = vec![0u32; self.records.len()];
+        let mut next = 0u32;
+        for blocks in &self.blocks {
+            for r in blocks.iter().filter(|r| !r.high) {
+                for k in r.first..r.end {
+                    destination[k as usize] = next;
+                    next += 1;
+                }
+            }
+        }
+        debug_assert_eq!(next as usize, self.records.len());
+        for k in 0..destination.len() {
+            while destination[k] as usize != k {
+                let j = destination[k] as usize;
+                self.records.swap(k, j);
+                self.hot.swap(k, j);
+                self.touching.swap(k, j);
+                self.touches.swap(k, j);
+                destination.swap(k, j);
+            }
+        }
+        self.blocks.iter_mut().for_each(SmallVec::clear);
+        self.index_blocks(0);
     }
 
     /// Adds the blocks of `records[from..]` to their bodies' lists.
@@ -174,11 +206,19 @@ impl ContactList {
         self.dead = 0;
         self.blocks.iter_mut().for_each(SmallVec::clear);
         self.index_blocks(0);
+        self.order_by_pair();
     }
 
-    /// The live records, in list order (what a checkpoint keeps).
+    /// The live records in the order of their body pairs (lower body first; a block's records in
+    /// list order): what a checkpoint keeps and what sums over the list read, in an order that does
+    /// not depend on how the list was refreshed or squeezed.
     pub fn live(&self) -> impl Iterator<Item = &SubContact> {
-        self.records.iter().filter(|c| !is_dead(c))
+        self.blocks.iter().flat_map(move |blocks| {
+            blocks
+                .iter()
+                .filter(|r| !r.high)
+                .flat_map(move |r| &self.records[r.first as usize..r.end as usize])
+        })
     }
 
     /// Every record, dead ones (open, with no force or history) included.
