@@ -238,14 +238,14 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
 /// Requires a finite number > 0.
 pub fn positive(name: &str, v: f64, unit: &str) -> Result<(), String> {
     check(v.is_finite() && v > 0.0, || {
-        format!("{name} = {v} must be a positive number ({unit})")
+        format!("{name} = {} must be a positive number ({unit})", shown(v))
     })
 }
 
 /// Requires a finite number >= 0.
 pub fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
     check(v.is_finite() && v >= 0.0, || {
-        format!("{name} = {v} must be >= 0 ({unit})")
+        format!("{name} = {} must be >= 0 ({unit})", shown(v))
     })
 }
 
@@ -285,7 +285,7 @@ pub mod ranges {
 pub fn in_range(name: &str, v: f64, range: (f64, f64), unit: &str) -> Result<(), String> {
     let (lo, hi) = range;
     check(v.is_finite() && v >= lo && v <= hi, || {
-        let (v, lo, hi) = (bound(v), bound(lo), bound(hi));
+        let (v, lo, hi) = (shown(v), shown(lo), shown(hi));
         if unit.is_empty() {
             format!("{name} = {v} is outside the plausible range [{lo}, {hi}] (docs/config.md)")
         } else {
@@ -296,8 +296,9 @@ pub fn in_range(name: &str, v: f64, range: (f64, f64), unit: &str) -> Result<(),
     })
 }
 
-/// A number as the docs write it: 0.1, 10, 1e12, 1e-6 (NaN and infinities as Rust prints them).
-fn bound(v: f64) -> String {
+/// A number as the docs write it, for messages: 0.1, 10, 1e12, 1e-6, 1e308 (not its 309 digits;
+/// NaN and infinities as Rust prints them).
+pub fn shown(v: f64) -> String {
     if v == 0.0 || !v.is_finite() || (1e-3..1e4).contains(&v.abs()) {
         format!("{v}")
     } else {
@@ -320,7 +321,8 @@ pub fn plate_velocity(name: &str, v: f64) -> Result<(), String> {
     positive(name, v, "m/s")?;
     check(v <= MAX_PLATE_VELOCITY, || {
         format!(
-            "{name} = {v} m/s is beyond {MAX_PLATE_VELOCITY} m/s, an impact rather than a quasi-static test: velocities are in m/s"
+            "{name} = {} m/s is beyond {MAX_PLATE_VELOCITY} m/s, an impact rather than a quasi-static test: velocities are in m/s",
+            shown(v)
         )
     })
 }
@@ -380,7 +382,7 @@ impl ContactConfig {
             }
             (None, Some(z)) => {
                 check((0.0..=1.0).contains(&z), || {
-                    format!("{name}.damping_ratio = {z} must be in [0, 1]")
+                    format!("{name}.damping_ratio = {} must be in [0, 1]", shown(z))
                 })?;
                 NormalDamping::CriticalFraction(z)
             }

@@ -858,6 +858,27 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
         "[oedometer]\nmax_plate_velocity = 50.0\n",
         &["oedometer.max_plate_velocity", "m/s"],
     ),
+    // Huge values are written as the docs write them (1e308), not as their 309 digits.
+    (
+        "deposit",
+        "[packing]\nfraction = 1e308\n",
+        &["packing.fraction", "1e308"],
+    ),
+    (
+        "deposit",
+        "[tube]\nlength = -1e308\n",
+        &["tube.length", "-1e308"],
+    ),
+    (
+        "urc",
+        "[contact.sector]\ndamping_ratio = 1e308\n",
+        &["damping_ratio", "1e308"],
+    ),
+    (
+        "shear",
+        "[shear]\nvelocity = -1e308\n",
+        &["shear.velocity", "-1e308"],
+    ),
 ];
 
 #[test]

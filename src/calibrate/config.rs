@@ -158,7 +158,7 @@ impl CalibrationConfig {
         if !(c.confidence > 0.0 && c.confidence < 1.0) {
             return Err(format!(
                 "calibrate.confidence = {} must be in (0, 1), e.g. 0.95",
-                c.confidence
+                crate::config::shown(c.confidence)
             ));
         }
         if c.bootstrap_replicates < 100 {
@@ -173,7 +173,7 @@ impl CalibrationConfig {
         if !(c.stiffness_tolerance > 0.0 && c.stiffness_tolerance < 0.5) {
             return Err(format!(
                 "calibrate.stiffness_tolerance = {} must be in (0, 0.5) (relative)",
-                c.stiffness_tolerance
+                crate::config::shown(c.stiffness_tolerance)
             ));
         }
         if c.max_urc_runs < 3 {

@@ -52,8 +52,9 @@ impl UrcMeasurements {
                 })?;
                 if !(v.is_finite() && v > 0.0) {
                     return Err(format!(
-                        "{name}:{line}: shell {}: {what} = {v} must be a positive number ({unit})",
-                        row + 1
+                        "{name}:{line}: shell {}: {what} = {} must be a positive number ({unit})",
+                        row + 1,
+                        crate::config::shown(v)
                     ));
                 }
                 Ok(v)

@@ -110,7 +110,11 @@ impl TubeGeometry {
             ("density", self.density),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{} = {v} must be a positive number", f(name)));
+                return Err(format!(
+                    "{} = {} must be a positive number",
+                    f(name),
+                    crate::config::shown(v)
+                ));
             }
         }
         for (name, v) in [
@@ -120,8 +124,9 @@ impl TubeGeometry {
         ] {
             if !(MIN_LENGTH..=MAX_LENGTH).contains(&v) {
                 return Err(format!(
-                    "{} = {v} m is outside [{MIN_LENGTH:e}, {MAX_LENGTH}] m: lengths are in metres (17 mm is 0.017)",
-                    f(name)
+                    "{} = {} m is outside [{MIN_LENGTH:e}, {MAX_LENGTH}] m: lengths are in metres (17 mm is 0.017)",
+                    f(name),
+                    crate::config::shown(v)
                 ));
             }
         }

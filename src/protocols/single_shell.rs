@@ -416,8 +416,9 @@ impl TestControl {
         let f = self.collapse_force_fraction;
         if !(f.is_finite() && (0.0..1.0).contains(&f)) {
             return Err(RunError::Config(format!(
-                "{} = {f} must be in [0, 1)",
-                name("collapse_force_fraction")
+                "{} = {} must be in [0, 1)",
+                name("collapse_force_fraction"),
+                crate::config::shown(f)
             )));
         }
         if self.stop_fragments == 1 {

@@ -14,7 +14,7 @@
 
 use crate::config::{
     ContactsConfig, EngineConfig, LinkConfig, Model, in_range, non_negative, positive,
-    positive_in_range,
+    positive_in_range, shown,
 };
 use crate::engine::EngineParams;
 use crate::geometry::overlap::{deepest_overlap, overlap_hull};
@@ -285,7 +285,8 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
             .find(|(_, x)| x.abs() > MAX_CELL_DIAMETER)
         {
             return Err(format!(
-                "{file}:{line}: column '{name}': {x} m is more than {MAX_CELL_DIAMETER} m from the origin: lengths are in metres"
+                "{file}:{line}: column '{name}': {} m is more than {MAX_CELL_DIAMETER} m from the origin: lengths are in metres",
+                shown(*x)
             ));
         }
         let mut spin = None;
@@ -294,12 +295,14 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
             match n {
                 "error" if !(0.0..=1.0).contains(&x) => {
                     return Err(format!(
-                        "{file}:{line}: column 'error': {x} must be in [0, 1]"
+                        "{file}:{line}: column 'error': {} must be in [0, 1]",
+                        shown(x)
                     ));
                 }
                 "n_zoi" if x.fract() != 0.0 || x < 0.0 => {
                     return Err(format!(
-                        "{file}:{line}: column 'n_zoi': {x} is not a count (an integer >= 0)"
+                        "{file}:{line}: column 'n_zoi': {} is not a count (an integer >= 0)",
+                        shown(x)
                     ));
                 }
                 "spin_deg" => spin = Some(x.to_radians()),

@@ -33,6 +33,17 @@ pub fn assert_one_line_error(out: &Output, needles: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "expected one line, got: {err}");
+    // A huge value is written as 1e308, not as its 309 digits.
+    let longest_digits = lines[0]
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(
+        longest_digits <= 20,
+        "a number of {longest_digits} digits in: {}",
+        lines[0]
+    );
     for n in needles {
         assert!(
             lines[0].contains(n),

@@ -149,7 +149,7 @@ impl SettleCheckpoint {
         if !(self.wall_time_s.is_finite() && self.wall_time_s >= 0.0) {
             return Err(format!(
                 "wall_time_s = {} is not a time >= 0",
-                self.wall_time_s
+                crate::config::shown(self.wall_time_s)
             ));
         }
         self.state.check().map_err(|e| format!("state: {e}"))

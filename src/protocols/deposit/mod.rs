@@ -237,7 +237,7 @@ impl DepositConfig {
         if self.cell.diameter > MAX_CELL_DIAMETER {
             return Err(format!(
                 "cell.diameter = {} m is beyond {MAX_CELL_DIAMETER} m: lengths are in metres (the paper's cell is 0.35)",
-                self.cell.diameter
+                crate::config::shown(self.cell.diameter)
             ));
         }
         non_negative("cell.gap", self.cell.gap, "m")?;
@@ -255,13 +255,13 @@ impl DepositConfig {
         if !(p.tolerance_deg >= 0.0 && p.tolerance_deg <= 90.0) {
             return Err(format!(
                 "packing.tolerance_deg = {} must be in [0, 90]",
-                p.tolerance_deg
+                crate::config::shown(p.tolerance_deg)
             ));
         }
         if !(0.0..=1.0).contains(&p.fraction) {
             return Err(format!(
                 "packing.fraction = {} must be in [0, 1]",
-                p.fraction
+                crate::config::shown(p.fraction)
             ));
         }
         non_negative("packing.shaking_speed", p.shaking_speed, "m/s")?;

@@ -439,7 +439,10 @@ fn validate(
         ("model.mass", model.mass),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{name} = {v} must be a positive number"));
+            return Err(format!(
+                "{name} = {} must be a positive number",
+                crate::config::shown(v)
+            ));
         }
     }
     for (name, v) in [
@@ -449,13 +452,16 @@ fn validate(
         ("damping", params.damping),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(format!("{name} = {v} must be a non-negative number"));
+            return Err(format!(
+                "{name} = {} must be a non-negative number",
+                crate::config::shown(v)
+            ));
         }
     }
     if !(0.0..=1.0).contains(&params.restitution) {
         return Err(format!(
             "restitution = {} must be in [0, 1]",
-            params.restitution
+            crate::config::shown(params.restitution)
         ));
     }
     if !params.gravity.is_finite() {

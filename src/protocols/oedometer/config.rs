@@ -312,8 +312,9 @@ impl Phase {
                     && !(0.0..1.0).contains(f)
                 {
                     return Err(format!(
-                        "{} = {f} must be in [0, 1)",
-                        name("until_stress_fraction")
+                        "{} = {} must be in [0, 1)",
+                        name("until_stress_fraction"),
+                        crate::config::shown(*f)
                     ));
                 }
                 if let Some(s) = until_strain {
@@ -343,7 +344,7 @@ impl Phase {
                         return Err(format!(
                             "{} = {} m/s is above oedometer.max_plate_velocity = {} m/s, the bound of every plate speed; lower it or raise max_plate_velocity",
                             name("approach.velocity"),
-                            a.velocity,
+                            crate::config::shown(a.velocity),
                             o.max_plate_velocity
                         ));
                     }
@@ -351,7 +352,7 @@ impl Phase {
                         return Err(format!(
                             "{} = {} m/s is slower than oedometer.plate_velocity = {} m/s: an approach is the faster part of the seat; raise it or drop the approach",
                             name("approach.velocity"),
-                            a.velocity,
+                            crate::config::shown(a.velocity),
                             o.plate_velocity
                         ));
                     }
