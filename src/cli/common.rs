@@ -85,7 +85,8 @@ fn stop_instant(
                 .and_then(|d| started.checked_add(d))
                 .ok_or_else(|| {
                     format!(
-                        "--stop-after-minutes {m}: give a number of minutes > 0 (at most a few years)"
+                        "--stop-after-minutes {}: give a number of minutes > 0 (at most a few years)",
+                        crate::config::shown(m)
                     )
                 })
         })
