@@ -376,7 +376,10 @@ impl ContactConfig {
             }
             (Some(e2), None) => {
                 check(e2 > 0.0 && e2 <= 1.0, || {
-                    format!("{name}.restitution_squared = {} must be in (0, 1]", shown(e2))
+                    format!(
+                        "{name}.restitution_squared = {} must be in (0, 1]",
+                        shown(e2)
+                    )
                 })?;
                 NormalDamping::RestitutionSquared(e2)
             }
