@@ -166,6 +166,15 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             Box::new(|v| v["tube"]["outer_diameter"] = Value::from(0.1)),
             vec!["reaches beyond the cell", "[tube]"],
         ),
+        // The wall made 1.5 times thicker: the glued sectors' interfaces open by 0.25 mm.
+        (
+            "thick.json",
+            Box::new(|v| {
+                let w = v["tube"]["wall_thickness"].as_f64().unwrap();
+                v["tube"]["wall_thickness"] = Value::from(1.5 * w);
+            }),
+            vec!["are glued but", "[tube]"],
+        ),
         (
             "millimetres.json",
             Box::new(|v| v["tube"]["length"] = Value::from(17.0)),

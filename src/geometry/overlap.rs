@@ -87,6 +87,13 @@ pub fn check_tubes_apart(
     Ok(())
 }
 
+/// How far apart two glued sectors may stand, in sphere radii. A holding link is stretched by its
+/// force over its stiffness, micrometres for a calibrated shell (15 um at the paper's yield, 85 N
+/// over 5.5e6 N/m) and far less in a deposit's sample; a tenth of the sphere radius (50 um for the
+/// paper's tubes) is beyond any link that holds. A sample whose [tube] differs from the one its
+/// sectors were placed with opens its interfaces by more (a wall 1.5 times thicker: 0.3 mm).
+const GLUED_GAP_FRACTION: f64 = 0.1;
+
 /// Requires the sectors of each tube to fit the tube geometry they are read with: no two sectors of
 /// one tube overlapping each other by more than the sphere radius (a wider or thicker `[tube]` than
 /// the one they were placed with), and the two sectors of every holding interface (`holds`, in the
@@ -164,16 +171,16 @@ pub fn check_tubes_whole(
                             &pose(j),
                             hull.as_ref(),
                         )
-                        && d.distance * MM > r
+                        && d.distance * MM > GLUED_GAP_FRACTION * r
                     {
                         return Err(unfit(
                             t,
                             i,
                             j,
                             format!(
-                                "are glued but {:.3} mm apart, more than the sphere radius {} mm",
+                                "are glued but {:.3} mm apart, more than a tenth of the sphere radius ({} mm)",
                                 d.distance,
-                                r / MM
+                                GLUED_GAP_FRACTION * r / MM
                             ),
                         ));
                     }
