@@ -4,7 +4,9 @@
 //!     cargo run --release --example paper_2000 -- RUN_DIR OUT.md
 //!
 //! RUN_DIR holds what `shellcrush oedometer` wrote: summary.json, oedometer.csv, prediction.csv and the
-//! gsd_<stress>MPa.csv files. A run still in progress gives the rows it has reached ("not reached" for
+//! gsd_<stress>MPa.csv files, and breakage_definitions.json when `shellcrush breakage RUN_DIR` wrote it
+//! (b as opened tubes beside b as fragmented ones, and which of the two comes closer to each of the
+//! paper's markers). A run still in progress gives the rows it has reached ("not reached" for
 //! the rest); a quantity its later rows can still change (the slope of b before phase II ends, the
 //! maximum of e*, the inflexion) is shown "so far", without a verdict. Every number of the table is read
 //! or computed from those files here.
@@ -322,6 +324,47 @@ fn run() -> Result<(), String> {
         rise,
         "–".into(),
     );
+    // b as opened tubes, when `shellcrush breakage RUN_DIR` has counted both definitions.
+    let definitions = read_definitions(dir)?;
+    if let Some(d) = &definitions {
+        let opened = &d["opened"];
+        let v = |k: &str, i: Option<usize>| match i {
+            Some(i) => opened[k][i].as_f64(),
+            None => opened[k].as_f64(),
+        };
+        row(
+            "b as opened tubes: slope in phase II (with intercept)",
+            "2.093 (Fig. 18)",
+            format!(
+                "{} (intercept {})",
+                f(v("slope", Some(0)), 3),
+                f(v("slope", Some(1)), 3)
+            ),
+            verdict(2.093, v("slope", Some(0)), 0.1, ""),
+        );
+        row(
+            "b as opened tubes: slope through the origin",
+            "2 (Eq. 18)",
+            f(v("slope_through_origin", None), 3),
+            verdict(2.0, v("slope_through_origin", None), 0.1, ""),
+        );
+        row(
+            "b as opened tubes: phase III (b >= 0.8)",
+            "b >= 0.8 (section 6.1)",
+            format!("from strain {}", f(v("phase_three_from", None), 3)),
+            "–".into(),
+        );
+        row(
+            "b as opened tubes: strain of the maximum of e*",
+            "≈ 0.42 (section 6.2)",
+            format!(
+                "{} (e* {})",
+                f(v("max_modified_void_ratio", Some(0)), 3),
+                f(v("max_modified_void_ratio", Some(1)), 3)
+            ),
+            verdict(0.42, v("max_modified_void_ratio", Some(0)), 0.03, ""),
+        );
+    }
     let (infl, infl_verdict) = judged(false, br.inflexion(), 2, 0.45, 0.03);
     row(
         "inflexion of the stress-strain curve (semi-log)",
@@ -434,9 +477,86 @@ fn run() -> Result<(), String> {
             None => "– (not reached)".into(),
         },
     );
+    if let Some(d) = &definitions {
+        which_definition(&mut md, d);
+    }
     std::fs::write(out, md).map_err(|e| format!("{out}: {e}"))?;
     println!("{out}");
     Ok(())
+}
+
+/// RUN_DIR/breakage_definitions.json, which `shellcrush breakage RUN_DIR` writes, if it is there.
+fn read_definitions(dir: &Path) -> Result<Option<serde_json::Value>, String> {
+    let path = dir.join("breakage_definitions.json");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The paragraph after the table: for each marker that b decides, which definition of b comes closer
+/// to the paper's value ("fragmented": at least two fragments, the table's b; "opened": a crack along
+/// a whole generator).
+fn which_definition(md: &mut String, d: &serde_json::Value) {
+    let markers = [
+        (
+            "the slope of b in phase II (Fig. 18: 2.093)",
+            "slope",
+            Some(0),
+            2.093,
+        ),
+        (
+            "the slope of b through the origin (Eq. 18: 2)",
+            "slope_through_origin",
+            None,
+            2.0,
+        ),
+        (
+            "the strain of the maximum of e* (section 6.2: 0.42)",
+            "max_modified_void_ratio",
+            Some(0),
+            0.42,
+        ),
+    ];
+    let _ = writeln!(
+        md,
+        "\nWhich definition of b fits the paper (b counts a tube once it is in at least two fragments \
+         above, \"fragmented\", or once a crack runs along a whole generator, \"opened\"; both \
+         counted from the run's checkpoints by `shellcrush breakage`):\n"
+    );
+    for (what, key, index, paper) in markers {
+        let value = |definition: &str| {
+            let v = &d[definition][key];
+            match index {
+                Some(i) => v[i].as_f64(),
+                None => v.as_f64(),
+            }
+        };
+        let (Some(fragmented), Some(opened)) = (value("fragmented"), value("opened")) else {
+            continue;
+        };
+        let closer = if (fragmented - paper).abs() <= (opened - paper).abs() {
+            "fragmented"
+        } else {
+            "opened"
+        };
+        let _ = writeln!(
+            md,
+            "- {what}: fragmented {fragmented:.3} ({:+.0} %), opened {opened:.3} ({:+.0} %): {closer} is closer.",
+            100.0 * (fragmented / paper - 1.0),
+            100.0 * (opened / paper - 1.0)
+        );
+    }
+    let three = |definition: &str| d[definition]["phase_three_from"].as_f64();
+    if let (Some(a), Some(b)) = (three("fragmented"), three("opened")) {
+        let _ = writeln!(
+            md,
+            "- the onset of phase III (b >= 0.8, section 6.1, at no stated strain): strain {a:.3} fragmented, {b:.3} opened; the paper gives no strain to choose by."
+        );
+    }
 }
 
 fn main() {
