@@ -274,6 +274,23 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
         &["sample", "no-cell.json", "no cell"],
     );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("built-in defaults"));
+    // A sample of poses alone (what voxelize reads) is refused by a run, naming the sample.
+    let poses_only = spoiled(&d, "poses-only.json", &good, |v| {
+        v["state"]["broken_at"] = serde_json::json!([]);
+        v["state"]["links"] = serde_json::json!([]);
+    });
+    let out = refused(
+        &[
+            os("oedometer"),
+            os("--sample"),
+            poses_only.as_os_str(),
+            os("--out"),
+            d.join("poses-oedometer").as_os_str(),
+        ],
+        &["sample", "poses-only.json", "poses alone", "import-shells"],
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("built-in defaults"));
+    assert!(!d.join("poses-oedometer/oedometer.csv").exists());
     let text = std::fs::read_to_string(&good_path).unwrap();
     let cut = d.join("truncated.json");
     std::fs::write(&cut, &text[..text.len() / 2]).unwrap();

@@ -293,6 +293,17 @@ impl Sample {
         Ok(())
     }
 
+    /// Requires the state of the interfaces and links that a run restores: a sample of poses alone
+    /// (what `voxelize` reads, and what [`Self::check`] lets pass) cannot be compressed or crushed.
+    pub fn require_interface_state(&self) -> Result<(), String> {
+        if self.state.broken_at.is_empty() && self.state.links.is_empty() {
+            return Err(
+                "holds the sectors' poses alone, no interface or link state (what `voxelize` reads): a run needs a sample that `deposit` or `import-shells` wrote".into(),
+            );
+        }
+        Ok(())
+    }
+
     /// A digest of the sample (FNV-1a over its JSON form), recorded by checkpoints so that a run is
     /// resumed only on the sample it started from.
     pub fn fingerprint(&self) -> String {

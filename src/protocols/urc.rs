@@ -180,6 +180,7 @@ pub fn setup_from_sample(
         ));
     }
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
+    sample.require_interface_state().map_err(RunError::Sample)?;
     let mut scene = sample_scene(sample, &mut strengths)?.scene;
     // Interface angles in the world frame, about the tube's centre, for the breakage report.
     let centre = scene.bodies.iter().map(|b| b.position).sum::<DVec3>() / scene.bodies.len() as f64;
