@@ -101,8 +101,14 @@ pub fn deposit_stopped(command: &str, dir: &Path) {
             dir.display()
         );
     } else {
+        // Only the clock stops a fall on request: a limit shorter than the fall would never let it end.
+        let limit = if signal.is_none() {
+            " (give --stop-after-minutes more than the fall takes: about 14 min for the 2,000 built-in tubes on 2 cores)"
+        } else {
+            ""
+        };
         eprintln!(
-            "{command}: the deposit stopped {why} during its Rapier fall, which keeps no checkpoint: the same command (with or without --resume) makes the fall again"
+            "{command}: the deposit stopped {why} during its Rapier fall, which keeps no checkpoint: the same command (with or without --resume) makes the fall again{limit}"
         );
     }
     if let Some((number, _)) = signal {
