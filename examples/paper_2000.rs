@@ -327,11 +327,7 @@ fn run() -> Result<(), String> {
     // b as opened tubes, when `shellcrush breakage RUN_DIR` has counted both definitions.
     let definitions = read_definitions(dir)?;
     if let Some(d) = &definitions {
-        let opened = &d["opened"];
-        let v = |k: &str, i: Option<usize>| match i {
-            Some(i) => opened[k][i].as_f64(),
-            None => opened[k].as_f64(),
-        };
+        let v = |k: &str, i: Option<usize>| definition_value(d, "opened", k, i);
         row(
             "b as opened tubes: slope in phase II (with intercept)",
             "2.093 (Fig. 18)",
@@ -497,6 +493,21 @@ fn read_definitions(dir: &Path) -> Result<Option<serde_json::Value>, String> {
         .map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// A number of breakage_definitions.json: `key` of `definition`, or its element `index` (a pair such
+/// as (strain, e*) or (slope, intercept)).
+fn definition_value(
+    d: &serde_json::Value,
+    definition: &str,
+    key: &str,
+    index: Option<usize>,
+) -> Option<f64> {
+    let v = &d[definition][key];
+    match index {
+        Some(i) => v[i].as_f64(),
+        None => v.as_f64(),
+    }
+}
+
 /// The paragraph after the table: for each marker that b decides, which definition of b comes closer
 /// to the paper's value ("fragmented": at least two fragments, the table's b; "opened": a crack along
 /// a whole generator).
@@ -528,13 +539,7 @@ fn which_definition(md: &mut String, d: &serde_json::Value) {
          counted from the run's checkpoints by `shellcrush breakage`):\n"
     );
     for (what, key, index, paper) in markers {
-        let value = |definition: &str| {
-            let v = &d[definition][key];
-            match index {
-                Some(i) => v[i].as_f64(),
-                None => v.as_f64(),
-            }
-        };
+        let value = |definition: &str| definition_value(d, definition, key, index);
         let (Some(fragmented), Some(opened)) = (value("fragmented"), value("opened")) else {
             continue;
         };
