@@ -487,6 +487,24 @@ impl<'a> Model<'a> {
         })
     }
 
+    /// The engine parameters, with a fixed `engine.dt` checked against the critical step of the
+    /// tube's sectors: for a run whose bodies are all made from `[tube]` (a deposit, an import, an
+    /// oedometer on the built-in deposit), refused before any work, not minutes later when its engine
+    /// is built after a fall.
+    pub fn engine_params_for_tube_bodies(&self) -> Result<EngineParams, String> {
+        let params = self.engine_params()?;
+        let sector = self.tube.sector_body().map_err(|e| format!("tube: {e}"))?;
+        let critical = crate::engine::timestep::critical_time_step(
+            &sector.shape,
+            sector.mass.mass,
+            sector.mass.principal_inertia,
+            params.max_vertex_stiffness(),
+        );
+        crate::engine::core::chosen_time_step(&params, critical, sector.mass.mass)
+            .map_err(|e| e.to_string())?;
+        Ok(params)
+    }
+
     /// Checks every value of the model (laws and strengths) before any work.
     pub fn validate(&self) -> Result<(), String> {
         self.engine_params()?;

@@ -546,6 +546,10 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
         &["invalid type", ":2", "links.k_normal"],
     ),
     ("urc", "[engine]\ndt = 1.0\n", &["engine.dt", "critical"]),
+    // Above the critical step of the tube's sectors: refused before the deposit's fall (a deposit,
+    // an oedometer on the built-in deposit), not when the DEM engine is built after it.
+    ("deposit", "[engine]\ndt = 1e-3\n", &["engine.dt", "critical"]),
+    ("oedometer", "[engine]\ndt = 1e-3\n", &["engine.dt", "critical"]),
     (
         "urc",
         "[contact.sector]\nmu = -0.3\n",
@@ -931,10 +935,8 @@ fn bad_configs_of_every_command_are_refused_before_any_work() {
             !out.join("deposit").exists(),
             "{command} {text}: work started"
         );
-        // A calibration is refused before its run is recorded (its model included).
-        if *command == "calibrate" {
-            assert!(!out.join("run.json").exists(), "{command} {text}: a record");
-        }
+        // Refused before its output directory is made (a calibration's model included).
+        assert!(!out.exists(), "{command} {text}: an output directory");
     }
 }
 

@@ -42,8 +42,15 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
     let mut opts = split.options(std::time::Instant::now(), progress)?;
     let cfg: oedometer::OedometerConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate(None).map_err(|e| in_config(&config, e))?;
-    check_output_dir(&out).map_err(|e| e.to_string())?;
     let deposit_cfg = deposit::DepositConfig::default();
+    if sample.is_none() {
+        // The built-in deposit's sectors are the compression's: a fixed dt above their critical
+        // step is refused now, not after the deposit.
+        crate::config::Model::new(&deposit_cfg.tube, &cfg.links, &cfg.contact, &cfg.engine)
+            .engine_params_for_tube_bodies()
+            .map_err(|e| in_config(&config, e))?;
+    }
+    check_output_dir(&out).map_err(|e| e.to_string())?;
     let sample_file = sample
         .clone()
         .unwrap_or_else(|| out.join("deposit").join("sample.json"));

@@ -1071,13 +1071,24 @@ fn time_step(scene: &Scene, params: &EngineParams) -> Result<(f64, f64), EngineE
         .zip(&lightest)
         .filter_map(|(shape, b)| b.map(|b| critical_time_step(shape, b.mass, b.inertia, k_max)))
         .fold(f64::INFINITY, f64::min);
-    let dt = match params.time_step {
+    Ok((chosen_time_step(params, critical_dt, m_min)?, critical_dt))
+}
+
+/// The step of `params` for bodies whose critical step is `critical_dt` (the lightest of mass `m_min`):
+/// the auto fraction of it, or the fixed step, refused when above it. Also the check a protocol makes
+/// before any work, against the sectors of its config's tube.
+pub fn chosen_time_step(
+    params: &EngineParams,
+    critical_dt: f64,
+    m_min: f64,
+) -> Result<f64, EngineError> {
+    match params.time_step {
         TimeStep::Auto { safety } => {
             assert!(
                 safety > 0.0 && safety <= 1.0,
                 "dt_safety = {safety} must be in (0, 1]"
             );
-            safety * critical_dt
+            Ok(safety * critical_dt)
         }
         TimeStep::Fixed(dt) => {
             assert!(dt > 0.0, "dt = {dt} s must be > 0");
@@ -1085,14 +1096,13 @@ fn time_step(scene: &Scene, params: &EngineParams) -> Result<(f64, f64), EngineE
                 return Err(EngineError::TimeStepTooLarge {
                     dt,
                     critical: critical_dt,
-                    k_max,
+                    k_max: params.max_vertex_stiffness(),
                     m_min,
                 });
             }
-            dt
+            Ok(dt)
         }
-    };
-    Ok((dt, critical_dt))
+    }
 }
 
 /// Where each body's vertices start in the world-vertex array, and the owner of each vertex there.

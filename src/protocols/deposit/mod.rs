@@ -232,7 +232,7 @@ impl DepositConfig {
 
     /// Checks every value; one line naming the key.
     pub fn validate(&self) -> Result<EngineParams, String> {
-        let params = self.model().engine_params()?;
+        let params = self.model().engine_params_for_tube_bodies()?;
         positive("cell.diameter", self.cell.diameter, "m")?;
         if self.cell.diameter > MAX_CELL_DIAMETER {
             return Err(format!(
@@ -269,6 +269,9 @@ impl DepositConfig {
         if !(params.gravity.length() > 0.0) {
             return Err("engine.gravity must not be zero for a deposit".into());
         }
+        // The grid of the first poses fits the cell (it costs microseconds; a cell too small is
+        // refused before the output directory is made).
+        initial_poses(self).map_err(|e| e.to_string())?;
         Ok(params)
     }
 }
