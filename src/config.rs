@@ -276,6 +276,9 @@ pub mod ranges {
     /// A plate's travel in a single-shell test (`max_displacement`, `collapse_window`), m: at most
     /// the largest tube.
     pub const PLATE_TRAVEL: (f64, f64) = (0.0, crate::geometry::tube::MAX_LENGTH);
+    /// The side of an image's voxel (`voxelize --voxel`, `find-shells --voxel-size`, a raw header's
+    /// `voxel_size_m`), m: from electron-microscope to coarse-scan voxels.
+    pub const VOXEL_SIZE: (f64, f64) = (1e-8, 0.1);
     /// The inertial number a rate-controlled test keeps (`[oedometer] inertial_target`).
     pub const INERTIAL_NUMBER: (f64, f64) = (1e-9, 1.0);
 }
@@ -304,6 +307,19 @@ pub fn shown(v: f64) -> String {
     } else {
         format!("{v:e}")
     }
+}
+
+/// Requires a voxel side (flag or field `name`) within [`ranges::VOXEL_SIZE`].
+pub fn voxel_size(name: &str, v: f64) -> Result<(), String> {
+    let (lo, hi) = ranges::VOXEL_SIZE;
+    check(v.is_finite() && v >= lo && v <= hi, || {
+        format!(
+            "{name} {} m is outside [{}, {}] m: voxel sides are in metres (0.1 mm is 1e-4)",
+            shown(v),
+            shown(lo),
+            shown(hi)
+        )
+    })
 }
 
 /// Requires a finite number > 0 and at most the top of `range`.

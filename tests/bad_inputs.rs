@@ -1303,3 +1303,108 @@ fn a_run_whose_figures_fail_is_recorded_as_failed() {
     assert_eq!(run["exit_status"], "error", "{run}");
     assert!(run["error"].as_str().unwrap().contains("plots"), "{run}");
 }
+
+/// Images and their options: voxelize's flags out of any plausible range (a dent larger than the
+/// shell, a wall deviating by 200 %, a box or a voxel in other units), find-shells' threshold outside
+/// the image's grey values, its voxel size and its config's lengths and counts (a count that would
+/// allocate beyond memory, a shell in millimetres): each refused in one line naming the flag or key,
+/// and no image or output written.
+#[test]
+fn bad_image_options_and_search_configs_are_refused() {
+    let d = scratch("images");
+    let sample = d.join("sample.json");
+    cell_sample().write(&sample).unwrap();
+    let image = d.join("image.tif");
+    let s = sample.to_str().unwrap();
+    let im = image.to_str().unwrap();
+    let voxelize = |extra: &[&'static str]| -> Vec<&str> {
+        let mut args = vec!["voxelize", s, "--voxel", "1e-3", "--out", im];
+        args.extend_from_slice(extra);
+        args
+    };
+    let truth_dir = d.join("truth-dir");
+    std::fs::create_dir_all(&truth_dir).unwrap();
+    let cases: &[(Vec<&str>, &[&str])] = &[
+        (
+            voxelize(&["--thickness-variation", "2"]),
+            &["--thickness-variation", "0.5"],
+        ),
+        (
+            voxelize(&["--thickness-variation", "1e300"]),
+            &["--thickness-variation", "1e300"],
+        ),
+        (
+            voxelize(&["--dent-radius=-1"]),
+            &["--dent-radius", "without --dents"],
+        ),
+        (
+            voxelize(&["--dents", "5", "--dent-radius", "1e300"]),
+            &["--dent-radius", "outer radius"],
+        ),
+        (
+            voxelize(&["--box", "0,0,0,1e300,1e300,1e300"]),
+            &["--box", "metres"],
+        ),
+        (
+            vec!["voxelize", s, "--voxel", "1e-300", "--out", im],
+            &["--voxel", "1e-300", "metres"],
+        ),
+        (
+            [voxelize(&["--truth"]), vec![truth_dir.to_str().unwrap()]].concat(),
+            &["--truth", "directory"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let args: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
+        refused(&args, needles);
+        assert!(!image.exists(), "{args:?}: an image");
+    }
+    // A good image, then the searches in it.
+    let made = bin()
+        .args(voxelize(&[]).iter().map(OsStr::new))
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let paper = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/find-shells.toml"),
+    )
+    .unwrap();
+    let out = d.join("found");
+    let find = |config: &Path, extra: &[&str], needles: &[&str]| {
+        let mut args: Vec<&OsStr> = vec![
+            os("find-shells"),
+            image.as_os_str(),
+            config.as_os_str(),
+            os("--out"),
+            out.as_os_str(),
+        ];
+        args.extend(extra.iter().map(OsStr::new));
+        refused(&args, needles);
+        assert!(!out.exists(), "{extra:?} {}: an output", config.display());
+    };
+    let good = d.join("find.toml");
+    std::fs::write(&good, &paper).unwrap();
+    find(&good, &["--threshold", "300"], &["--threshold 300", "8-bit", "image.tif"]);
+    find(&good, &["--threshold", "0"], &["--threshold 0", "8-bit"]);
+    find(&good, &["--voxel-size", "1e-300"], &["--voxel-size 1e-300", "metres"]);
+    for (k, (section, key, value)) in [
+        ("search", "points_around", "100000000000"),
+        ("search", "points_along", "100000000000"),
+        ("seeds", "sphere_points", "10000000000000"),
+        ("seeds", "fit_passes", "100000000000"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cfg = d.join(format!("count{k}.toml"));
+        std::fs::write(&cfg, format!("[{section}]\n{key} = {value}\n")).unwrap();
+        find(&cfg, &[], &[&format!("{section}.{key}"), "beyond", &format!("count{k}.toml")]);
+    }
+    let mm = d.join("mm.toml");
+    std::fs::write(
+        &mm,
+        "[shell]\nouter_diameter = 17.0\nwall_thickness = 2.4\nlength = 17.0\n",
+    )
+    .unwrap();
+    find(&mm, &[], &["shell.outer_diameter", "metres", "mm.toml"]);
+}

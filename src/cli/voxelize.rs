@@ -21,6 +21,22 @@ pub fn run(args: VoxelizeArgs) -> Result<(), String> {
             ));
         }
     };
+    if args.dent_radius.is_some() && args.dents == 0 {
+        return Err("--dent-radius is given without --dents: no dent would be made (give --dents N)".into());
+    }
+    let truth_path = args
+        .truth
+        .clone()
+        .unwrap_or_else(|| default_truth_path(&args.out));
+    // Both files are checked before the image is made, so that a refusal leaves neither.
+    for (flag, path) in [("--out", &args.out), ("--truth", &truth_path)] {
+        if path.is_dir() {
+            return Err(format!(
+                "{flag} {} is a directory: give a file name",
+                path.display()
+            ));
+        }
+    }
     let sample = Sample::read(&args.sample)?;
     let opts = VoxelizeOptions {
         voxel: args.voxel,
@@ -41,10 +57,6 @@ pub fn run(args: VoxelizeArgs) -> Result<(), String> {
         crate::io::ensure_dir(dir).map_err(|e| e.to_string())?;
     }
     write_volume(&volume, &args.out, args.bits)?;
-    let truth_path = args
-        .truth
-        .clone()
-        .unwrap_or_else(|| default_truth_path(&args.out));
     write_truth(&truth_path, &truth)?;
     let [nx, ny, nz] = volume.dims;
     let kept = truth.iter().filter(|t| t.kept).count();

@@ -76,6 +76,18 @@ pub struct SectorBody {
     pub com_in_reference: DVec3,
 }
 
+/// Requires a shell's dimension `v` (key `name`) within [[`MIN_LENGTH`], [`MAX_LENGTH`]] m: a value
+/// outside is almost surely given in millimetres.
+pub fn shell_length(name: &str, v: f64) -> Result<(), String> {
+    if (MIN_LENGTH..=MAX_LENGTH).contains(&v) {
+        return Ok(());
+    }
+    Err(format!(
+        "{name} = {} m is outside [{MIN_LENGTH:e}, {MAX_LENGTH}] m: lengths are in metres (17 mm is 0.017)",
+        crate::config::shown(v)
+    ))
+}
+
 impl TubeGeometry {
     /// Inner radius R_in = D/2 - t.
     pub fn inner_radius(&self) -> f64 {
@@ -122,13 +134,7 @@ impl TubeGeometry {
             ("length", self.length),
             ("wall_thickness", self.wall_thickness),
         ] {
-            if !(MIN_LENGTH..=MAX_LENGTH).contains(&v) {
-                return Err(format!(
-                    "{} = {} m is outside [{MIN_LENGTH:e}, {MAX_LENGTH}] m: lengths are in metres (17 mm is 0.017)",
-                    f(name),
-                    crate::config::shown(v)
-                ));
-            }
+            shell_length(&f(name), v)?;
         }
         if !(MIN_DENSITY..=MAX_DENSITY).contains(&self.density) {
             return Err(format!(

@@ -12,12 +12,18 @@ pub struct Binarizer {
 }
 
 impl Binarizer {
-    /// A binarizer with an optional threshold (grey value, same scale as the image's values).
-    pub fn new(threshold: Option<f64>) -> Result<Self, String> {
+    /// A binarizer with an optional threshold (grey value, same scale as the image's values of `bits`
+    /// bits), given by `source` (the flag or header field the error names). A threshold outside 1 to
+    /// the largest value would make every voxel solid, or none.
+    pub fn new(threshold: Option<f64>, bits: u32, source: &str) -> Result<Self, String> {
+        let largest = f64::from((1u32 << bits) - 1);
         if let Some(t) = threshold
-            && !t.is_finite()
+            && !(t >= 1.0 && t <= largest)
         {
-            return Err(format!("threshold {t} must be a finite grey value"));
+            return Err(format!(
+                "{source} {} must be a grey value from 1 to {largest} (the image's {bits}-bit values): outside, every voxel is solid or none is",
+                crate::config::shown(t)
+            ));
         }
         Ok(Self {
             threshold,

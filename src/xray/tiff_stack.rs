@@ -157,9 +157,15 @@ pub fn read_tiff(path: &Path, opts: &TiffReadOptions) -> Result<BinaryVolume, St
             ));
         }
     };
+    let source = if opts.voxel_size.is_some() {
+        "--voxel-size"
+    } else {
+        "the stack's voxel_size_m"
+    };
+    crate::config::voxel_size(source, voxel_size).map_err(bad)?;
     let dims = [first.0 as usize, first.1 as usize, nz];
     let mut volume = BinaryVolume::new(dims, voxel_size, origin).map_err(bad)?;
-    let mut binarizer = Binarizer::new(opts.threshold).map_err(bad)?;
+    let mut binarizer = Binarizer::new(opts.threshold, u32::from(first.2), "--threshold").map_err(bad)?;
     reader
         .seek(SeekFrom::Start(0))
         .map_err(|e| bad(e.to_string()))?;

@@ -16,6 +16,8 @@
 //! 5. salt-and-pepper noise: every voxel flipped with probability p.
 
 use super::BinaryVolume;
+use crate::config::shown;
+use crate::protocols::deposit::MAX_CELL_DIAMETER;
 use crate::engine::state::BodyState;
 use crate::geometry::{Face, SpheroPolyhedron};
 use crate::io::Sample;
@@ -29,6 +31,9 @@ use rayon::prelude::*;
 pub const SLAB: usize = 8;
 /// Largest blur sigma, voxels: a 1000^2-voxel slice then blurs in windows of at most 38 slices of f32.
 pub const MAX_BLUR_SIGMA: f64 = 5.0;
+/// Largest relative deviation of the wall-thickness factor (`--thickness-variation`): beyond, most
+/// shells would be drawn at the factor's floor of 0.1.
+pub const MAX_THICKNESS_VARIATION: f64 = 0.5;
 /// Slabs blurred at once, at most: bounds the f32 windows in memory whatever the core count.
 pub const BLUR_WAVE: usize = 8;
 
@@ -139,6 +144,11 @@ impl PlacedSector {
     }
 }
 
+/// A point as the docs write numbers (see [`shown`]).
+fn shown_point(p: DVec3) -> String {
+    format!("[{}, {}, {}]", shown(p.x), shown(p.y), shown(p.z))
+}
+
 /// A ball of void.
 #[derive(Clone, Copy)]
 struct Dent {
@@ -147,23 +157,19 @@ struct Dent {
 }
 
 impl VoxelizeOptions {
-    /// Checks the values; the error names the option and the fix.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the values for shells of outer radius `tube_radius` (m); the error names the option and
+    /// the fix.
+    pub fn validate(&self, tube_radius: f64) -> Result<(), String> {
         let im = &self.imperfections;
-        if !(self.voxel.is_finite() && self.voxel > 0.0) {
-            return Err(format!(
-                "--voxel {} must be a positive size in m",
-                self.voxel
-            ));
-        }
+        crate::config::voxel_size("--voxel", self.voxel)?;
         if !(0.0..1.0).contains(&im.noise) {
-            return Err(format!("--noise {} must be in [0, 1)", im.noise));
+            return Err(format!("--noise {} must be in [0, 1)", shown(im.noise)));
         }
         // The cap keeps the blur windows (slab + 6 sigma slices of f32) within the memory budget.
         if !(im.blur_sigma.is_finite() && (0.0..=MAX_BLUR_SIGMA).contains(&im.blur_sigma)) {
             return Err(format!(
                 "--blur {} must be a sigma in voxels between 0 and {MAX_BLUR_SIGMA}",
-                im.blur_sigma
+                shown(im.blur_sigma)
             ));
         }
         crate::memory::fits(
@@ -172,24 +178,31 @@ impl VoxelizeOptions {
             std::mem::size_of::<Dent>() as u64,
             "dents",
         )?;
-        if im.dents > 0 && !(im.dent_radius.is_finite() && im.dent_radius > 0.0) {
-            return Err(format!(
-                "--dent-radius {} must be a positive size in m",
-                im.dent_radius
-            ));
-        }
-        if !(im.thickness_sd.is_finite() && im.thickness_sd >= 0.0) {
-            return Err(format!(
-                "--thickness-variation {} must be a non-negative relative deviation",
-                im.thickness_sd
-            ));
-        }
-        if let Some((lo, hi)) = self.bounds
-            && !(lo.is_finite() && hi.is_finite() && hi.cmpgt(lo).all())
+        if im.dents > 0
+            && !(im.dent_radius.is_finite() && im.dent_radius > 0.0 && im.dent_radius <= tube_radius)
         {
             return Err(format!(
-                "--box {lo} .. {hi}: the upper corner must be above the lower one on every axis"
+                "--dent-radius {} must be a positive size in m, at most the shells' outer radius {} m (a larger dent removes the shell)",
+                shown(im.dent_radius),
+                shown(tube_radius)
             ));
+        }
+        if !(im.thickness_sd.is_finite() && (0.0..=MAX_THICKNESS_VARIATION).contains(&im.thickness_sd))
+        {
+            return Err(format!(
+                "--thickness-variation {} must be a relative deviation from 0 to {MAX_THICKNESS_VARIATION}",
+                shown(im.thickness_sd)
+            ));
+        }
+        if let Some((lo, hi)) = self.bounds {
+            let within = |v: DVec3| v.is_finite() && v.abs().max_element() <= MAX_CELL_DIAMETER;
+            if !(within(lo) && within(hi) && hi.cmpgt(lo).all()) {
+                return Err(format!(
+                    "--box {} .. {}: the corners must lie within {MAX_CELL_DIAMETER} m of the origin (lengths are in metres), the upper one above the lower one on every axis",
+                    shown_point(lo),
+                    shown_point(hi)
+                ));
+            }
         }
         Ok(())
     }
@@ -200,7 +213,7 @@ pub fn voxelize(
     sample: &Sample,
     opts: &VoxelizeOptions,
 ) -> Result<(BinaryVolume, Vec<TubeTruth>), String> {
-    opts.validate()?;
+    opts.validate(sample.tube.outer_diameter / 2.0)?;
     let geom = &sample.tube;
     let body = geom
         .sector_body()

@@ -3,7 +3,27 @@
 //! which have the paper's oedometer shell as default.
 
 use crate::config::{non_negative, positive};
+use crate::geometry::tube::shell_length;
 use serde::{Deserialize, Serialize};
+
+/// The most search points around a ring or ring stations along the axis (the paper's 18 and 30): the
+/// search tube's points are made for every candidate, so a count far above is a typo, not precision.
+pub const MAX_SEARCH_POINTS: usize = 1000;
+/// The most directions sampled around a candidate centre (default 400).
+pub const MAX_SPHERE_POINTS: usize = 100_000;
+/// The most passes of the wall fit (default 4; it converges in a few).
+pub const MAX_FIT_PASSES: usize = 100;
+
+/// Requires a count of the config at most `max` (docs/config.md, `find-shells`).
+fn count_at_most(name: &str, v: usize, max: usize) -> Result<(), String> {
+    if v <= max {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} = {v} is beyond {max}: a count that large makes every candidate's search allocate and take far longer without finding more"
+        ))
+    }
+}
 
 /// The shell looked for (`[shell]`), m.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -149,6 +169,9 @@ impl FindConfig {
         positive("shell.outer_diameter", s.outer_diameter, "m")?;
         positive("shell.wall_thickness", s.wall_thickness, "m")?;
         positive("shell.length", s.length, "m")?;
+        shell_length("shell.outer_diameter", s.outer_diameter)?;
+        shell_length("shell.wall_thickness", s.wall_thickness)?;
+        shell_length("shell.length", s.length)?;
         if s.wall_thickness >= s.outer_radius() {
             return Err(format!(
                 "shell.wall_thickness = {} m must be below the outer radius {} m",
@@ -172,6 +195,8 @@ impl FindConfig {
                 q.points_around, q.points_along
             ));
         }
+        count_at_most("search.points_around", q.points_around, MAX_SEARCH_POINTS)?;
+        count_at_most("search.points_along", q.points_along, MAX_SEARCH_POINTS)?;
         let len = self.search_length();
         if !(len.is_finite() && len >= 0.0 && len <= s.length) {
             return Err(format!(
@@ -214,6 +239,7 @@ impl FindConfig {
                 d.sphere_points
             ));
         }
+        count_at_most("seeds.sphere_points", d.sphere_points, MAX_SPHERE_POINTS)?;
         if !(0.0..=1.0).contains(&d.min_sphere_score) {
             return Err(format!(
                 "seeds.min_sphere_score = {} must be in [0, 1]",
@@ -223,6 +249,7 @@ impl FindConfig {
         if d.fit_passes < 1 {
             return Err("seeds.fit_passes = 0: give at least 1".into());
         }
+        count_at_most("seeds.fit_passes", d.fit_passes, MAX_FIT_PASSES)?;
         Ok(())
     }
 }
