@@ -597,6 +597,33 @@ pub struct ConfigError(pub String);
 /// table (so a calibrated `[links]` can be included and one key of it changed). Includes nest.
 pub const INCLUDE_KEY: &str = "include";
 
+/// The largest config file read, bytes: a config is a few kilobytes, and a larger file (a device, a
+/// sample given for a config) would be read whole into memory first.
+pub const MAX_CONFIG_BYTES: u64 = 4 << 20;
+
+/// The text of config file `path`, refused unless it is a regular file of at most
+/// [`MAX_CONFIG_BYTES`] (a FIFO would block, /dev/zero would fill the memory).
+pub fn read_config_text(path: &Path) -> Result<String, ConfigError> {
+    let cannot = |e: &dyn std::fmt::Display| {
+        ConfigError(format!("cannot read config {}: {e}", path.display()))
+    };
+    let meta = std::fs::metadata(path).map_err(|e| cannot(&e))?;
+    if !meta.is_file() {
+        return Err(ConfigError(format!(
+            "config {} is not a regular file: give a TOML file",
+            path.display()
+        )));
+    }
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(ConfigError(format!(
+            "config {} has {} bytes, more than the {MAX_CONFIG_BYTES} a config can have: is it a TOML config?",
+            path.display(),
+            meta.len()
+        )));
+    }
+    std::fs::read_to_string(path).map_err(|e| cannot(&e))
+}
+
 /// Deepest chain of nested includes (a longer one is almost surely a cycle).
 const MAX_INCLUDE_DEPTH: usize = 8;
 
@@ -609,8 +636,7 @@ fn read_table_at(
     path: &Path,
     chain: &mut Vec<std::path::PathBuf>,
 ) -> Result<toml::Table, ConfigError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
+    let text = read_config_text(path)?;
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| located(path, &text, &e))?;
     let Some(include) = table.remove(INCLUDE_KEY) else {
         return Ok(table);
@@ -801,8 +827,7 @@ pub fn load<T: Serialize + DeserializeOwned + Default>(
     let Some(path) = path else {
         return Ok(T::default());
     };
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ConfigError(format!("cannot read config {}: {e}", path.display())))?;
+    let text = read_config_text(path)?;
     let table: toml::Table = toml::from_str(&text).map_err(|e| located(path, &text, &e))?;
     if table.contains_key(INCLUDE_KEY) {
         let origin = format!("{} (with its includes)", path.display());

@@ -1408,3 +1408,76 @@ fn bad_image_options_and_search_configs_are_refused() {
     .unwrap();
     find(&mm, &[], &["shell.outer_diameter", "metres", "mm.toml"]);
 }
+
+/// A device, a pipe or a directory given for an input file is refused at once, naming it: /dev/zero
+/// read whole would fill the memory, a pipe would block for ever.
+#[test]
+fn devices_pipes_and_directories_given_as_inputs_are_refused_at_once() {
+    let d = scratch("devices");
+    let pipe = d.join("pipe.toml");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&pipe)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let include = d.join("include.toml");
+    std::fs::write(&include, "include = \"/dev/zero\"\n").unwrap();
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let (p, i, dir) = (
+        pipe.to_str().unwrap(),
+        include.to_str().unwrap(),
+        d.to_str().unwrap(),
+    );
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["urc", "/dev/zero", "--out", o], &["/dev/zero", "regular file"]),
+        (&["urc", p, "--out", o], &["pipe.toml", "regular file"]),
+        (&["urc", dir, "--out", o], &["regular file"]),
+        (&["urc", i, "--out", o], &["/dev/zero", "regular file"]),
+        (
+            &["oedometer", "--sample", "/dev/zero", "--out", o],
+            &["sample /dev/zero", "regular file"],
+        ),
+        (
+            &["import-shells", "/dev/zero", "--out", o],
+            &["/dev/zero", "regular file"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let started = std::time::Instant::now();
+        let args: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
+        refused(&args, needles);
+        assert!(
+            started.elapsed().as_secs_f64() < 10.0,
+            "{args:?}: refused late"
+        );
+    }
+}
+
+/// A run pointed at the directory of another command's run (its run.json says which) is refused, with
+/// or without --resume, and leaves that run's files as they were.
+#[test]
+fn a_run_into_another_commands_directory_is_refused_and_leaves_it_alone() {
+    let d = scratch("other-command");
+    let record = r#"{"command": "deposit", "exit_status": "ok"}"#;
+    let summary = r#"{"n_tubes": 20}"#;
+    let cases: &[(&[&str], &str)] = &[
+        (&["urc"], "deposit"),
+        (&["shear"], "deposit"),
+        (&["oedometer", "--resume"], "deposit"),
+        (&["deposit", "--resume"], "urc"),
+    ];
+    for (k, (args, other)) in cases.iter().enumerate() {
+        let dir = d.join(format!("run{k}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let record = record.replace("deposit", other);
+        std::fs::write(dir.join("run.json"), &record).unwrap();
+        std::fs::write(dir.join("summary.json"), summary).unwrap();
+        let mut a: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
+        a.extend([os("--out"), dir.as_os_str()]);
+        refused(&a, &[&format!("`{other}` run"), "another --out"]);
+        assert_eq!(std::fs::read_to_string(dir.join("run.json")).unwrap(), record);
+        assert_eq!(std::fs::read_to_string(dir.join("summary.json")).unwrap(), summary);
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2, "{args:?}: files added");
+    }
+}

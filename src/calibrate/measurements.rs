@@ -23,8 +23,9 @@ impl UrcMeasurements {
         let mut reader = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| format!("cannot read {name}: {e}"))?;
+            .from_reader(
+                crate::io::open_input(path).map_err(|e| format!("cannot read {name}: {e}"))?,
+            );
         let header = reader
             .headers()
             .map_err(|e| format!("{name}: {e}"))?

@@ -2,7 +2,7 @@
 
 use super::common::{SplitArgs, in_config, recorded, run_error};
 use crate::config::load;
-use crate::io::check_output_dir;
+use crate::io::check_run_dir;
 use crate::io::run_record::RunClock;
 use crate::protocols::deposit::checkpoint::SETTLE_CHECKPOINT_FILE;
 use crate::protocols::{RunEnd, RunOptions, deposit};
@@ -27,7 +27,7 @@ pub fn run(args: DepositArgs, progress: bool, clock: &RunClock) -> Result<(), St
     let opts = split.options(std::time::Instant::now(), progress)?;
     let cfg: deposit::DepositConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate().map_err(|e| in_config(&config, e))?;
-    check_output_dir(&out).map_err(|e| e.to_string())?;
+    check_run_dir(&out, "deposit")?;
     let opts = RunOptions {
         resume: settling_resumes(&out, opts.resume),
         ..opts

@@ -5,7 +5,7 @@ use super::common::{SplitArgs, draw_plots_recorded, in_config, recorded};
 use super::deposit::{deposit_steps, deposit_stopped};
 use crate::config::load;
 use crate::io::Sample;
-use crate::io::check_output_dir;
+use crate::io::check_run_dir;
 use crate::io::run_record::RunClock;
 use crate::protocols::{RunEnd, RunOptions, deposit, oedometer};
 use std::path::PathBuf;
@@ -50,7 +50,7 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
             .engine_params_for_tube_bodies()
             .map_err(|e| in_config(&config, e))?;
     }
-    check_output_dir(&out).map_err(|e| e.to_string())?;
+    check_run_dir(&out, "oedometer")?;
     let sample_file = sample
         .clone()
         .unwrap_or_else(|| out.join("deposit").join("sample.json"));

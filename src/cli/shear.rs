@@ -2,7 +2,7 @@
 
 use super::common::{draw_plots_recorded, in_config, print_summary, recorded, run_error};
 use crate::config::load;
-use crate::io::check_output_dir;
+use crate::io::check_run_dir;
 use crate::io::run_record::RunClock;
 use crate::protocols::shear;
 use std::path::PathBuf;
@@ -22,7 +22,7 @@ pub fn run(args: ShearArgs, progress: bool, clock: &RunClock) -> Result<(), Stri
     let ShearArgs { config, out } = args;
     let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate().map_err(|e| in_config(&config, e))?;
-    check_output_dir(&out).map_err(|e| e.to_string())?;
+    check_run_dir(&out, "shear")?;
     let s = shear::run(&cfg, Some(&out), progress).map_err(|e| run_error(&config, e));
     let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);
     recorded(clock, &out, "shear", &cfg, steps)?;

@@ -5,7 +5,7 @@ use super::common::{
 };
 use crate::config::load;
 use crate::io::Sample;
-use crate::io::check_output_dir;
+use crate::io::check_run_dir;
 use crate::io::run_record::RunClock;
 use crate::protocols::urc;
 use std::path::PathBuf;
@@ -34,7 +34,7 @@ pub fn run(args: UrcArgs, progress: bool, clock: &RunClock) -> Result<(), String
     cfg.validate().map_err(|e| in_config(&config, e))?;
     let sample_file = sample;
     let sample = sample_file.as_deref().map(Sample::read).transpose()?;
-    check_output_dir(&out).map_err(|e| e.to_string())?;
+    check_run_dir(&out, "urc")?;
     let s = urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| match &sample_file {
         Some(p) => run_error_on(&config, p, e),
         None => run_error(&config, e),

@@ -35,6 +35,25 @@ pub fn ensure_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(wrap(dir))
 }
 
+/// Opens an input file, refused unless it is a regular file: a FIFO would block and a device such as
+/// /dev/zero would be read without end.
+pub fn open_input(path: &Path) -> std::io::Result<File> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a directory, a device or a pipe)",
+        ));
+    }
+    File::open(path)
+}
+
+/// The text of an input file (see [`open_input`]).
+pub fn read_input_text(path: &Path) -> std::io::Result<String> {
+    let mut text = String::new();
+    std::io::Read::read_to_string(&mut open_input(path)?, &mut text)?;
+    Ok(text)
+}
+
 /// Creates the output directory and checks that files can be written in it, before a run spends any
 /// time: the error names the directory.
 pub fn check_output_dir(dir: &Path) -> Result<(), OutputError> {
@@ -44,6 +63,35 @@ pub fn check_output_dir(dir: &Path) -> Result<(), OutputError> {
         .and_then(|mut f| f.write_all(b"ok"))
         .map_err(|e| OutputError::new(dir, e))?;
     std::fs::remove_file(&probe).map_err(wrap(&probe))
+}
+
+/// [`check_output_dir`] for a run of `command`, refused when the directory's run.json records a run
+/// of another command: writing there would replace that run's record and summary, and a resume would
+/// take its files for this command's.
+pub fn check_run_dir(dir: &Path, command: &str) -> Result<(), String> {
+    let record = dir.join("run.json");
+    if record.is_file() {
+        let recorded = std::fs::read_to_string(&record)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v.get("command")?.as_str().map(str::to_owned));
+        match recorded {
+            Some(c) if c == command => {}
+            Some(c) => {
+                return Err(format!(
+                    "{} holds a `{c}` run (its run.json): give `{command}` another --out",
+                    dir.display()
+                ));
+            }
+            None => {
+                return Err(format!(
+                    "{}: run.json there is not a run record: give `{command}` another --out",
+                    dir.display()
+                ));
+            }
+        }
+    }
+    check_output_dir(dir).map_err(|e| e.to_string())
 }
 
 /// A CSV time series with a fixed header; every row is flushed, so an interrupted run keeps its rows.

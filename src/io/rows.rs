@@ -24,7 +24,9 @@ pub trait Row: Serialize + DeserializeOwned {
 /// Every row of the series `path`, by column name; the error says what is wrong (the bad row, a
 /// missing column), for the caller to name the file.
 pub fn read_rows<R: Row>(path: &Path) -> Result<Vec<R>, String> {
-    let mut reader = csv::Reader::from_path(path).map_err(|e| format!("cannot read it: {e}"))?;
+    let mut reader = csv::Reader::from_reader(
+        super::open_input(path).map_err(|e| format!("cannot read it: {e}"))?,
+    );
     reader
         .deserialize()
         .enumerate()

@@ -124,7 +124,7 @@ struct Header {
 impl Sample {
     /// Reads and checks a sample file; errors are one line naming the file.
     pub fn read(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::io::read_input_text(path)
             .map_err(|e| format!("cannot read sample {}: {e}", path.display()))?;
         let bad = |msg: String| format!("sample {}: {msg}", path.display());
         let header: Header = serde_json::from_str(&text).map_err(|e| {

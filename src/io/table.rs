@@ -14,8 +14,9 @@ pub struct Table {
 impl Table {
     /// Reads `path`; every cell must be a number.
     pub fn read(path: &Path) -> Result<Self, String> {
-        let mut rd =
-            csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut rd = csv::Reader::from_reader(
+            super::open_input(path).map_err(|e| format!("{}: {e}", path.display()))?,
+        );
         let headers = rd
             .headers()
             .map_err(|e| format!("{}: {e}", path.display()))?

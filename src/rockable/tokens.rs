@@ -62,7 +62,7 @@ impl Tokens {
 
     /// Reads `path` and splits it.
     pub fn read(path: &Path) -> Result<Self, RockableError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RockableError {
+        let text = crate::io::read_input_text(path).map_err(|e| RockableError {
             path: path.to_path_buf(),
             line: None,
             message: format!("cannot read: {e}"),

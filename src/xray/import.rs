@@ -213,7 +213,7 @@ pub fn tube_spin(q: DQuat) -> f64 {
 
 /// Reads a detections CSV; errors are one line naming the file, line and column.
 pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::io::read_input_text(path)
         .map_err(|e| format!("cannot read detections {}: {e}", path.display()))?;
     let file = path.display();
     let mut lines = text

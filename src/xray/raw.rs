@@ -76,7 +76,7 @@ pub fn write_raw(volume: &BinaryVolume, path: &Path) -> Result<(), String> {
 /// Reads a raw volume from its header `path`; errors are one line naming the file and the fix.
 pub fn read_raw(path: &Path) -> Result<BinaryVolume, String> {
     let bad = |msg: String| format!("volume header {}: {msg}", path.display());
-    let text = std::fs::read_to_string(path)
+    let text = crate::io::read_input_text(path)
         .map_err(|e| format!("cannot read volume header {}: {e}", path.display()))?;
     let h: RawHeader = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
     if h.format != VOLUME_FORMAT {
@@ -106,7 +106,7 @@ pub fn read_raw(path: &Path) -> Result<BinaryVolume, String> {
         Binarizer::new(h.threshold, 8 * bytes_per_voxel as u32, "header field threshold").map_err(bad)?;
     let data_path = raw_data_path(path);
     let bad_data = |msg: String| format!("volume data {}: {msg}", data_path.display());
-    let file = File::open(&data_path)
+    let file = crate::io::open_input(&data_path)
         .map_err(|e| format!("cannot read volume data {}: {e}", data_path.display()))?;
     let found = file.metadata().map_err(|e| bad_data(e.to_string()))?.len();
     let [nx, ny, nz] = h.dims;

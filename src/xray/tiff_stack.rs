@@ -108,7 +108,7 @@ fn parse_description(text: &str) -> Option<(f64, DVec3)> {
 /// the fix.
 pub fn read_tiff(path: &Path, opts: &TiffReadOptions) -> Result<BinaryVolume, String> {
     let bad = |msg: String| format!("TIFF {}: {msg}", path.display());
-    let file = File::open(path).map_err(|e| format!("cannot read TIFF {}: {e}", path.display()))?;
+    let file = crate::io::open_input(path).map_err(|e| format!("cannot read TIFF {}: {e}", path.display()))?;
     let mut reader = BufReader::new(file);
     let truncated = |k: usize, e: tiff::TiffError| {
         bad(format!(
