@@ -148,6 +148,38 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             Box::new(|v| v["cell"]["radius"] = Value::from(-0.1)),
             vec!["cell radius"],
         ),
+        // A cell in other units, a count that overflows, a break outside the sample's time, a sector
+        // faster than any test.
+        (
+            "cell-huge.json",
+            Box::new(|v| v["cell"]["radius"] = Value::from(1e300)),
+            vec!["cell radius 1e300", "metres"],
+        ),
+        (
+            "cell-far.json",
+            Box::new(|v| v["cell"]["bottom"] = Value::from(-1e300)),
+            vec!["bottom -1e300", "metres"],
+        ),
+        (
+            "count-overflow.json",
+            Box::new(|v| v["n_tubes"] = Value::from(10_000_000_000_000_000_000u64)),
+            vec!["for 10000000000000000000 tubes", "more than any memory"],
+        ),
+        (
+            "break-negative.json",
+            Box::new(|v| v["state"]["broken_at"][0] = Value::from(-5.0)),
+            vec!["interface 0", "broken_at = -5"],
+        ),
+        (
+            "break-future.json",
+            Box::new(|v| v["state"]["broken_at"][0] = Value::from(1e300)),
+            vec!["interface 0", "broken_at = 1e300"],
+        ),
+        (
+            "fast.json",
+            Box::new(|v| v["state"]["bodies"][2]["velocity"] = serde_json::json!([1e300, 0.0, 0.0])),
+            vec!["sector 2", "velocity", "faster"],
+        ),
         // Tube 0's sectors given tube 1's poses: the two tubes in one place.
         (
             "overlap.json",

@@ -84,6 +84,10 @@ pub struct EngineState {
 /// How far from 1 the norm of a stored orientation may be.
 pub const UNIT_QUATERNION_TOLERANCE: f64 = 1e-9;
 
+/// The fastest body a restored state may hold, m/s: a hundred times the fastest plate a test takes
+/// (loose fragments of the main job's last states fly at a few m/s).
+pub const MAX_BODY_SPEED: f64 = 1e3;
+
 impl EngineState {
     /// Checks what a file could have spoiled: every number finite, every orientation a unit quaternion
     /// (within [`UNIT_QUATERNION_TOLERANCE`]), every index within the state's bodies and walls. The
@@ -114,12 +118,27 @@ impl EngineState {
                 ));
             }
         }
+        if let Some(i) = self
+            .bodies
+            .iter()
+            .position(|b| b.velocity.length() > MAX_BODY_SPEED)
+        {
+            return Err(format!(
+                "sector {i}: velocity {:?} m/s is faster than {MAX_BODY_SPEED} m/s, which no quasi-static test reaches",
+                self.bodies[i].velocity.to_array()
+            ));
+        }
+        // An interface breaks during a run: between time 0 and the state's time.
         if let Some(k) = self
             .broken_at
             .iter()
-            .position(|t| t.is_some_and(|t| !t.is_finite()))
+            .position(|t| t.is_some_and(|t| !(t >= 0.0 && t <= self.time)))
         {
-            return Err(format!("interface {k}: broken_at is not finite"));
+            return Err(format!(
+                "interface {k}: broken_at = {} s lies outside 0 to the state's time {} s",
+                crate::config::shown(self.broken_at[k].unwrap_or_default()),
+                crate::config::shown(self.time)
+            ));
         }
         if let Some(k) = self.links.iter().position(|l| {
             !(l.tangential.is_finite()

@@ -14,7 +14,8 @@ use crate::engine::EngineState;
 use crate::geometry::overlap::{check_tubes_apart, check_tubes_whole};
 use crate::geometry::{SpheroPolyhedron, TubeGeometry};
 use crate::math::{DQuat, DVec3};
-use crate::model::walls::Wall;
+use crate::config::shown;
+use crate::model::walls::{MAX_CELL_DIAMETER, Wall};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -162,12 +163,13 @@ impl Sample {
             return Err("n_tubes = 0: a sample holds at least one tube".into());
         }
         let n = self.tube.n_circ * self.tube.n_axial;
-        let expected = self.n_tubes * n;
-        if self.state.bodies.len() != expected {
+        let expected = self.n_tubes.checked_mul(n);
+        if expected != Some(self.state.bodies.len()) {
             return Err(format!(
-                "{} sectors for {} tubes of {n} sectors (expected {expected})",
+                "{} sectors for {} tubes of {n} sectors (expected {}): n_tubes and the bodies disagree",
                 self.state.bodies.len(),
-                self.n_tubes
+                self.n_tubes,
+                expected.map_or("more than any memory holds".into(), |e| e.to_string())
             ));
         }
         self.state.check().map_err(|e| format!("state: {e}"))?;
@@ -256,10 +258,18 @@ impl Sample {
         c: &CellGeometry,
         shape: Option<&SpheroPolyhedron>,
     ) -> Result<(), String> {
-        if !(c.radius > 0.0 && c.top > c.bottom) {
+        let within = |z: f64| z.is_finite() && z.abs() <= MAX_CELL_DIAMETER;
+        if !(c.radius > 0.0
+            && 2.0 * c.radius <= MAX_CELL_DIAMETER
+            && within(c.bottom)
+            && within(c.top)
+            && c.top > c.bottom)
+        {
             return Err(format!(
-                "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom",
-                c.radius, c.bottom, c.top
+                "cell radius {} m, bottom {} m, top {} m: need radius > 0 and top > bottom, the cell at most {MAX_CELL_DIAMETER} m across and within that of the origin (lengths are in metres)",
+                shown(c.radius),
+                shown(c.bottom),
+                shown(c.top)
             ));
         }
         // Centres lie inside the cell: a sector's core is within the walls, its surface at most

@@ -2,6 +2,10 @@
 
 use crate::math::DVec3;
 
+/// The widest cell a deposit or a sample takes, m (the paper's is 0.35 m): a wider one, or one
+/// standing farther than that from the origin, is almost surely given in other units.
+pub const MAX_CELL_DIAMETER: f64 = 10.0;
+
 /// What is imposed on one translational axis of a wall.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AxisDrive {

@@ -17,7 +17,7 @@
 
 use super::BinaryVolume;
 use crate::config::shown;
-use crate::protocols::deposit::MAX_CELL_DIAMETER;
+use crate::model::walls::MAX_CELL_DIAMETER;
 use crate::engine::state::BodyState;
 use crate::geometry::{Face, SpheroPolyhedron};
 use crate::io::Sample;

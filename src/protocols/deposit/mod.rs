@@ -104,9 +104,7 @@ impl Default for PackingConfig {
     }
 }
 
-/// The widest cell a deposit takes, m (the paper's is 0.35 m): a wider one is almost surely given in
-/// other units.
-pub const MAX_CELL_DIAMETER: f64 = 10.0;
+pub use crate::model::walls::MAX_CELL_DIAMETER;
 
 /// Which engine makes the fall.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

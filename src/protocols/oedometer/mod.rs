@@ -429,10 +429,17 @@ impl<'a> Test<'a> {
         let o = &self.cfg.oedometer;
         let step = self.engine.counters().steps;
         check_stable(&self.engine, &self.cell, self.sample.tube.outer_diameter).map_err(|e| {
-            RunError::Runtime(format!(
-                "step {step}: {e}: the run is unstable (is engine.dt too large?); its rows so far and its last checkpoint are kept in {}",
-                self.out.display()
-            ))
+            if step == 0 {
+                // Nothing has moved yet: the state is the sample's own.
+                RunError::Sample(format!(
+                    "{e} in its own state, before any step: a run cannot start from it (make it again with `deposit`)"
+                ))
+            } else {
+                RunError::Runtime(format!(
+                    "step {step}: {e}: the run is unstable (is engine.dt too large?); its rows so far and its last checkpoint are kept in {}",
+                    self.out.display()
+                ))
+            }
         })?;
         let volume = self.cell.volume_to(self.engine.walls()[TOP].position.z);
         let state = measure(&self.engine, &self.layout, volume);
