@@ -8,7 +8,7 @@
 //! - [`calibrate`]: model parameters from measured single-shell tests; [`batch`]: parameter sweeps;
 //! - [`config`]: TOML configs with units and validation; [`io`]: CSV and JSON outputs; [`cli`], with
 //!   [`interrupt`] (a long run stopped by a signal checkpoints first); [`memory`]: what fits this
-//!   machine's memory.
+//!   machine's memory, [`machine`]: how many threads its cores take.
 
 // Validation writes `!(x > 0.0)` on purpose: NaN must fail it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -23,6 +23,7 @@ pub mod engine;
 pub mod geometry;
 pub mod interrupt;
 pub mod io;
+pub mod machine;
 pub mod math;
 pub mod memory;
 pub mod model;

@@ -17,6 +17,7 @@ use shellcrush::protocols::oedometer::{self, OedometerConfig};
 use shellcrush::protocols::packing::tube_scene;
 use shellcrush::scene::StrengthModel;
 use std::ffi::OsStr;
+use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -177,7 +178,9 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
         ),
         (
             "fast.json",
-            Box::new(|v| v["state"]["bodies"][2]["velocity"] = serde_json::json!([1e300, 0.0, 0.0])),
+            Box::new(|v| {
+                v["state"]["bodies"][2]["velocity"] = serde_json::json!([1e300, 0.0, 0.0])
+            }),
             vec!["sector 2", "velocity", "faster"],
         ),
         // Tube 0's sectors given tube 1's poses: the two tubes in one place.
@@ -580,8 +583,16 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     ("urc", "[engine]\ndt = 1.0\n", &["engine.dt", "critical"]),
     // Above the critical step of the tube's sectors: refused before the deposit's fall (a deposit,
     // an oedometer on the built-in deposit), not when the DEM engine is built after it.
-    ("deposit", "[engine]\ndt = 1e-3\n", &["engine.dt", "critical"]),
-    ("oedometer", "[engine]\ndt = 1e-3\n", &["engine.dt", "critical"]),
+    (
+        "deposit",
+        "[engine]\ndt = 1e-3\n",
+        &["engine.dt", "critical"],
+    ),
+    (
+        "oedometer",
+        "[engine]\ndt = 1e-3\n",
+        &["engine.dt", "critical"],
+    ),
     (
         "urc",
         "[contact.sector]\nmu = -0.3\n",
@@ -990,6 +1001,11 @@ fn bad_sweeps_are_refused_before_the_first_run() {
             "command = \"oedometer\"\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0]\n",
             &["sample"],
         ),
+        // A count that would allocate a trillion runs.
+        (
+            "command = \"urc\"\n[[parameter]]\nkey = \"links.q\"\nrange = { from = 1.0, to = 3.0, count = 1000000000000 }\n",
+            &["count = 1000000000000", "typo"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&sweep, text).unwrap();
@@ -1203,6 +1219,10 @@ fn bad_numeric_flags_are_refused_naming_the_flag() {
             &["--max-peak-difference"],
         ),
         (&["bench", "--steps", "0"], &["--steps", ">= 1"]),
+        (
+            &["bench", "--thread-counts", "1,100000"],
+            &["--thread-counts 100000", "per core"],
+        ),
         (&["bench", "--repeats", "0"], &["--repeats", ">= 1"]),
         (
             &["deposit", "--out", o, "--stop-after-steps", "0"],
@@ -1396,7 +1416,11 @@ fn bad_image_options_and_search_configs_are_refused() {
         .args(voxelize(&[]).iter().map(OsStr::new))
         .output()
         .unwrap();
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
     let paper = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/find-shells.toml"),
     )
@@ -1416,9 +1440,17 @@ fn bad_image_options_and_search_configs_are_refused() {
     };
     let good = d.join("find.toml");
     std::fs::write(&good, &paper).unwrap();
-    find(&good, &["--threshold", "300"], &["--threshold 300", "8-bit", "image.tif"]);
+    find(
+        &good,
+        &["--threshold", "300"],
+        &["--threshold 300", "8-bit", "image.tif"],
+    );
     find(&good, &["--threshold", "0"], &["--threshold 0", "8-bit"]);
-    find(&good, &["--voxel-size", "1e-300"], &["--voxel-size 1e-300", "metres"]);
+    find(
+        &good,
+        &["--voxel-size", "1e-300"],
+        &["--voxel-size 1e-300", "metres"],
+    );
     for (k, (section, key, value)) in [
         ("search", "points_around", "100000000000"),
         ("search", "points_along", "100000000000"),
@@ -1430,7 +1462,15 @@ fn bad_image_options_and_search_configs_are_refused() {
     {
         let cfg = d.join(format!("count{k}.toml"));
         std::fs::write(&cfg, format!("[{section}]\n{key} = {value}\n")).unwrap();
-        find(&cfg, &[], &[&format!("{section}.{key}"), "beyond", &format!("count{k}.toml")]);
+        find(
+            &cfg,
+            &[],
+            &[
+                &format!("{section}.{key}"),
+                "beyond",
+                &format!("count{k}.toml"),
+            ],
+        );
     }
     let mm = d.join("mm.toml");
     std::fs::write(
@@ -1462,7 +1502,10 @@ fn devices_pipes_and_directories_given_as_inputs_are_refused_at_once() {
         d.to_str().unwrap(),
     );
     let cases: &[(&[&str], &[&str])] = &[
-        (&["urc", "/dev/zero", "--out", o], &["/dev/zero", "regular file"]),
+        (
+            &["urc", "/dev/zero", "--out", o],
+            &["/dev/zero", "regular file"],
+        ),
         (&["urc", p, "--out", o], &["pipe.toml", "regular file"]),
         (&["urc", dir, "--out", o], &["regular file"]),
         (&["urc", i, "--out", o], &["/dev/zero", "regular file"]),
@@ -1508,8 +1551,93 @@ fn a_run_into_another_commands_directory_is_refused_and_leaves_it_alone() {
         let mut a: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
         a.extend([os("--out"), dir.as_os_str()]);
         refused(&a, &[&format!("`{other}` run"), "another --out"]);
-        assert_eq!(std::fs::read_to_string(dir.join("run.json")).unwrap(), record);
-        assert_eq!(std::fs::read_to_string(dir.join("summary.json")).unwrap(), summary);
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2, "{args:?}: files added");
+        assert_eq!(
+            std::fs::read_to_string(dir.join("run.json")).unwrap(),
+            record
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("summary.json")).unwrap(),
+            summary
+        );
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            2,
+            "{args:?}: files added"
+        );
     }
+}
+
+/// An output path that is a symbolic link, a pipe or a device is refused, and left as it was: the
+/// atomic rename would replace it (a device, as root), a pipe would block.
+#[test]
+fn outputs_that_are_not_regular_files_are_left_alone() {
+    let d = scratch("special-outputs");
+    let target = d.join("target.csv");
+    std::fs::write(&target, "kept\n").unwrap();
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let pipe = d.join("pipe.csv");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&pipe)
+            .status()
+            .unwrap()
+            .success()
+    );
+    for out in [&link, &pipe] {
+        refused(
+            &[os("synthetic-shells"), os("--out"), out.as_os_str()],
+            &[out.to_str().unwrap(), "not a regular file"],
+        );
+    }
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "kept\n");
+    assert!(
+        std::fs::symlink_metadata(&pipe)
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
+}
+
+/// A native conf whose sector stands at 1e300 m (far from every place of its tube) is refused naming
+/// the line, not a panic.
+#[test]
+fn a_native_sector_far_from_its_tube_is_refused_naming_its_line() {
+    let d = scratch("rockable-far");
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/rockable/urc12-interface");
+    for f in ["shapes.shp", "drivingSystem.txt"] {
+        std::fs::copy(case.join(f), d.join(f)).unwrap();
+    }
+    let input = std::fs::read_to_string(case.join("input.txt")).unwrap();
+    let mut edited = false;
+    let lines: Vec<String> = input
+        .lines()
+        .map(|l| {
+            let mut words: Vec<&str> = l.split_whitespace().collect();
+            if !edited && words.first() == Some(&"Sector12") {
+                edited = true;
+                words[4] = "1e300";
+                return words.join(" ");
+            }
+            l.to_string()
+        })
+        .collect();
+    assert!(edited);
+    let conf = d.join("input.txt");
+    std::fs::write(&conf, lines.join("\n") + "\n").unwrap();
+    refused(
+        &[
+            os("import-rockable"),
+            conf.as_os_str(),
+            os("--out"),
+            d.join("s.json").as_os_str(),
+        ],
+        &["input.txt:", "cluster 0"],
+    );
 }

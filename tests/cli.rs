@@ -113,12 +113,22 @@ fn shipped_configs_parse_and_validate() {
 
 #[test]
 fn default_urc_run_writes_the_documented_outputs() {
-    let dir = scratch("default");
-    let out = bin()
-        .args(["urc", "--out", dir.to_str().unwrap()])
-        .output()
-        .unwrap();
+    // In a directory whose name is not UTF-8: its run record holds it, lossily.
+    let dir = scratch("default").join(<OsStr as std::os::unix::ffi::OsStrExt>::from_bytes(
+        b"out-\xff",
+    ));
+    let out = bin().arg("urc").arg("--out").arg(&dir).output().unwrap();
     assert_success(&out);
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert!(
+        record["arguments"][3]
+            .as_str()
+            .unwrap()
+            .ends_with("out-\u{fffd}"),
+        "{}",
+        record["arguments"]
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("peak force"), "{stdout}");
     let csv = std::fs::read_to_string(dir.join("urc.csv")).unwrap();

@@ -98,6 +98,8 @@ pub fn main(args: &BatchArgs) -> Result<(), String> {
         }
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let jobs = args.jobs.unwrap_or((cores / plan.threads_per_run).max(1));
+        // Each job is a process on this machine.
+        crate::machine::check_thread_count("--jobs", jobs)?;
         let runner = Runner {
             plan: &plan,
             exe,

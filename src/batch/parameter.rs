@@ -23,6 +23,9 @@ pub struct ParameterSpec {
     pub range: Option<Range>,
 }
 
+/// The most values a range gives: each is at least one run.
+pub const MAX_RANGE_COUNT: usize = 100_000;
+
 /// `range = { from, to, count }`: `count` evenly spaced numbers from `from` to `to`, both included.
 /// Integers when `from` and `to` are TOML integers (then the spacing must be a whole number).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -61,6 +64,12 @@ impl Range {
         use toml::Value::{Float, Integer};
         if self.count == 0 {
             return Err("count = 0 gives no value: count must be >= 1".into());
+        }
+        if self.count > MAX_RANGE_COUNT {
+            return Err(format!(
+                "count = {} is more than {MAX_RANGE_COUNT} values: a sweep that large is a typo (each value is a run)",
+                self.count
+            ));
         }
         let steps = self.count as i64 - 1;
         match (&self.from, &self.to) {

@@ -73,6 +73,9 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
     if threads.contains(&0) {
         return Err("--thread-counts: a thread count must be >= 1".into());
     }
+    for &n in &threads {
+        crate::machine::check_thread_count("--thread-counts", n)?;
+    }
     let report = if states.is_empty() {
         bench::run(&bench::BenchOptions {
             scenes,

@@ -106,21 +106,12 @@ enum Command {
     Breakage(breakage::BreakageArgs),
 }
 
-/// More worker threads than this per core only slow a run down (and thousands exhaust the machine).
-const MAX_THREADS_PER_CORE: usize = 4;
-
 /// Runs the CLI; returns the one-line error to print on failure (for a command line clap refuses, the
 /// line and clap's usage line).
 pub fn run() -> Result<(), String> {
     let cli = Cli::try_parse().map_err(clap_error)?;
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if cli.threads > MAX_THREADS_PER_CORE * cores {
-        return Err(format!(
-            "--threads {} is more than {MAX_THREADS_PER_CORE} per core of the {cores} cores available: use at most {} (0 = all cores)",
-            cli.threads,
-            MAX_THREADS_PER_CORE * cores
-        ));
-    }
+    crate::machine::check_thread_count("--threads", cli.threads)
+        .map_err(|e| e + " (0 = all cores)")?;
     // The command runs inside the pool, on one of its workers: a parallel loop called from outside a
     // pool hands its work to the pool and sleeps until it is done, two thread switches per loop and
     // several loops per step (12 % of a 1-thread oedometer run went to the kernel's scheduler).

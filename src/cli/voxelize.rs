@@ -22,7 +22,9 @@ pub fn run(args: VoxelizeArgs) -> Result<(), String> {
         }
     };
     if args.dent_radius.is_some() && args.dents == 0 {
-        return Err("--dent-radius is given without --dents: no dent would be made (give --dents N)".into());
+        return Err(
+            "--dent-radius is given without --dents: no dent would be made (give --dents N)".into(),
+        );
     }
     let truth_path = args
         .truth

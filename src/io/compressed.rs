@@ -95,7 +95,10 @@ fn checked_frame(bytes: &[u8]) -> Result<&[u8], String> {
 /// wrote it), or, when it does not start as a zstd frame does and is not named `.zst`, the same value
 /// as JSON (the form earlier versions wrote). The error says what failed.
 pub fn read_compressed_or_json<T: DeserializeOwned>(path: &Path) -> Result<T, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read it: {e}"))?;
+    let mut bytes = Vec::new();
+    super::open_input(path)
+        .and_then(|mut f| f.read_to_end(&mut bytes))
+        .map_err(|e| format!("cannot read it: {e}"))?;
     if bytes.starts_with(&ZSTD_MAGIC) {
         let mut z =
             zstd::Decoder::with_buffer(checked_frame(&bytes)?).map_err(|e| format!("zstd: {e}"))?;

@@ -105,6 +105,7 @@ pub struct CsvSeries {
 impl CsvSeries {
     /// Creates (truncates) `path` and writes the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self, OutputError> {
+        only_a_file(path).map_err(wrap(path))?;
         let file = File::create(path).map_err(wrap(path))?;
         let mut writer = csv::Writer::from_writer(BufWriter::new(file));
         writer.write_record(header).map_err(|e| OutputError {
@@ -154,12 +155,25 @@ pub fn write_text_atomic(path: &Path, text: &str) -> Result<(), OutputError> {
     })
 }
 
+/// Refuses an output path that exists and is not a regular file: a rename over a device, a pipe or a
+/// symbolic link would replace it (as root, /dev/null), and a pipe would block the run.
+fn only_a_file(path: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(meta) if !meta.is_file() => Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a directory, a device, a pipe or a symbolic link): writing would replace it; give the path of a file",
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Writes `path` through `PATH.tmp` and a rename, so that `path` is always whole. On failure (a full
 /// disk) the temporary file is removed and the error names `path`, the file that could not be written.
 fn write_atomic(
     path: &Path,
     write: impl FnOnce(File) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
+    only_a_file(path).map_err(|e| OutputError::new(path, e))?;
     let mut name = path.file_name().unwrap_or_default().to_os_string();
     name.push(".tmp");
     let tmp = path.with_file_name(name);

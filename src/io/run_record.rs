@@ -113,7 +113,10 @@ impl RunClock {
         collect_seeds(&config, "", &mut seeds);
         let record = RunRecord {
             command: command.into(),
-            arguments: std::env::args().collect(),
+            // Lossy: a path that is not UTF-8 is recorded with U+FFFD, not a panic at the end of the run.
+            arguments: std::env::args_os()
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect(),
             program_version: program_version(),
             machine_cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             threads: rayon::current_num_threads(),

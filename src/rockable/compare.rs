@@ -277,7 +277,7 @@ fn track_file(dir: &Path, body: usize) -> Result<PathBuf, RockableError> {
 pub fn read_theirs(dir: &Path) -> Result<(Curve, PathBuf, (f64, f64)), RockableError> {
     let (body, axis, sign) = driven_axis(dir)?;
     let path = track_file(dir, body)?;
-    let text = std::fs::read_to_string(&path).map_err(|e| RockableError {
+    let text = crate::io::read_input_text(&path).map_err(|e| RockableError {
         path: path.clone(),
         line: None,
         message: format!("cannot read: {e}"),

@@ -487,7 +487,7 @@ fn track_files(dir: &Path) -> Result<Vec<(usize, PathBuf)>, String> {
 /// A TrackBody file: (time s, z m, force z N) per record.
 fn read_track(path: &Path) -> Result<Vec<(f64, f64, f64)>, String> {
     let text =
-        std::fs::read_to_string(path).map_err(|e| io_err(path, format!("cannot read: {e}")))?;
+        crate::io::read_input_text(path).map_err(|e| io_err(path, format!("cannot read: {e}")))?;
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate() {
         if line.trim().is_empty() {

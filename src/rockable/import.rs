@@ -991,8 +991,12 @@ fn assign_tube(
                         (usize::MAX, f64::INFINITY),
                         |a, b| if b.1 < a.1 { b } else { a },
                     );
+                // A sector far from every placement (a coordinate of 1e300, a NaN) leaves no slot.
+                if slot == usize::MAX || !(d <= reach) {
+                    continue 'anchor;
+                }
                 let turn = (rot * placements[slot].orientation).dot(q).abs();
-                if d > reach || turn < max_turn_cos || slots[slot] != usize::MAX {
+                if turn < max_turn_cos || slots[slot] != usize::MAX {
                     continue 'anchor;
                 }
                 slots[slot] = k;

@@ -150,9 +150,8 @@ impl Default for ImportConfig {
 impl ImportConfig {
     /// Checks every value; one line naming the key. Returns the engine parameters of the settling.
     pub fn validate(&self) -> Result<crate::engine::EngineParams, String> {
-        let mut params =
-            Model::new(&self.tube, &self.links, &self.contact, &self.engine)
-                .engine_params_for_tube_bodies()?;
+        let mut params = Model::new(&self.tube, &self.links, &self.contact, &self.engine)
+            .engine_params_for_tube_bodies()?;
         // A cell is at most MAX_CELL_DIAMETER across, and stands within that of the origin.
         let within = (-MAX_CELL_DIAMETER, MAX_CELL_DIAMETER);
         if let Some(d) = self.cell.diameter {

@@ -102,8 +102,12 @@ pub fn read_raw(path: &Path) -> Result<BinaryVolume, String> {
     };
     crate::config::voxel_size("header field voxel_size_m", h.voxel_size_m).map_err(bad)?;
     let voxels = BinaryVolume::voxel_count(h.dims).map_err(bad)?;
-    let mut binarizer =
-        Binarizer::new(h.threshold, 8 * bytes_per_voxel as u32, "header field threshold").map_err(bad)?;
+    let mut binarizer = Binarizer::new(
+        h.threshold,
+        8 * bytes_per_voxel as u32,
+        "header field threshold",
+    )
+    .map_err(bad)?;
     let data_path = raw_data_path(path);
     let bad_data = |msg: String| format!("volume data {}: {msg}", data_path.display());
     let file = crate::io::open_input(&data_path)

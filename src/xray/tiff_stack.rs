@@ -108,7 +108,8 @@ fn parse_description(text: &str) -> Option<(f64, DVec3)> {
 /// the fix.
 pub fn read_tiff(path: &Path, opts: &TiffReadOptions) -> Result<BinaryVolume, String> {
     let bad = |msg: String| format!("TIFF {}: {msg}", path.display());
-    let file = crate::io::open_input(path).map_err(|e| format!("cannot read TIFF {}: {e}", path.display()))?;
+    let file = crate::io::open_input(path)
+        .map_err(|e| format!("cannot read TIFF {}: {e}", path.display()))?;
     let mut reader = BufReader::new(file);
     let truncated = |k: usize, e: tiff::TiffError| {
         bad(format!(
@@ -165,7 +166,8 @@ pub fn read_tiff(path: &Path, opts: &TiffReadOptions) -> Result<BinaryVolume, St
     crate::config::voxel_size(source, voxel_size).map_err(bad)?;
     let dims = [first.0 as usize, first.1 as usize, nz];
     let mut volume = BinaryVolume::new(dims, voxel_size, origin).map_err(bad)?;
-    let mut binarizer = Binarizer::new(opts.threshold, u32::from(first.2), "--threshold").map_err(bad)?;
+    let mut binarizer =
+        Binarizer::new(opts.threshold, u32::from(first.2), "--threshold").map_err(bad)?;
     reader
         .seek(SeekFrom::Start(0))
         .map_err(|e| bad(e.to_string()))?;

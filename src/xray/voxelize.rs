@@ -17,11 +17,11 @@
 
 use super::BinaryVolume;
 use crate::config::shown;
-use crate::model::walls::MAX_CELL_DIAMETER;
 use crate::engine::state::BodyState;
 use crate::geometry::{Face, SpheroPolyhedron};
 use crate::io::Sample;
 use crate::math::{DMat3, DVec3};
+use crate::model::walls::MAX_CELL_DIAMETER;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -179,7 +179,9 @@ impl VoxelizeOptions {
             "dents",
         )?;
         if im.dents > 0
-            && !(im.dent_radius.is_finite() && im.dent_radius > 0.0 && im.dent_radius <= tube_radius)
+            && !(im.dent_radius.is_finite()
+                && im.dent_radius > 0.0
+                && im.dent_radius <= tube_radius)
         {
             return Err(format!(
                 "--dent-radius {} must be a positive size in m, at most the shells' outer radius {} m (a larger dent removes the shell)",
@@ -187,7 +189,8 @@ impl VoxelizeOptions {
                 shown(tube_radius)
             ));
         }
-        if !(im.thickness_sd.is_finite() && (0.0..=MAX_THICKNESS_VARIATION).contains(&im.thickness_sd))
+        if !(im.thickness_sd.is_finite()
+            && (0.0..=MAX_THICKNESS_VARIATION).contains(&im.thickness_sd))
         {
             return Err(format!(
                 "--thickness-variation {} must be a relative deviation from 0 to {MAX_THICKNESS_VARIATION}",
