@@ -6,6 +6,22 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // A stdout that cannot be written (a full disk, /dev/full) makes `println!` panic: end with one
+    // line and status 1 instead of a backtrace. Every other panic keeps the default report.
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") {
+            eprintln!("error: {msg}: give a standard output that can be written");
+            std::process::exit(1);
+        }
+        report(info);
+    }));
     if let Err(msg) = shellcrush::cli::run() {
         eprintln!("error: {msg}");
         std::process::exit(1);

@@ -266,10 +266,7 @@ fn bad_samples_are_refused_naming_the_file_and_record() {
             ],
             &n,
         );
-        assert!(
-            !out.join("oedometer.csv").exists(),
-            "{name}: nothing written"
-        );
+        assert!(!out.exists(), "{name}: an output directory");
         // The same file is refused the same way by every command that reads samples.
         refused(
             &[

@@ -222,6 +222,21 @@ fn bench_prints_its_performance_lines_and_json() {
 }
 
 /// A reader that goes away (`shellcrush urc | head -1`) ends the program quietly, without a panic.
+/// A stdout on a full disk ends the run with one line and status 1, not a panic's backtrace.
+#[test]
+fn a_full_stdout_is_one_line_not_a_panic() {
+    let dir = scratch("full");
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let out = bin()
+        .args(["--quiet", "urc", "--out"])
+        .arg(dir.join("out"))
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_one_line_error(&out, &["stdout", "No space left"]);
+}
+
 #[test]
 fn a_closed_stdout_ends_the_run_without_a_panic() {
     use std::io::{BufRead, BufReader};

@@ -50,12 +50,13 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
             .engine_params_for_tube_bodies()
             .map_err(|e| in_config(&config, e))?;
     }
+    // A given sample is read (and refused) before the output directory is made.
+    let given = sample.as_deref().map(Sample::read).transpose()?;
     check_run_dir(&out, "oedometer")?;
     let sample_file = sample
         .clone()
         .unwrap_or_else(|| out.join("deposit").join("sample.json"));
-    let Some(sample) = oedometer_sample(sample.as_deref(), &out, &deposit_cfg, &mut opts, clock)?
-    else {
+    let Some(sample) = oedometer_sample(given, &out, &deposit_cfg, &mut opts, clock)? else {
         deposit_stopped("oedometer", &out.join("deposit"));
         return Ok(());
     };
@@ -137,13 +138,13 @@ fn print_summary(s: &oedometer::OedometerSummary, out: &std::path::Path) {
     }
 }
 
-/// The sample `oedometer` compresses: the file of `--sample`, or without it the built-in deposit
+/// The sample `oedometer` compresses: the one read from `--sample`, or without it the built-in deposit
 /// (`deposit_cfg`) made in, continued in or read from OUT/deposit, its run.json written there. None
 /// when that deposit stopped before its end (its checkpoint written: `--resume` continues it). On
 /// return `opts.resume` says whether the compression itself resumes: not when it starts from a
 /// deposit finished in this invocation or finished before its first checkpoint.
 fn oedometer_sample(
-    sample: Option<&std::path::Path>,
+    sample: Option<Sample>,
     out: &std::path::Path,
     deposit_cfg: &deposit::DepositConfig,
     opts: &mut RunOptions,
@@ -152,7 +153,7 @@ fn oedometer_sample(
     let resume_asked = opts.resume;
     let deposit_dir = out.join("deposit");
     Ok(Some(match sample {
-        Some(path) => Sample::read(path)?,
+        Some(sample) => sample,
         None if resume_asked && deposit_dir.join("sample.json").exists() => {
             // Killed after the deposit, before the compression's first checkpoint: the
             // compression starts again from step 0, which is where it would resume.

@@ -129,7 +129,11 @@ impl Sample {
             .map_err(|e| format!("cannot read sample {}: {e}", path.display()))?;
         let bad = |msg: String| format!("sample {}: {msg}", path.display());
         let header: Header = serde_json::from_str(&text).map_err(|e| {
-            bad(format!("not a complete sample file ({e}); it may be truncated: write it again with `shellcrush deposit`"))
+            bad(if e.is_eof() {
+                format!("not a complete sample file ({e}); it is truncated: write it again with `shellcrush deposit`")
+            } else {
+                format!("not a sample file ({e}): it is not the JSON a sample is (a NaN, a byte-order mark, a wrong type?)")
+            })
         })?;
         if header.format.as_deref() != Some(SAMPLE_FORMAT) {
             return Err(bad(format!(
@@ -142,8 +146,8 @@ impl Sample {
             .is_some_and(|v| (OLDEST_SAMPLE_VERSION..=SAMPLE_VERSION).contains(&v))
         {
             return Err(bad(format!(
-                "version {:?} is not supported by this program (versions {OLDEST_SAMPLE_VERSION} to {SAMPLE_VERSION}); make the sample again with this version",
-                header.version
+                "version {} is not supported by this program (versions {OLDEST_SAMPLE_VERSION} to {SAMPLE_VERSION}); make the sample again with this version",
+                header.version.map_or("(none)".into(), |v| v.to_string())
             )));
         }
         let sample: Sample = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;

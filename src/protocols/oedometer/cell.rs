@@ -39,7 +39,7 @@ pub fn build_cell(cfg: &OedometerConfig, sample: &Sample) -> Result<CellSetup, R
     let model = cfg.model(sample);
     let params = model.engine_params().map_err(RunError::Config)?;
     let mut strengths = model.strength_model().map_err(RunError::Config)?;
-    let cell = sample.cell().map_err(RunError::Config)?;
+    let cell = sample.cell().map_err(RunError::Sample)?;
     sample.require_interface_state().map_err(RunError::Sample)?;
     let packing = scene_from_state(&sample.tube, sample.n_tubes, &sample.state, &mut strengths)?;
     let layout: TubeLayout = packing.layout;

@@ -221,7 +221,7 @@ impl<'a> Test<'a> {
             e0,
             tube_scale,
         } = build_cell(cfg, sample)?;
-        let cell = sample.cell().map_err(RunError::Config)?;
+        let cell = sample.cell().map_err(RunError::Sample)?;
         let o = &cfg.oedometer;
         ensure_dir(out)?;
         let csv_path = out.join("oedometer.csv");
