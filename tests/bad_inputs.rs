@@ -1067,6 +1067,16 @@ fn bad_files_of_the_other_parsers_are_refused() {
         ("0,0.1,0.2,0.05,0,0,1,0.1,-3\n", &["n_zoi"][..]),
         ("0,100.0,200.0,50.0,0,0,1,0.1,3\n", &["x_m", "metres"][..]),
         ("0,1e308,0.2,0.05,0,0,1,0.1,3\n", &["x_m", "metres"][..]),
+        // A row longer than the header, a negative id, an id given twice (named on its second line).
+        (
+            "0,0,0,0.05,0,0,1,0.1,3,7,8\n",
+            &["11 values, the header 9"][..],
+        ),
+        ("-1,0,0,0.05,0,0,1,0.1,3\n", &["'-1' is not an id"][..]),
+        (
+            "0,0,0,0.05,0,0,1,0.1,3\n0,0.1,0,0.05,0,0,1,0.1,3\n",
+            &["shell 0 is given twice (lines 2 and 3)"][..],
+        ),
     ] {
         std::fs::write(
             &det,
@@ -1074,7 +1084,7 @@ fn bad_files_of_the_other_parsers_are_refused() {
         )
         .unwrap();
         let mut n = needles.to_vec();
-        n.push("detections.csv:2");
+        n.push("detections.csv:");
         refused(
             &[
                 os("import-shells"),
@@ -1230,6 +1240,14 @@ fn bad_numeric_flags_are_refused_naming_the_flag() {
             &["--stop-after-minutes"],
         ),
         (&["predict", "--e0", "nan"], &["--e0"]),
+        (
+            &["predict", "--e0", "3.8", "--max-strain", "5"],
+            &["--max-strain 5", "ln(1 + e0)"],
+        ),
+        (
+            &["predict", "--e0", "0.5"],
+            &["--tube-void-ratio", "below --e0 0.5"],
+        ),
         (
             &[
                 "voxelize",

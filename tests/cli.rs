@@ -226,7 +226,10 @@ fn bench_prints_its_performance_lines_and_json() {
 #[test]
 fn a_full_stdout_is_one_line_not_a_panic() {
     let dir = scratch("full");
-    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
     let out = bin()
         .args(["--quiet", "urc", "--out"])
         .arg(dir.join("out"))

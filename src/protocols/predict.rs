@@ -102,6 +102,22 @@ pub fn run(
             "predict: --e0, --tube-void-ratio, --slope and --max-strain must be positive".into(),
         );
     }
+    // At b = 0, e* = (e0 - E0) / (1 + E0): the tubes' hollows are part of the sample's voids, E0 < e0.
+    if big_e0 >= e0 {
+        return Err(format!(
+            "predict: --tube-void-ratio {} must be below --e0 {}: a packing's voids include its tubes' hollows",
+            crate::config::shown(big_e0),
+            crate::config::shown(e0)
+        ));
+    }
+    // e = (1 + e0) exp(-strain) - 1 reaches 0 at strain ln(1 + e0): no void is left beyond.
+    let no_void = e0.ln_1p();
+    if max_strain >= no_void {
+        return Err(format!(
+            "predict: --max-strain {} is at or beyond ln(1 + e0) = {no_void:.4}, where no void is left: give less",
+            crate::config::shown(max_strain)
+        ));
+    }
     let n = 140;
     let prediction: Vec<PredictionRow> = (0..=n)
         .map(|k| {

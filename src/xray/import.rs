@@ -212,8 +212,10 @@ pub fn tube_spin(q: DQuat) -> f64 {
 
 /// Reads a detections CSV; errors are one line naming the file, line and column.
 pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
-    let text = crate::io::read_input_text(path)
+    let read = crate::io::read_input_text(path)
         .map_err(|e| format!("cannot read detections {}: {e}", path.display()))?;
+    // A spreadsheet's byte-order mark is no part of the first column's name.
+    let text = read.strip_prefix('\u{feff}').unwrap_or(&read);
     let file = path.display();
     let mut lines = text
         .lines()
@@ -250,8 +252,17 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
         .filter_map(|n| find(n).map(|c| (*n, c)))
         .collect();
     let mut out = Vec::new();
+    let mut first_line_of = std::collections::HashMap::new();
     for (line, row) in lines {
         let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        // A longer row is as misaligned as a shorter one (a stray comma, a shifted column).
+        if cells.len() > names.len() {
+            return Err(format!(
+                "{file}:{line}: the row has {} values, the header {}: one value per column",
+                cells.len(),
+                names.len()
+            ));
+        }
         let cell = |name: &str, c: usize| {
             cells.get(c).copied().ok_or_else(|| {
                 format!(
@@ -272,9 +283,14 @@ pub fn read_detections(path: &Path) -> Result<Vec<Detection>, String> {
         };
         let id_name = names[id_col];
         let s = cell(id_name, id_col)?;
-        let id: i64 = s.parse().map_err(|_| {
-            format!("{file}:{line}: column '{id_name}': '{s}' is not an integer id")
+        let id: i64 = s.parse().ok().filter(|id| *id >= 0).ok_or_else(|| {
+            format!("{file}:{line}: column '{id_name}': '{s}' is not an id (an integer >= 0)")
         })?;
+        if let Some(first) = first_line_of.insert(id, line) {
+            return Err(format!(
+                "{file}:{line}: column '{id_name}': shell {id} is given twice (lines {first} and {line})"
+            ));
+        }
         let v: Vec<f64> = value_cols
             .iter()
             .map(|&(n, c)| number(n, c))
