@@ -585,6 +585,34 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
         "[engine]\ndt = 1e-3\n",
         &["engine.dt", "critical"],
     ),
+    // A deposit falling up or sideways, shaken at 1e300 m/s, in Rapier steps of 1e300 s, with a gap
+    // wider than its cell.
+    (
+        "deposit",
+        "[engine]\ngravity = [0.0, 0.0, 9.81]\n",
+        &["engine.gravity", "along -z"],
+    ),
+    (
+        "deposit",
+        "[engine]\ngravity = [9.81, 0.0, 0.0]\n",
+        &["engine.gravity", "along -z"],
+    ),
+    (
+        "deposit",
+        "[packing]\nshaking_speed = 1e300\n",
+        &["packing.shaking_speed", "1e300"],
+    ),
+    (
+        "deposit",
+        "[deposit]\nrapier_dt = 1e300\n",
+        &["deposit.rapier_dt", "1e300"],
+    ),
+    (
+        "deposit",
+        "[deposit]\nrapier_damping = 1e300\n",
+        &["deposit.rapier_damping", "1e300"],
+    ),
+    ("deposit", "[cell]\ngap = 1e300\n", &["cell.gap = 1e300"]),
     (
         "oedometer",
         "[engine]\ndt = 1e-3\n",

@@ -20,8 +20,8 @@ use super::{RunEnd, RunError, RunOptions};
 use crate::analysis::orientation::{OrientationStats, abs_cos_pdf, orientation_stats};
 use crate::analysis::packing::{PackingState, TubeLayout, intact_tube_axes, measure};
 use crate::config::{
-    ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, non_negative,
-    positive,
+    ContactsConfig, EngineConfig, LinkConfig, Model, PACKING_CUNDALL_DAMPING, in_range,
+    non_negative, positive, positive_in_range,
 };
 use crate::engine::{Engine, EngineParams};
 use crate::geometry::TubeGeometry;
@@ -106,6 +106,14 @@ impl Default for PackingConfig {
 
 pub use crate::model::walls::MAX_CELL_DIAMETER;
 
+/// The longest settling a deposit or an import is given (DEM or Rapier), s of simulated time: the
+/// paper's 2,000 tubes come to rest in about one second.
+pub const MAX_SETTLE_TIME: f64 = 1e3;
+/// The largest Rapier step, s: a tube falls through its own wall (2.4 mm) in one step beyond a few ms.
+pub const MAX_RAPIER_DT: f64 = 0.01;
+/// The strongest Rapier damping rate, 1/s: beyond, the tubes hang in the air instead of falling.
+pub const MAX_RAPIER_DAMPING: f64 = 1e4;
+
 /// Which engine makes the fall.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -150,19 +158,35 @@ impl DepositParams {
     /// import).
     pub fn validate(&self, section: &str) -> Result<(), String> {
         let key = |name: &str| format!("{section}.{name}");
-        positive(&key("max_time"), self.max_time, "s")?;
+        positive_in_range(&key("max_time"), self.max_time, (0.0, MAX_SETTLE_TIME), "s")?;
         positive(&key("kinetic_energy_ratio"), self.kinetic_energy_ratio, "-")?;
         positive(
             &key("unbalanced_force_ratio"),
             self.unbalanced_force_ratio,
             "-",
         )?;
-        positive(&key("check_every"), self.check_every, "s")?;
-        positive(&key("rapier_dt"), self.rapier_dt, "s")?;
-        positive(&key("rapier_max_time"), self.rapier_max_time, "s")?;
+        positive_in_range(
+            &key("check_every"),
+            self.check_every,
+            (0.0, self.max_time),
+            "s",
+        )?;
+        positive_in_range(&key("rapier_dt"), self.rapier_dt, (0.0, MAX_RAPIER_DT), "s")?;
+        positive_in_range(
+            &key("rapier_max_time"),
+            self.rapier_max_time,
+            (0.0, MAX_SETTLE_TIME),
+            "s",
+        )?;
         positive(&key("rapier_rest_speed"), self.rapier_rest_speed, "m/s")?;
         non_negative(&key("rapier_rest_time"), self.rapier_rest_time, "s")?;
-        non_negative(&key("rapier_damping"), self.rapier_damping, "1/s")
+        non_negative(&key("rapier_damping"), self.rapier_damping, "1/s")?;
+        in_range(
+            &key("rapier_damping"),
+            self.rapier_damping,
+            (0.0, MAX_RAPIER_DAMPING),
+            "1/s",
+        )
     }
 }
 
@@ -239,6 +263,13 @@ impl DepositConfig {
             ));
         }
         non_negative("cell.gap", self.cell.gap, "m")?;
+        if self.cell.gap >= self.cell.diameter / 2.0 {
+            return Err(format!(
+                "cell.gap = {} m leaves no room in a cell of diameter {} m: the gap is between the grid's spheres and the wall",
+                crate::config::shown(self.cell.gap),
+                crate::config::shown(self.cell.diameter)
+            ));
+        }
         if self.packing.tubes == 0 {
             return Err("packing.tubes must be >= 1".into());
         }
@@ -263,9 +294,22 @@ impl DepositConfig {
             ));
         }
         non_negative("packing.shaking_speed", p.shaking_speed, "m/s")?;
+        in_range(
+            "packing.shaking_speed",
+            p.shaking_speed,
+            (0.0, crate::config::MAX_PLATE_VELOCITY),
+            "m/s",
+        )?;
         self.deposit.validate("deposit")?;
         if !(params.gravity.length() > 0.0) {
             return Err("engine.gravity must not be zero for a deposit".into());
+        }
+        // The cell stands on its floor at z = 0, open (or lidded) at the top.
+        if !(params.gravity.z < 0.0 && params.gravity.x == 0.0 && params.gravity.y == 0.0) {
+            return Err(format!(
+                "engine.gravity = {:?} m/s^2 must point down, along -z, for a deposit (the cell's floor is at z = 0): e.g. [0.0, 0.0, -9.81]",
+                params.gravity.to_array()
+            ));
         }
         // The grid of the first poses fits the cell (it costs microseconds; a cell too small is
         // refused before the output directory is made).
