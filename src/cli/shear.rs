@@ -22,6 +22,11 @@ pub fn run(args: ShearArgs, progress: bool, clock: &RunClock) -> Result<(), Stri
     let ShearArgs { config, out } = args;
     let cfg: shear::ShearConfig = load(config.as_deref()).map_err(|e| e.to_string())?;
     cfg.validate().map_err(|e| in_config(&config, e))?;
+    // The shell is made from [tube]: a fixed dt above its sectors' critical step is refused before
+    // the output directory is made.
+    cfg.model()
+        .engine_params_for_tube_bodies()
+        .map_err(|e| in_config(&config, e))?;
     check_run_dir(&out, "shear")?;
     let s = shear::run(&cfg, Some(&out), progress).map_err(|e| run_error(&config, e));
     let steps = s.as_ref().map(|s| Some(s.steps)).map_err(String::clone);

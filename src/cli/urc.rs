@@ -34,6 +34,13 @@ pub fn run(args: UrcArgs, progress: bool, clock: &RunClock) -> Result<(), String
     cfg.validate().map_err(|e| in_config(&config, e))?;
     let sample_file = sample;
     let sample = sample_file.as_deref().map(Sample::read).transpose()?;
+    if sample.is_none() {
+        // The shell is made from [tube]: a fixed dt above its sectors' critical step is refused
+        // before the output directory is made (a sample's own sectors are checked by the engine).
+        cfg.model()
+            .engine_params_for_tube_bodies()
+            .map_err(|e| in_config(&config, e))?;
+    }
     check_run_dir(&out, "urc")?;
     let s = urc::run(&cfg, sample.as_ref(), Some(&out), progress).map_err(|e| match &sample_file {
         Some(p) => run_error_on(&config, p, e),

@@ -440,9 +440,6 @@ impl TestControl {
 /// Checks a single-shell test's config before any work: the model's laws and strengths, and the
 /// stopping and output settings of its `section`.
 pub fn validate_test(model: &Model, control: &TestControl, section: &str) -> Result<(), String> {
-    // The shell's bodies are the tube's sectors: a fixed dt is checked against them now, before the
-    // output directory is made.
-    model.engine_params_for_tube_bodies()?;
     model.validate()?;
     control.validate(section).map_err(|e| e.to_string())
 }

@@ -165,6 +165,12 @@ impl ImportConfig {
             in_range("cell.bottom", b, within, "m")?;
         }
         non_negative("cell.gap", self.cell.gap, "m")?;
+        in_range(
+            "cell.gap",
+            self.cell.gap,
+            (0.0, MAX_CELL_DIAMETER / 2.0),
+            "m",
+        )?;
         positive("import.max_overlap", self.import.max_overlap, "m")?;
         positive(
             "import.gross_overlap_fraction",
