@@ -299,15 +299,7 @@ pub fn in_range(name: &str, v: f64, range: (f64, f64), unit: &str) -> Result<(),
     })
 }
 
-/// A number as the docs write it, for messages: 0.1, 10, 1e12, 1e-6, 1e308 (not its 309 digits;
-/// NaN and infinities as Rust prints them).
-pub fn shown(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-3..1e4).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+pub use crate::math::shown;
 
 /// Requires a voxel side (flag or field `name`) within [`ranges::VOXEL_SIZE`].
 pub fn voxel_size(name: &str, v: f64) -> Result<(), String> {

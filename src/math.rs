@@ -80,6 +80,16 @@ pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
     (vals, DMat3::from_cols(c0, c1, c2))
 }
 
+/// A number as the docs write it, for messages: 0.1, 10, 1e12, 1e-6, 1e308 (not its 309 digits;
+/// NaN and infinities as Rust prints them).
+pub fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e4).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

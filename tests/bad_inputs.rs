@@ -1142,7 +1142,10 @@ fn bad_files_of_the_other_parsers_are_refused() {
             &["import-cell.toml", "cell.centre[0]"][..],
         ),
         ("bottom = nan", &["import-cell.toml", "cell.bottom"][..]),
-        ("gap = 1e300", &["import-cell.toml", "cell.gap", "1e300"][..]),
+        (
+            "gap = 1e300",
+            &["import-cell.toml", "cell.gap", "1e300"][..],
+        ),
         ("diameter = 0.1", &["cell.diameter", "detections.csv:2"][..]),
         ("bottom = 0.2", &["cell.bottom", "detections.csv:2"][..]),
     ] {

@@ -136,8 +136,8 @@ impl EngineState {
         {
             return Err(format!(
                 "interface {k}: broken_at = {} s lies outside 0 to the state's time {} s",
-                crate::config::shown(self.broken_at[k].unwrap_or_default()),
-                crate::config::shown(self.time)
+                crate::math::shown(self.broken_at[k].unwrap_or_default()),
+                crate::math::shown(self.time)
             ));
         }
         if let Some(k) = self.links.iter().position(|l| {

@@ -84,7 +84,7 @@ pub fn shell_length(name: &str, v: f64) -> Result<(), String> {
     }
     Err(format!(
         "{name} = {} m is outside [{MIN_LENGTH:e}, {MAX_LENGTH}] m: lengths are in metres (17 mm is 0.017)",
-        crate::config::shown(v)
+        crate::math::shown(v)
     ))
 }
 
@@ -125,7 +125,7 @@ impl TubeGeometry {
                 return Err(format!(
                     "{} = {} must be a positive number",
                     f(name),
-                    crate::config::shown(v)
+                    crate::math::shown(v)
                 ));
             }
         }

@@ -10,10 +10,10 @@
 //! exactly, so a sample written and read is bit-identical. Lengths m, velocities m/s, forces N.
 
 use super::{OutputError, write_json_atomic};
-use crate::config::shown;
 use crate::engine::EngineState;
 use crate::geometry::overlap::{check_tubes_apart, check_tubes_whole};
 use crate::geometry::{SpheroPolyhedron, TubeGeometry};
+use crate::math::shown;
 use crate::math::{DQuat, DVec3};
 use crate::model::walls::{MAX_CELL_DIAMETER, Wall};
 use crate::scene::Scene;

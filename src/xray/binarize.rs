@@ -22,7 +22,7 @@ impl Binarizer {
         {
             return Err(format!(
                 "{source} {} must be a grey value from 1 to {largest} (the image's {bits}-bit values): outside, every voxel is solid or none is",
-                crate::config::shown(t)
+                crate::math::shown(t)
             ));
         }
         Ok(Self {

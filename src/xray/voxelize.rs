@@ -16,10 +16,10 @@
 //! 5. salt-and-pepper noise: every voxel flipped with probability p.
 
 use super::BinaryVolume;
-use crate::config::shown;
 use crate::engine::state::BodyState;
 use crate::geometry::{Face, SpheroPolyhedron};
 use crate::io::Sample;
+use crate::math::shown;
 use crate::math::{DMat3, DVec3};
 use crate::model::walls::MAX_CELL_DIAMETER;
 use rand::rngs::StdRng;
