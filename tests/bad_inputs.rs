@@ -850,6 +850,11 @@ const CONFIGS: &[(&str, &str, &[&str])] = &[
     ),
     (
         "oedometer",
+        "[oedometer]\nstress_levels = [1e5, 1e5]\n",
+        &["oedometer.stress_levels", "increasing order"],
+    ),
+    (
+        "oedometer",
         "[oedometer]\ncontrol = \"inertial\"\ninertial_target = 100.0\n",
         &["oedometer.inertial_target", "[1e-9, 1]"],
     ),
@@ -1025,6 +1030,11 @@ fn bad_sweeps_are_refused_before_the_first_run() {
         (
             "command = \"oedometer\"\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0]\n",
             &["sample"],
+        ),
+        // More threads per run than the machine takes, checked before any run starts.
+        (
+            "command = \"urc\"\nthreads_per_run = 100000\n[[parameter]]\nkey = \"links.q\"\nvalues = [2.0]\n",
+            &["threads_per_run 100000", "per core"],
         ),
         // A count that would allocate a trillion runs.
         (

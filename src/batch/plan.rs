@@ -79,6 +79,8 @@ impl Plan {
             .collect::<Result<_, _>>()?;
         let sample = sample_path(kind, file, dir, &origin)?;
         let threads_per_run = file.threads_per_run.unwrap_or(1);
+        crate::machine::check_thread_count("threads_per_run", threads_per_run)
+            .map_err(|e| format!("{origin}: {e}"))?;
         if threads_per_run == 0 {
             return Err(format!("{origin}: threads_per_run = 0: give 1 or more"));
         }

@@ -66,6 +66,12 @@ pub fn run(args: OedometerArgs, progress: bool, clock: &RunClock) -> Result<(), 
         crate::protocols::RunError::Sample(m) => {
             format!("sample {}: {m}", sample_file.display())
         }
+        // A value of the config that this sample does not allow (a strain beyond its voids).
+        crate::protocols::RunError::Config(m) => format!(
+            "{} (sample {})",
+            in_config(&config, m),
+            sample_file.display()
+        ),
         other => other.to_string(),
     });
     let steps = r.as_ref().map(|s| Some(s.steps)).map_err(String::clone);

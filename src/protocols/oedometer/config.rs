@@ -257,6 +257,14 @@ impl OedometerConfig {
         for &s in &o.stress_levels {
             positive_in_range("oedometer.stress_levels", s, ranges::STRESS, "Pa")?;
         }
+        // Each level writes files named by its stress: a repeated level would overwrite the first's.
+        if let Some(w) = o.stress_levels.windows(2).find(|w| !(w[1] > w[0])) {
+            return Err(format!(
+                "oedometer.stress_levels: {} Pa after {} Pa: give the levels once each, in increasing order",
+                crate::math::shown(w[1]),
+                crate::math::shown(w[0])
+            ));
+        }
         for (k, p) in o.phases.iter().enumerate() {
             p.validate(k, o, &within)?;
         }
