@@ -1387,6 +1387,11 @@ fn bad_options_and_outputs_are_refused_at_once() {
         started.elapsed().as_secs_f64() < 5.0,
         "refused only after the deposit"
     );
+    // An output directory named by an existing file: said so, not "File exists".
+    refused(
+        &[os("urc"), os("--out"), file.as_os_str()],
+        &["a-file", "not a directory", "give --out a directory"],
+    );
 }
 
 /// A run whose figures cannot be written (a file where plots/ should be, as a full disk would) exits 1

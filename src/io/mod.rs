@@ -57,6 +57,15 @@ pub fn read_input_text(path: &Path) -> std::io::Result<String> {
 /// Creates the output directory and checks that files can be written in it, before a run spends any
 /// time: the error names the directory.
 pub fn check_output_dir(dir: &Path) -> Result<(), OutputError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutputError::new(
+            dir,
+            std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                "it exists and is not a directory: give --out a directory",
+            ),
+        ));
+    }
     ensure_dir(dir)?;
     let probe = dir.join(".shellcrush-write-check");
     File::create(&probe)
