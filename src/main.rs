@@ -23,7 +23,28 @@ fn main() {
         report(info);
     }));
     if let Err(msg) = shellcrush::cli::run() {
-        eprintln!("error: {msg}");
+        eprintln!("error: {}", printable(&msg));
         std::process::exit(1);
     }
+}
+
+/// The longest error line printed, characters: a message echoing a 10 MB value is cut there.
+const MAX_ERROR_CHARS: usize = 2000;
+
+/// `msg` readable: control characters (a NUL inside an echoed value) escaped but the newline that
+/// puts clap's usage line under a refused command line, and cut at [`MAX_ERROR_CHARS`].
+fn printable(msg: &str) -> String {
+    let mut out = String::new();
+    for (n, c) in msg.chars().enumerate() {
+        if n == MAX_ERROR_CHARS {
+            out.push_str("... (cut)");
+            break;
+        }
+        if c.is_control() && c != '\n' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }

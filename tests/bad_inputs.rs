@@ -1703,3 +1703,41 @@ fn a_native_sector_far_from_its_tube_is_refused_naming_its_line() {
         &["input.txt:", "cluster 0"],
     );
 }
+
+/// A bad value echoed in the error is shown readable: a NUL escaped, a 3 MB string cut, on one line.
+#[test]
+fn an_echoed_bad_value_is_escaped_and_cut() {
+    let d = scratch("echo");
+    let nul = d.join("nul.toml");
+    std::fs::write(&nul, "[urc]\norientation = \"inter\\u0000face\"\n").unwrap();
+    let out = refused(
+        &[
+            os("urc"),
+            nul.as_os_str(),
+            os("--out"),
+            d.join("o").as_os_str(),
+        ],
+        &["urc.orientation", "inter\\u{0}face"],
+    );
+    assert!(!out.stderr.contains(&0u8), "a raw NUL on stderr");
+    let long = d.join("long.toml");
+    std::fs::write(
+        &long,
+        format!("[urc]\norientation = \"{}\"\n", "a".repeat(3_000_000)),
+    )
+    .unwrap();
+    let out = refused(
+        &[
+            os("urc"),
+            long.as_os_str(),
+            os("--out"),
+            d.join("o").as_os_str(),
+        ],
+        &["long.toml", "(cut)"],
+    );
+    assert!(
+        out.stderr.len() < 2100,
+        "{} bytes of stderr",
+        out.stderr.len()
+    );
+}
